@@ -1,0 +1,66 @@
+# Two commands set up a fresh machine: `make demo` runs the product, `make test` runs every test.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+DEMO_CONFIG := survey_configs/demo.yaml
+DEMO_BUNDLE := build/demo
+PORT ?= 5000
+
+.PHONY: install python-deps node-deps system-deps web models bundle demo test test-python test-web test-e2e lint bench results
+
+install: system-deps python-deps node-deps
+
+python-deps: $(VENV)/.installed
+$(VENV)/.installed: pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install -q --disable-pip-version-check -e '.[dev]'
+	touch $@
+
+node-deps: node_modules/.installed
+node_modules/.installed: package.json web/package.json
+	npm install --no-audit --no-fund --loglevel=error
+	touch $@
+
+# Debian packages the tests drive for real: Chromium (Playwright) and the PostgreSQL server.
+system-deps:
+	@command -v chromium >/dev/null 2>&1 || { apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium; }
+	@ls /usr/lib/postgresql/*/bin/initdb >/dev/null 2>&1 || { apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q postgresql; }
+
+web: node-deps
+	npm run build --workspace web
+
+# The default LSTM checkpoints are committed; this retrains one only when it is missing.
+models: python-deps
+	test -f models/deepmimic_lstm.pt || $(BIN)/jitterlab train-lstm --default --out models/deepmimic_lstm.pt
+
+bundle: python-deps models
+	$(BIN)/jitterlab build $(DEMO_CONFIG) --out $(DEMO_BUNDLE)
+
+demo: install web bundle
+	$(BIN)/jitterlab datasets
+	$(BIN)/jitterlab evaluate --clips test --noise final --seeds 0 1 2 3 4
+	$(BIN)/jitterlab publish $(DEMO_BUNDLE)
+	$(BIN)/jitterlab admin create --username admin --password jitterlab --exist-ok
+	@echo "Participant link: http://127.0.0.1:$(PORT)/s/demo    Admin: http://127.0.0.1:$(PORT)/admin (admin / jitterlab)"
+	$(BIN)/jitterlab serve --port $(PORT)
+
+test: install web bundle lint test-python test-web test-e2e
+
+lint: python-deps
+	$(BIN)/ruff check .
+
+test-python: python-deps
+	$(BIN)/pytest -q
+
+test-web: node-deps
+	npm test --workspace web
+
+test-e2e: web bundle
+	npm run e2e --workspace web
+
+bench: python-deps
+	for b in bench/*.py; do $(BIN)/python $$b || exit 1; done
+
+results: python-deps
+	$(BIN)/jitterlab evaluate --results-md docs/results.md

@@ -1,0 +1,1 @@
+"""One module per `jitterlab` subcommand (see docs/contracts.md, section 2)."""

@@ -1,0 +1,62 @@
+"""Position metrics: MPJPE (mm) and acceleration error (mm/frame^2), thesis eq. 2.5 and SmoothNet's Accel.
+
+Both accept Motions or position arrays (T, J, 3) in metres. ``root_relative=True`` subtracts the root joint
+first (SmoothNet's convention); the thesis did not, and that is the default.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from processing.motion import Motion
+
+__all__ = ["mpjpe", "acceleration_error", "per_joint_mpjpe", "per_joint_acceleration_error", "positions_of"]
+
+_MM = 1000.0
+
+
+def positions_of(x: Motion | np.ndarray, name: str = "positions") -> np.ndarray:
+    if isinstance(x, Motion):
+        return x.positions()
+    a = np.asarray(x, dtype=np.float64)
+    if a.ndim != 3 or a.shape[-1] != 3:
+        raise ValueError(f"{name} must be a Motion or an array of shape (T, J, 3), got {a.shape}")
+    return a
+
+
+def _pair(estimate, reference, root_relative: bool) -> tuple[np.ndarray, np.ndarray]:
+    est = positions_of(estimate, "estimate")
+    ref = positions_of(reference, "reference")
+    if est.shape != ref.shape:
+        raise ValueError(f"estimate and reference must have the same shape, got {est.shape} and {ref.shape}")
+    if not (np.all(np.isfinite(est)) and np.all(np.isfinite(ref))):
+        raise ValueError("estimate and reference must be finite")
+    if root_relative:
+        est = est - est[:, :1]
+        ref = ref - ref[:, :1]
+    return est, ref
+
+
+def per_joint_mpjpe(estimate, reference, root_relative: bool = False) -> np.ndarray:
+    """Mean position error of each joint over frames, shape (J,), mm."""
+    est, ref = _pair(estimate, reference, root_relative)
+    return np.linalg.norm(est - ref, axis=-1).mean(axis=0) * _MM
+
+
+def mpjpe(estimate, reference, root_relative: bool = False) -> float:
+    """Mean over frames and joints of the Euclidean joint-position error, in mm."""
+    return float(per_joint_mpjpe(estimate, reference, root_relative).mean())
+
+
+def per_joint_acceleration_error(estimate, reference, root_relative: bool = False) -> np.ndarray:
+    """Mean over frames 1..T-2 of |(p[t-1] - 2p[t] + p[t+1])_est - (same)_ref| per joint, shape (J,), mm/frame^2."""
+    est, ref = _pair(estimate, reference, root_relative)
+    if est.shape[0] < 3:
+        raise ValueError(f"acceleration error needs at least 3 frames, got {est.shape[0]}")
+    diff = np.diff(est, n=2, axis=0) - np.diff(ref, n=2, axis=0)
+    return np.linalg.norm(diff, axis=-1).mean(axis=0) * _MM
+
+
+def acceleration_error(estimate, reference, root_relative: bool = False) -> float:
+    """Mean acceleration error over joints and frames, in mm/frame^2 (no division by the frame period)."""
+    return float(per_joint_acceleration_error(estimate, reference, root_relative).mean())

@@ -1,0 +1,223 @@
+"""Motion: local joint rotations and a root translation over time, and forward kinematics."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from processing import rotations as rot
+from processing.skeletons import Skeleton
+
+__all__ = ["Motion", "forward_kinematics"]
+
+_UNIT_TOLERANCE = 1e-6
+
+
+def forward_kinematics(skeleton: Skeleton, rotations: np.ndarray, translation: np.ndarray) -> np.ndarray:
+    """Joint positions from local rotations.
+
+    Global rotation of joint j = global rotation of its parent * local rotation of j; its position = parent's
+    position + parent's global rotation applied to the rest offset. Joints of equal depth are computed together,
+    so the Python loop runs over the depth of the tree (at most 9 here), never over frames or joints. Only
+    elementwise float64 products and sums are used (no BLAS), so the result is the same on every machine.
+
+    Parameters
+    ----------
+    skeleton : Skeleton with J joints
+    rotations : ndarray, shape (T, J, 4)
+        Local unit quaternions, scalar-last.
+    translation : ndarray, shape (T, 3)
+        Root position, metres.
+
+    Returns
+    -------
+    ndarray, shape (T, J, 3), float64: world positions in metres.
+    """
+    rotations = np.asarray(rotations, dtype=np.float64)
+    translation = np.asarray(translation, dtype=np.float64)
+    n_frames, n_joints = rotations.shape[:2]
+    if rotations.shape != (n_frames, skeleton.n_joints, 4) or translation.shape != (n_frames, 3):
+        raise ValueError(
+            f"rotations must be (T, {skeleton.n_joints}, 4) and translation (T, 3); "
+            f"got {rotations.shape} and {translation.shape}"
+        )
+    local = rot.quat_to_matrix(rotations)  # (T, J, 3, 3)
+    world = np.empty_like(local)
+    positions = np.empty((n_frames, n_joints, 3))
+    world[:, 0] = local[:, 0]
+    positions[:, 0] = translation
+    for d in range(1, int(skeleton.depth.max()) + 1):
+        js = np.flatnonzero(skeleton.depth == d)
+        ps = skeleton.parents[js]
+        parent_world = world[:, ps]  # (T, k, 3, 3)
+        world[:, js] = (parent_world[..., :, :, None] * local[:, js][..., None, :, :]).sum(axis=-2)
+        positions[:, js] = positions[:, ps] + (parent_world * skeleton.offsets[js][None, :, None, :]).sum(axis=-1)
+    return positions
+
+
+@dataclass(frozen=True, eq=False)
+class Motion:
+    """A clip of skeletal motion.
+
+    Attributes
+    ----------
+    rotations : ndarray, shape (T, J, 4), float64
+        Local joint rotations, unit quaternions, scalar-last ``(x, y, z, w)``.
+    translation : ndarray, shape (T, 3), float64
+        Root translation in metres, y-up.
+    fps : float
+        Frames per second.
+    skeleton : Skeleton
+    source : str
+        Where the motion came from (file path or embedded name).
+    clip : str
+        Clip name for tables and plots.
+    loop : bool
+        The clip is a cycle: its last frame repeats the first pose one stride further on.
+    """
+
+    rotations: np.ndarray
+    translation: np.ndarray
+    fps: float
+    skeleton: Skeleton
+    source: str = ""
+    clip: str = ""
+    loop: bool = False
+
+    def __post_init__(self) -> None:
+        r = np.array(self.rotations, dtype=np.float64)
+        t = np.array(self.translation, dtype=np.float64)
+        where = self.source or self.clip or "motion"
+        n_joints = self.skeleton.n_joints
+        if r.ndim != 3 or r.shape[1:] != (n_joints, 4):
+            raise ValueError(f"{where}: rotations must have shape (T, {n_joints}, 4), got {r.shape}")
+        if t.shape != (r.shape[0], 3):
+            raise ValueError(f"{where}: translation must have shape ({r.shape[0]}, 3), got {t.shape}")
+        if r.shape[0] < 1:
+            raise ValueError(f"{where}: a motion needs at least one frame")
+        if not (np.all(np.isfinite(r)) and np.all(np.isfinite(t))):
+            raise ValueError(f"{where}: rotations and translation must be finite (found NaN or infinity)")
+        if not np.all(np.abs(np.linalg.norm(r, axis=-1) - 1.0) < _UNIT_TOLERANCE):
+            raise ValueError(f"{where}: rotations must be unit quaternions (use processing.rotations.normalise)")
+        if not (isinstance(self.fps, int | float) and math.isfinite(self.fps) and self.fps > 0):
+            raise ValueError(f"{where}: fps must be a positive number, got {self.fps!r}")
+        r.setflags(write=False)
+        t.setflags(write=False)
+        object.__setattr__(self, "rotations", r)
+        object.__setattr__(self, "translation", t)
+        object.__setattr__(self, "fps", float(self.fps))
+
+    # -- shape -----------------------------------------------------------------------------------------------
+    @property
+    def n_frames(self) -> int:
+        return self.rotations.shape[0]
+
+    @property
+    def n_joints(self) -> int:
+        return self.rotations.shape[1]
+
+    @property
+    def duration(self) -> float:
+        """Seconds from the first to the last frame plus one frame period."""
+        return self.n_frames / self.fps
+
+    def replace(self, **changes: object) -> Motion:
+        """A copy with some fields changed (``rotations``, ``translation``, ``clip``, ...)."""
+        return dataclasses.replace(self, **changes)
+
+    # -- kinematics ------------------------------------------------------------------------------------------
+    def positions(self) -> np.ndarray:
+        """Joint positions by forward kinematics, shape (T, J, 3), metres."""
+        return forward_kinematics(self.skeleton, self.rotations, self.translation)
+
+    def rotvecs(self) -> np.ndarray:
+        """Local rotations as rotation vectors, shape (T, J, 3), radians."""
+        return rot.quat_to_rotvec(self.rotations)
+
+    # -- editing ---------------------------------------------------------------------------------------------
+    def slice(self, start: int, stop: int | None = None) -> Motion:
+        """Frames ``start`` to ``stop`` (exclusive); a range outside the clip is a ValueError."""
+        stop = self.n_frames if stop is None else stop
+        if not (0 <= start < stop <= self.n_frames):
+            raise ValueError(
+                f"{self.clip or self.source}: frame range [{start}, {stop}) is outside the clip's "
+                f"{self.n_frames} frames"
+            )
+        return self.replace(
+            rotations=self.rotations[start:stop], translation=self.translation[start:stop], loop=False
+        )
+
+    def tile(self, seconds: float) -> Motion:
+        """A looping clip repeated to last at least ``seconds`` (then cut to ``round(seconds * fps)`` frames).
+
+        The last frame of a cycle repeats the first pose one stride on, so a cycle is frames ``0 .. T-2``, and
+        cycle ``k`` is cycle 0 moved by ``k`` times the stride: the horizontal displacement and the change of
+        heading between the first and the last frame. The vertical coordinate is not carried forward.
+        """
+        n_out = int(round(seconds * self.fps))
+        if n_out < 1:
+            raise ValueError(f"seconds must give at least one frame at {self.fps:g} fps, got {seconds}")
+        if n_out <= self.n_frames:
+            return self.slice(0, n_out)
+        if not self.loop:
+            raise ValueError(
+                f"{self.clip or self.source}: clip does not loop and lasts {self.duration:.2f} s, "
+                f"shorter than the {seconds:g} s asked for"
+            )
+        if self.n_frames < 3:
+            raise ValueError(f"{self.clip or self.source}: a looping clip needs at least 3 frames to tile")
+        up = 1
+        period = self.n_frames - 1
+        root = self.rotations[:, 0]
+        heading = rot.quat_multiply(rot.yaw_quaternion(root[-1]), rot.quat_conjugate(rot.yaw_quaternion(root[0])))
+        start, end = self.translation[0], self.translation[-1]
+        n_cycles = -(-n_out // period)
+        rots, trans = [], []
+        step = rot.IDENTITY
+        origin = start.copy()
+        for _ in range(n_cycles):  # a handful of cycles, each one vectorised over its frames
+            rel = self.translation[:period] - start
+            rel[:, up] = 0.0
+            moved = _rotate(step, rel) + origin
+            moved[:, up] = self.translation[:period, up]
+            r = self.rotations[:period].copy()
+            r[:, 0] = rot.quat_multiply(step, r[:, 0])
+            rots.append(r)
+            trans.append(moved)
+            stride = end - start
+            stride[up] = 0.0
+            origin = origin + _rotate(step, stride)
+            step = rot.quat_multiply(heading, step)
+        rotations = rot.unroll(np.concatenate(rots)[:n_out], axis=0)
+        return self.replace(rotations=rot.normalise(rotations), translation=np.concatenate(trans)[:n_out])
+
+    def ground_offset(self) -> float:
+        """Height of the lowest sole over the whole clip: subtract it to put the motion on the floor."""
+        return float(self.positions()[..., 1].min() - self.skeleton.ground_clearance)
+
+    def grounded(self, reference: Motion | None = None) -> Motion:
+        """The motion moved vertically so that the lowest sole (of ``reference``, default itself) is at y = 0.
+
+        Variants of one clip share the ground truth's offset, so that a noisy leg that goes through the floor
+        is seen going through it.
+        """
+        offset = (reference or self).ground_offset()
+        t = self.translation.copy()
+        t[:, 1] -= offset
+        return self.replace(translation=t)
+
+    # -- native file -----------------------------------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """Write the native ``.npz`` that :func:`processing.load` reads back exactly."""
+        from processing.datasets.native import save_native
+
+        return save_native(self, path)
+
+
+def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotate vectors ``(..., 3)`` by one unit quaternion ``(4,)``."""
+    return (v[..., None, :] * rot.quat_to_matrix(q)).sum(axis=-1)
