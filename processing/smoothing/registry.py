@@ -27,11 +27,11 @@ Time convention
 ---------------
 A parameter whose unit is ``"frames"`` takes a number of frames (``window_length=21``) or, when its spec says
 ``seconds=True``, a string of seconds such as ``window_length="0.7s"``. Seconds are converted with the clip's
-frame rate: ``round(seconds * fps)`` frames, or for a parameter that must be odd the nearest odd number,
-``2 * round((seconds * fps - 1) / 2) + 1`` (a conversion the user asked for, not a correction). A value given
-in frames is used as it is: an even window given in frames is an error. Parameters in Hz (``cutoff``) are
-physical and need no conversion. The values actually used are what :func:`resolve` returns; callers record
-those.
+frame rate to the nearest whole number of frames, ``floor(seconds * fps + 0.5)``, or for a parameter that must
+be odd to the nearest odd number, ``2 * floor(seconds * fps / 2) + 1`` (ties go up; a conversion the user
+asked for, not a correction). A value given in frames is used as it is: an even window in frames is an error.
+Parameters in Hz (``cutoff``) are physical and need no conversion. The values actually used are what
+:func:`resolve` returns; callers record those.
 
 The LSTM (lazy)
 ---------------
@@ -239,7 +239,7 @@ def _coerce(method: str, p: Param, value: Any, fps: float) -> Any:
             raise ValueError(f"{where} must be a number of {p.unit or 'units'}{hint}, got {value!r}")
         frames = float(match.group(1)) * fps
         if p.type is int:
-            value = 2 * round((frames - 1) / 2) + 1 if p.odd else round(frames)
+            value = 2 * math.floor(frames / 2) + 1 if p.odd else math.floor(frames + 0.5)
             where += f" ({match.group(1)} s at {_num(fps)} fps = {value} frames)"
         else:
             value = frames
