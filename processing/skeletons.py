@@ -72,7 +72,8 @@ class Skeleton:
         try:
             return self.joint_names.index(joint)
         except ValueError:
-            raise ValueError(f"skeleton {self.name} has no joint {joint!r}; joints: {', '.join(self.joint_names)}")
+            known = ", ".join(self.joint_names)
+            raise ValueError(f"skeleton {self.name} has no joint {joint!r}; joints: {known}") from None
 
     def mirror_map(self) -> np.ndarray:
         """Index of each joint's left-right counterpart (itself for central joints), shape (J,)."""

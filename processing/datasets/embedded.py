@@ -23,7 +23,8 @@ def _motions_dir() -> Path:
     try:
         import pybullet_data
     except ImportError:  # pragma: no cover - pybullet is a dependency
-        raise MotionError("deepmimic", "the embedded clips need the `pybullet` package (pip install pybullet)")
+        problem = "the embedded clips need the `pybullet` package (pip install pybullet)"
+        raise MotionError("deepmimic", problem) from None
     return Path(pybullet_data.getDataPath()) / "data" / "motions"
 
 
