@@ -1,0 +1,37 @@
+"""The jitterlab survey server: ``create_app()`` is the application factory (``gunicorn 'server:create_app()'``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from flask import Flask
+
+
+def create_app(test_config: dict | None = None) -> Flask:
+    """Build the app; ``test_config`` overrides the defaults of ``server.config`` (and the environment)."""
+    from server import config, db, errors
+    from server.admin import bp as admin_bp
+    from server.api import bp as api_bp
+    from server.webapp import bp as web_bp
+
+    app = Flask(__name__, instance_path=str(Path.cwd() / "instance"), instance_relative_config=True)
+    app.config.from_mapping(config.defaults())
+    if test_config:
+        app.config.from_mapping(test_config)
+    if not app.config.get("SECRET_KEY"):
+        app.config["SECRET_KEY"] = config.load_secret_key(Path(app.instance_path))
+
+    from flask_wtf import CSRFProtect
+
+    csrf = CSRFProtect()
+    csrf.init_app(app)
+    db.init_app(app)
+    errors.init_app(app)
+    # The participant API authenticates by bearer token, not by cookie, so CSRF cannot apply to it.
+    csrf.exempt(api_bp)
+    app.register_blueprint(api_bp)
+    app.register_blueprint(admin_bp)
+    app.register_blueprint(web_bp)
+    if app.config["AUTO_MIGRATE"]:
+        db.upgrade(db.get_engine(app))
+    return app

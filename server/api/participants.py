@@ -1,0 +1,167 @@
+"""A participant's own resources: resume state, rankings, feedback, completion. Bearer-token authenticated."""
+
+from __future__ import annotations
+
+import datetime as dt
+import hashlib
+import hmac
+import json
+
+from flask import jsonify, request
+from sqlalchemy import select
+from sqlalchemy.dialects import postgresql, sqlite
+from sqlalchemy.orm import Session
+
+from server import assignment
+from server import surveys as survey_store
+from server.api import bp
+from server.api.body import json_object, optional_number
+from server.db import get_session
+from server.errors import ApiError
+from server.models import Participant, Ranking, Survey
+
+
+def _authenticate(session: Session, participant_id: str, lock: bool = False) -> Participant:
+    header = request.headers.get("Authorization", "")
+    scheme, _, token = header.partition(" ")
+    if scheme.lower() != "bearer" or not token.strip():
+        raise ApiError(401, "missing_token", "send the participant token as 'Authorization: Bearer TOKEN'")
+    query = select(Participant).where(Participant.participant_id == participant_id)
+    if lock:
+        # Serialises a participant's writes on PostgreSQL (SQLite already holds the write lock from BEGIN).
+        query = query.with_for_update()
+    participant = session.scalars(query).first()
+    if participant is None:
+        raise ApiError(404, "unknown_participant", f"no participant {participant_id!r}")
+    digest = hashlib.sha256(token.strip().encode()).hexdigest()
+    if not hmac.compare_digest(digest, participant.token_sha256):
+        raise ApiError(403, "invalid_token", "the token does not belong to this participant")
+    return participant
+
+
+def _answers(session: Session, participant: Participant) -> dict[str, list[str]]:
+    rows = session.scalars(select(Ranking).where(Ranking.participant_pk == participant.id)).all()
+    return {r.set_id: json.loads(r.ranking_json) for r in rows}
+
+
+def _state(session: Session, participant: Participant) -> dict:
+    return {"participant_id": participant.participant_id, "survey_id": participant.survey_id,
+            "assignment": assignment.public_assignment(json.loads(participant.assignment_json)),
+            "answered": _answers(session, participant), "completed": participant.completed_at is not None,
+            "feedback": json.loads(participant.feedback_json) if participant.feedback_json else None}
+
+
+@bp.get("/participants/<participant_id>")
+def get_participant(participant_id: str):  # type: ignore[no-untyped-def]
+    session = get_session()
+    return jsonify(_state(session, _authenticate(session, participant_id)))
+
+
+def _check_ranking(value: object, labels: list[str]) -> list[str]:
+    if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
+        raise ApiError(400, "invalid_field", "'ranking' must be a list of labels (strings), best first")
+    if sorted(value) != sorted(labels):
+        missing = sorted(set(labels) - set(value))
+        extra = sorted(set(value) - set(labels))
+        dup = sorted({x for x in value if value.count(x) > 1})
+        detail = "; ".join(p for p in (f"missing {missing}" if missing else "", f"unknown {extra}" if extra else "",
+                                       f"repeated {dup}" if dup else "") if p)
+        raise ApiError(422, "invalid_ranking",
+                       f"'ranking' must be a permutation of the set's labels {labels}: {detail}")
+    return value
+
+
+def _insert_ignore(session: Session, values: dict) -> bool:
+    """INSERT ... ON CONFLICT DO NOTHING on (participant, set); True when this call stored the row."""
+    dialect = session.get_bind().dialect.name
+    insert = postgresql.insert if dialect == "postgresql" else sqlite.insert
+    stmt = insert(Ranking).values(**values).on_conflict_do_nothing(index_elements=["participant_pk", "set_id"])
+    return session.execute(stmt).rowcount == 1
+
+
+@bp.put("/participants/<participant_id>/rankings/<set_id>")
+def put_ranking(participant_id: str, set_id: str):  # type: ignore[no-untyped-def]
+    session = get_session()
+    participant = _authenticate(session, participant_id, lock=True)
+    doc = json.loads(participant.assignment_json)
+    if set_id not in assignment.set_ids_in_order(doc):
+        raise ApiError(404, "set_not_assigned", f"set {set_id!r} is not in this participant's assignment")
+    body = json_object({"ranking", "seconds_on_set", "loops_watched"})
+    if "ranking" not in body:
+        raise ApiError(400, "missing_field", "'ranking' is required")
+    labels = survey_store.docs_for(session.get(Survey, participant.survey_id)).labels
+    ranking = _check_ranking(body["ranking"], labels)
+    seconds = optional_number(body, "seconds_on_set", 0, 86400)
+    loops = optional_number(body, "loops_watched", 0, 100000, integer=True)
+    ranking_json = json.dumps(ranking, separators=(",", ":"))
+    now = dt.datetime.now(dt.UTC)
+    stored = participant.completed_at is None and _insert_ignore(session, {
+        "participant_pk": participant.id, "set_id": set_id, "ranking_json": ranking_json,
+        "seconds_on_set": seconds, "loops_watched": loops, "created_at": now, "updated_at": now})
+    if not stored:
+        existing = session.scalars(select(Ranking).where(Ranking.participant_pk == participant.id,
+                                                         Ranking.set_id == set_id)).first()
+        if existing is not None and existing.ranking_json == ranking_json:
+            session.rollback()
+            return jsonify({"set_id": set_id, "ranking": ranking, "stored": False})
+        if participant.completed_at is not None:
+            raise ApiError(409, "already_completed",
+                           "this participant has completed the survey; answers can no longer change")
+        # Before completion a participant may revise a set (for example after going back in the survey).
+        existing.ranking_json, existing.updated_at = ranking_json, now
+        existing.seconds_on_set, existing.loops_watched = seconds, loops
+    session.commit()
+    return jsonify({"set_id": set_id, "ranking": ranking, "stored": True})
+
+
+def _check_feedback(answers: object, questions: list[dict]) -> dict:
+    if not isinstance(answers, dict):
+        raise ApiError(400, "invalid_field", "'answers' must be an object of question id -> answer")
+    by_id = {q["id"]: q for q in questions}
+    for qid, value in answers.items():
+        q = by_id.get(qid)
+        if q is None:
+            raise ApiError(422, "unknown_question", f"no feedback question {qid!r}; questions: {sorted(by_id)}")
+        if q["kind"] == "scale":
+            if isinstance(value, bool) or not isinstance(value, int) or not q["min"] <= value <= q["max"]:
+                raise ApiError(422, "invalid_answer",
+                               f"answer to {qid!r} must be an integer from {q['min']} to {q['max']}")
+        elif not isinstance(value, str) or len(value) > 5000:
+            raise ApiError(422, "invalid_answer", f"answer to {qid!r} must be text of at most 5000 characters")
+    return answers
+
+
+@bp.put("/participants/<participant_id>/feedback")
+def put_feedback(participant_id: str):  # type: ignore[no-untyped-def]
+    session = get_session()
+    participant = _authenticate(session, participant_id, lock=True)
+    body = json_object({"answers"})
+    if "answers" not in body:
+        raise ApiError(400, "missing_field", "'answers' is required")
+    questions = survey_store.docs_for(session.get(Survey, participant.survey_id)).manifest.get("feedback") or []
+    answers = _check_feedback(body["answers"], questions)
+    new = json.dumps(answers, sort_keys=True, separators=(",", ":"))
+    if participant.feedback_json == new:
+        session.rollback()
+        return jsonify({"answers": answers, "stored": False})
+    if participant.completed_at is not None:
+        raise ApiError(409, "already_completed", "this participant has completed the survey")
+    participant.feedback_json = new
+    session.commit()
+    return jsonify({"answers": answers, "stored": True})
+
+
+@bp.post("/participants/<participant_id>/complete")
+def complete(participant_id: str):  # type: ignore[no-untyped-def]
+    session = get_session()
+    participant = _authenticate(session, participant_id, lock=True)
+    answered = _answers(session, participant)
+    missing = [s for s in assignment.set_ids_in_order(json.loads(participant.assignment_json))
+               if s not in answered]
+    if missing:
+        raise ApiError(409, "sets_missing", f"{len(missing)} sets are not answered yet", missing_sets=missing)
+    if participant.completed_at is None:
+        participant.completed_at = dt.datetime.now(dt.UTC)
+    session.commit()
+    completion = survey_store.docs_for(session.get(Survey, participant.survey_id)).manifest.get("completion") or {}
+    return jsonify({"completion_code": completion.get("code"), "redirect_url": completion.get("redirect_url")})

@@ -1,0 +1,92 @@
+"""SQLAlchemy 2 models. JSON documents (manifest, key, assignment) are stored as text so that SQLite and
+PostgreSQL hold byte-identical values."""
+
+from __future__ import annotations
+
+import datetime as dt
+
+from sqlalchemy import (
+    DateTime,
+    Float,
+    ForeignKey,
+    Integer,
+    LargeBinary,
+    String,
+    Text,
+    UniqueConstraint,
+)
+from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
+
+
+def utcnow() -> dt.datetime:
+    return dt.datetime.now(dt.UTC)
+
+
+class Base(DeclarativeBase):
+    pass
+
+
+class Survey(Base):
+    __tablename__ = "surveys"
+
+    survey_id: Mapped[str] = mapped_column(String(64), primary_key=True)
+    title: Mapped[str] = mapped_column(Text)
+    manifest_json: Mapped[str] = mapped_column(Text)
+    key_json: Mapped[str] = mapped_column(Text)
+    bundle_sha256: Mapped[str] = mapped_column(String(64))
+    # Incremented atomically for each new participant: the row of the Latin square and the assignment seed.
+    n_participants: Mapped[int] = mapped_column(Integer, default=0)
+    published_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+
+class Stimulus(Base):
+    __tablename__ = "stimuli"
+
+    stimulus_id: Mapped[str] = mapped_column(String(16), primary_key=True)
+    survey_id: Mapped[str] = mapped_column(ForeignKey("surveys.survey_id", ondelete="CASCADE"), index=True)
+    set_id: Mapped[str] = mapped_column(String(128))
+    sha256: Mapped[str] = mapped_column(String(64))
+    data: Mapped[bytes] = mapped_column(LargeBinary)
+
+
+class Participant(Base):
+    __tablename__ = "participants"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    participant_id: Mapped[str] = mapped_column(String(32), unique=True)
+    survey_id: Mapped[str] = mapped_column(ForeignKey("surveys.survey_id", ondelete="CASCADE"), index=True)
+    # sha256 of a 256-bit random token: a fast hash is enough for a secret that cannot be guessed.
+    token_sha256: Mapped[str] = mapped_column(String(64))
+    sequence: Mapped[int] = mapped_column(Integer)
+    seed: Mapped[int] = mapped_column(Integer)
+    assignment_json: Mapped[str] = mapped_column(Text)
+    prolific_pid: Mapped[str | None] = mapped_column(String(200), nullable=True)
+    study_id: Mapped[str | None] = mapped_column(String(200), nullable=True)
+    session_id: Mapped[str | None] = mapped_column(String(200), nullable=True)
+    feedback_json: Mapped[str | None] = mapped_column(Text, nullable=True)
+    created_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    completed_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
+
+
+class Ranking(Base):
+    __tablename__ = "rankings"
+    __table_args__ = (UniqueConstraint("participant_pk", "set_id", name="uq_rankings_participant_set"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    participant_pk: Mapped[int] = mapped_column(ForeignKey("participants.id", ondelete="CASCADE"), index=True)
+    set_id: Mapped[str] = mapped_column(String(128))
+    # The labels best first, as JSON: '["C","A","F","B","E","D"]'.
+    ranking_json: Mapped[str] = mapped_column(Text)
+    seconds_on_set: Mapped[float | None] = mapped_column(Float, nullable=True)
+    loops_watched: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    created_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    updated_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+
+class Researcher(Base):
+    __tablename__ = "researchers"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    username: Mapped[str] = mapped_column(String(80), unique=True)
+    password_hash: Mapped[str] = mapped_column(String(256))
+    created_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)

@@ -1,0 +1,117 @@
+"""Assemble the report from tidy rows: statistics, figures and CSV tables, as files, a zip, or HTML parts."""
+
+from __future__ import annotations
+
+import base64
+import csv
+import io
+import zipfile
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from server.report import figures, stats
+from server.report.tidy import to_csv
+
+# A fixed timestamp inside the zip: the same responses give a byte-identical archive.
+_ZIP_DATE = (2024, 1, 1, 0, 0, 0)
+
+
+@dataclass
+class Report:
+    survey_id: str
+    n_rows: int
+    n_participants: int
+    panels: dict[tuple[str, str], stats.PanelResult | None]
+    position: dict
+    correlations: list[dict]
+    tables: dict[str, list[dict]] = field(default_factory=dict)
+    figures: dict[str, bytes] = field(default_factory=dict)   # "panels.png" -> bytes
+
+
+def _fmt(x: float) -> str:
+    return "" if x != x else f"{x:.6g}"  # NaN -> empty cell
+
+
+def compute(survey_id: str, rows: Sequence[dict], n_boot: int = 2000, seed: int = 0,
+            with_figures: bool = True) -> Report:
+    """The full report for ``rows`` (see ``server.report.tidy``); ``seed`` drives the bootstrap."""
+    df = stats.frame(rows)
+    panels = {pc: stats.panel(df, *pc, n_boot=n_boot, seed=seed) for pc in stats.PANELS}
+    bias = stats.position_bias(df)
+    corr = stats.metric_correlation(df)
+    rep = Report(survey_id, len(rows), int(df["participant_id"].nunique()) if not df.empty else 0,
+                 panels, bias, corr)
+    rep.tables["friedman"] = [
+        {"criterion": c, "priority": p, "n_participants": r.n_participants, "n_sets": r.n_sets,
+         "k_methods": len(r.methods), "chi2": _fmt(r.friedman_chi2), "p": _fmt(r.friedman_p),
+         "kendall_w": _fmt(r.kendall_w)} for (c, p), r in panels.items() if r is not None]
+    rep.tables["mean_ranks"] = [
+        {"criterion": c, "priority": p, "method": m, "mean_rank": _fmt(r.mean_rank[i]),
+         "ci95_low": _fmt(r.ci_low[i]), "ci95_high": _fmt(r.ci_high[i]),
+         "median_rank": _fmt(float(np.median(r.ranks[m]))), "n_judgements": len(r.ranks[m])}
+        for (c, p), r in panels.items() if r is not None for i, m in enumerate(r.methods)]
+    rep.tables["posthoc_nemenyi"] = [
+        {"criterion": c, "priority": p, "method_a": a, "method_b": b, "p": _fmt(float(r.posthoc.loc[a, b]))}
+        for (c, p), r in panels.items() if r is not None
+        for i, a in enumerate(r.methods) for b in r.methods[i + 1:]]
+    rep.tables["position_bias"] = [{"position": pos, "mean_rank": _fmt(mr)}
+                                   for pos, mr in zip(bias["positions"], bias["mean_rank"], strict=True)]
+    rep.tables["position_bias_test"] = [{"n_participants": bias["n_participants"], "chi2": _fmt(bias["chi2"]),
+                                         "p": _fmt(bias["p"]), "kendall_w": _fmt(bias["kendall_w"])}]
+    rep.tables["metric_correlation"] = [
+        {"criterion": c["criterion"], "metric": c["metric"], "n_stimuli": c["n_stimuli"],
+         "spearman_rho": _fmt(c["spearman_rho"]), "p": _fmt(c["p"])} for c in corr]
+    if with_figures:
+        for name, fig in (("panels", figures.panels_figure(panels)), ("position_bias", figures.position_figure(bias)),
+                          ("metric_correlation", figures.correlation_figure(corr))):
+            for fmt in ("png", "svg"):
+                rep.figures[f"{name}.{fmt}"] = figures.render(fig, fmt)
+    rep.tables["responses"] = list(rows)
+    return rep
+
+
+def table_csv(rows: list[dict]) -> str:
+    if not rows:
+        return ""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    return buf.getvalue()
+
+
+def files(rep: Report) -> dict[str, bytes]:
+    """Every file of the report: figures/*.png|svg and tables/*.csv (responses.csv is the tidy export)."""
+    out = {f"figures/{name}": data for name, data in sorted(rep.figures.items())}
+    for name, rows in sorted(rep.tables.items()):
+        text = to_csv(rows) if name == "responses" else table_csv(rows)
+        out[f"tables/{name}.csv"] = text.encode()
+    return out
+
+
+def write_dir(rep: Report, out: str | Path) -> list[Path]:
+    root = Path(out)
+    written = []
+    for rel, data in files(rep).items():
+        path = root / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(data)
+        written.append(path)
+    return written
+
+
+def zip_bytes(rep: Report) -> bytes:
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for rel, data in files(rep).items():
+            info = zipfile.ZipInfo(f"{rep.survey_id}-report/{rel}", date_time=_ZIP_DATE)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            zf.writestr(info, data)
+    return buf.getvalue()
+
+
+def data_uri(data: bytes, mime: str) -> str:
+    return f"data:{mime};base64,{base64.b64encode(data).decode()}"

@@ -1,0 +1,92 @@
+"""Report figures with ``matplotlib.figure.Figure`` (no pyplot: no global state, safe in server threads)."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+from matplotlib import rc_context
+from matplotlib.figure import Figure
+
+from server.report.stats import METRICS, PanelResult
+
+CRITERION_TITLES = {"jitter": "jitter", "naturalness": "natural movement"}
+PRIORITY_TITLES = {"mpjpe": "MPJPE", "aae": "AAE"}
+# Fixed metadata and SVG ids: the same responses give byte-identical files.
+_RC = {"svg.hashsalt": "jitterlab", "svg.fonttype": "path"}
+
+
+def panels_figure(panels: dict[tuple[str, str], PanelResult | None]) -> Figure:
+    """The thesis's figure 4.4: box plots of rank per method, jitter / naturalness x MPJPE / AAE priority."""
+    fig = Figure(figsize=(11, 8), layout="constrained")
+    axes = fig.subplots(2, 2, sharey=True)
+    for ax, (letter, (criterion, priority)) in zip(axes.flat, zip("abcd", panels, strict=True), strict=True):
+        result = panels[(criterion, priority)]
+        title = (f"({letter}) Ranked by {CRITERION_TITLES.get(criterion, criterion)}, "
+                 f"models favouring {PRIORITY_TITLES.get(priority, priority)}")
+        ax.set_title(title, fontsize=9)
+        if result is None:
+            ax.text(0.5, 0.5, "no answers yet", ha="center", va="center", transform=ax.transAxes)
+            ax.set_xticks([])
+            continue
+        data = [result.ranks[m] for m in result.methods]
+        ax.boxplot(data, tick_labels=result.methods, medianprops={"color": "red", "linewidth": 2},
+                   showfliers=True)
+        ax.plot(np.arange(1, len(result.methods) + 1), result.mean_rank, "D", color="black", markersize=4,
+                label="mean (per participant)")
+        ax.set_ylim(0.5, len(result.methods) + 0.5)
+        ax.set_yticks(range(1, len(result.methods) + 1))
+        ax.text(0.01, 0.98, f"n = {result.n_participants}, Friedman p = {result.friedman_p:.2g}, "
+                f"W = {result.kendall_w:.2f}", transform=ax.transAxes, va="top", fontsize=8)
+        ax.tick_params(axis="x", labelrotation=20)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("rank (1 = best; lower is better)")
+    return fig
+
+
+def position_figure(bias: dict) -> Figure:
+    fig = Figure(figsize=(5, 3.5), layout="constrained")
+    ax = fig.subplots()
+    if bias["positions"]:
+        ax.bar(bias["positions"], bias["mean_rank"], color="#6a8caf")
+        k = len(bias["positions"])
+        ax.axhline((k + 1) / 2, color="black", linestyle="--", linewidth=1, label="no bias")
+        ax.legend(loc="lower right", fontsize=8)
+    ax.set_xlabel("screen position (1 = label A, leftmost)")
+    ax.set_ylabel("mean rank")
+    ax.set_title(f"Position bias check (Friedman p = {bias['p']:.2g})", fontsize=9)
+    return fig
+
+
+def correlation_figure(correlations: list[dict]) -> Figure:
+    """Scatter of each stimulus's metric against its mean perceived rank, one panel per criterion x metric."""
+    criteria = sorted({c["criterion"] for c in correlations}) or ["(none)"]
+    fig = Figure(figsize=(9, 3.5 * len(criteria)), layout="constrained")
+    axes = np.atleast_2d(fig.subplots(len(criteria), len(METRICS), squeeze=False))
+    by_key = {(c["criterion"], c["metric"]): c for c in correlations}
+    for i, criterion in enumerate(criteria):
+        for j, (metric, label) in enumerate(METRICS):
+            ax = axes[i, j]
+            c = by_key.get((criterion, metric))
+            if c is None:
+                continue
+            pts = c["points"]
+            for variant, group in pts.groupby("variant"):
+                ax.scatter(group[metric], group["mean_rank"], s=18, label=variant)
+            ax.set_xlabel(label)
+            ax.set_ylabel(f"mean rank ({criterion})")
+            ax.set_title(f"{criterion}: Spearman rho = {c['spearman_rho']:.2f} (p = {c['p']:.2g})", fontsize=9)
+            if i == 0 and j == 0:
+                ax.legend(fontsize=7)
+    return fig
+
+
+def render(fig: Figure, fmt: str) -> bytes:
+    """PNG or SVG bytes with fixed metadata (no dates), so that reruns are byte-identical."""
+    if fmt not in ("png", "svg"):
+        raise ValueError(f"fmt must be 'png' or 'svg', got {fmt!r}")
+    buf = io.BytesIO()
+    metadata = {"Software": None} if fmt == "png" else {"Date": None, "Creator": None}
+    with rc_context(_RC):
+        fig.savefig(buf, format=fmt, dpi=110, metadata=metadata)
+    return buf.getvalue()

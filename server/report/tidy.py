@@ -1,0 +1,115 @@
+"""Tidy responses: one row per participant x set x stimulus, from the database or from the exported CSV.
+
+The CSV export and the report read the same rows, so a report computed from an exported CSV equals the one
+computed from the database (tested as the CSV round trip).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from collections.abc import Iterable
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from server.models import Participant, Ranking, Survey
+from server.surveys import docs_for
+
+COLUMNS = ["participant_id", "prolific_pid", "study_id", "session_id", "section_id", "criterion", "set_id",
+           "clip", "priority", "attention_check", "stimulus_id", "variant", "method", "params", "rank", "label",
+           "position", "seconds_on_set", "loops_watched", "mpjpe_mm", "accel_mm_per_frame2", "answered_at",
+           "started_at", "completed_at"]
+_INT = {"rank", "position", "loops_watched"}
+_FLOAT = {"seconds_on_set", "mpjpe_mm", "accel_mm_per_frame2"}
+
+
+def criterion_of(section: dict, index: int) -> str:
+    """The thesis's criterion a section asks about: by its id or title, else by its order (jitter first)."""
+    text = f"{section.get('section_id', '')} {section.get('title', '')}".lower()
+    if "jitter" in text:
+        return "jitter"
+    if "natural" in text:
+        return "naturalness"
+    return ("jitter", "naturalness")[index] if index < 2 else str(section.get("section_id"))
+
+
+def _iso(value) -> str:  # type: ignore[no-untyped-def]
+    return value.isoformat() if value is not None else ""
+
+
+def rows_from_db(session: Session, survey_id: str) -> list[dict]:
+    """Every stored ranking of ``survey_id`` as tidy rows, ordered by participant, then assignment order."""
+    survey = session.get(Survey, survey_id)
+    if survey is None:
+        raise ValueError(f"survey_id: no published survey {survey_id!r}")
+    docs = docs_for(survey)
+    criteria = {sec["section_id"]: criterion_of(sec, i) for i, sec in enumerate(docs.manifest["sections"])}
+    labels = docs.labels
+    participants = session.scalars(select(Participant).where(Participant.survey_id == survey_id)
+                                   .order_by(Participant.id)).all()
+    rankings: dict[int, dict[str, Ranking]] = {}
+    for r in session.scalars(select(Ranking).join(Participant).where(Participant.survey_id == survey_id)):
+        rankings.setdefault(r.participant_pk, {})[r.set_id] = r
+    rows = []
+    for p in participants:
+        answered = rankings.get(p.id, {})
+        for sec in json.loads(p.assignment_json)["sections"]:
+            for st in sec["sets"]:
+                r = answered.get(st["set_id"])
+                if r is None:
+                    continue
+                order = json.loads(r.ranking_json)
+                kset = docs.key["sets"].get(st["set_id"], {})
+                for s in st["stimuli"]:
+                    kstim = docs.key["stimuli"][s["stimulus_id"]]
+                    metrics = kstim.get("metrics") or {}
+                    rows.append({
+                        "participant_id": p.participant_id, "prolific_pid": p.prolific_pid or "",
+                        "study_id": p.study_id or "", "session_id": p.session_id or "",
+                        "section_id": sec["section_id"], "criterion": criteria.get(sec["section_id"], ""),
+                        "set_id": st["set_id"], "clip": kset.get("clip", ""), "priority": kset.get("priority", ""),
+                        "attention_check": bool(kset.get("attention_check", False)),
+                        "stimulus_id": s["stimulus_id"], "variant": kstim["variant"],
+                        "method": kstim.get("method", kstim["variant"]),
+                        "params": json.dumps(kstim.get("params") or {}, sort_keys=True),
+                        "rank": order.index(s["label"]) + 1, "label": s["label"],
+                        "position": labels.index(s["label"]) + 1,
+                        "seconds_on_set": r.seconds_on_set, "loops_watched": r.loops_watched,
+                        "mpjpe_mm": metrics.get("mpjpe_mm"), "accel_mm_per_frame2": metrics.get("accel_mm_per_frame2"),
+                        "answered_at": _iso(r.updated_at), "started_at": _iso(p.created_at),
+                        "completed_at": _iso(p.completed_at)})
+    return rows
+
+
+def to_csv(rows: Iterable[dict]) -> str:
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: ("" if row.get(k) is None else row[k]) for k in COLUMNS})
+    return buf.getvalue()
+
+
+def from_csv(text: str) -> list[dict]:
+    """Parse an export back into rows with the database's types (empty cells become None)."""
+    reader = csv.DictReader(io.StringIO(text))
+    if reader.fieldnames != COLUMNS:
+        raise ValueError(f"csv: expected the columns {COLUMNS}, got {reader.fieldnames}")
+    rows = []
+    for line, raw in enumerate(reader, start=2):
+        row: dict = {}
+        for k, v in raw.items():
+            if k in _INT:
+                row[k] = int(v) if v != "" else None
+            elif k in _FLOAT:
+                row[k] = float(v) if v != "" else None
+            elif k == "attention_check":
+                if v not in ("True", "False"):
+                    raise ValueError(f"csv line {line}: attention_check must be True or False, got {v!r}")
+                row[k] = v == "True"
+            else:
+                row[k] = v
+        rows.append(row)
+    return rows
