@@ -1,0 +1,11 @@
+"""Perceptual-study stimuli: survey config -> skinned glTF characters -> a bundle the server publishes.
+
+>>> from processing.stimuli import load_config, build_bundle
+>>> plan = load_config("survey_configs/demo.yaml")  # doctest: +SKIP
+>>> build_bundle(plan, "build/demo", progress=True)  # doctest: +SKIP
+"""
+
+from processing.stimuli.bundle import BuildResult, build_bundle, stimulus_id
+from processing.stimuli.config import ConfigError, SurveyPlan, load_config, parse_config
+
+__all__ = ["BuildResult", "ConfigError", "SurveyPlan", "build_bundle", "load_config", "parse_config", "stimulus_id"]

@@ -1,0 +1,231 @@
+"""The stimulus bundle (docs/contracts.md section 3): ``manifest.json``, ``key.json`` and ``stimuli/*.glb``.
+
+Every (section, set, variant) gets its own opaque id and file, even where two variants give identical motion,
+so that nothing a participant can download tells the variants apart. Files are deterministic, so two builds of
+one config are byte-identical; each .glb with its metrics is cached under ``DIR/.cache`` by a hash of everything
+it is made from (clip file, frames, noise, method and parameters, checkpoint file, and the code of ``processing``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+from processing.stimuli.config import SetPlan, SurveyPlan, VariantPlan
+
+__all__ = ["BuildResult", "build_bundle", "stimulus_id"]
+
+MANIFEST_FORMAT = "jitterlab-bundle/1"
+KEY_FORMAT = "jitterlab-key/1"
+
+
+@dataclass(frozen=True)
+class BuildResult:
+    out: Path
+    n_stimuli: int
+    n_cached: int
+    bytes_total: int
+
+
+def stimulus_id(seed: int, survey_id: str, section_id: str | None, set_id: str, variant: str) -> str:
+    """16 hex digits from the survey's seed and (section, set, variant): stable across builds, opaque."""
+    text = "\x1f".join(["jitterlab-stimulus/1", str(seed), survey_id, section_id or "", set_id, variant])
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+def build_bundle(plan: SurveyPlan, out: str | Path, *, progress: bool = False, cache: bool = True) -> BuildResult:
+    """Build every stimulus of ``plan`` into the folder ``out`` and write the manifest and the key.
+
+    Stale ``.glb`` files in ``out/stimuli`` from an earlier build are removed; the manifest and key are written
+    last, so a build that fails leaves no manifest that points at missing files.
+    """
+    from tqdm import tqdm
+
+    from processing.datasets import load
+
+    out = Path(out)
+    stimuli_dir = out / "stimuli"
+    stimuli_dir.mkdir(parents=True, exist_ok=True)
+    cache_dir = out / ".cache"
+    if cache:
+        cache_dir.mkdir(exist_ok=True)
+    cfg = plan.config
+    sets = plan.all_sets()
+    key_sets: dict[str, Any] = {}
+    key_stimuli: dict[str, Any] = {}
+    listed: dict[str, list[dict[str, Any]]] = {}
+    n_cached = 0
+    bar = tqdm(total=sum(len(s.variants) for s in sets), desc=f"build {cfg.survey_id}", unit="stimulus",
+               file=sys.stderr, disable=not progress)
+    with bar:
+        for s in sets:
+            builder = _SetBuilder(s, load(s.source))
+            key_sets[s.set_id] = _set_key(s)
+            entries = []
+            for v in s.variants:
+                sid = stimulus_id(cfg.seed, cfg.survey_id, s.section_id, s.set_id, v.name)
+                if sid in key_stimuli:
+                    raise ValueError(f"stimulus id {sid} is not unique (set {s.set_id}, variant {v.name})")
+                data, metrics, hit = builder.stimulus(v, cache_dir if cache else None)
+                n_cached += hit
+                (stimuli_dir / f"{sid}.glb").write_bytes(data)
+                entries.append({"stimulus_id": sid, "file": f"stimuli/{sid}.glb", "bytes": len(data),
+                                "sha256": hashlib.sha256(data).hexdigest()})
+                key_stimuli[sid] = {
+                    "set_id": s.set_id, "variant": v.name, "method": v.method, "params": v.params,
+                    "is_ground_truth": v.kind == "ground_truth", "is_noisy": v.kind == "noisy",
+                    "is_attention_check": v.kind == "broken", "metrics": metrics,
+                }
+                bar.update(1)
+            listed[s.set_id] = sorted(entries, key=lambda e: e["stimulus_id"])
+    wanted = {f"{sid}.glb" for sid in key_stimuli}
+    for stale in stimuli_dir.glob("*.glb"):
+        if stale.name not in wanted:
+            stale.unlink()
+    manifest = _manifest(plan, listed)
+    key = {"format": KEY_FORMAT, "survey_id": cfg.survey_id, "config_sha256": plan.config_sha256,
+           "seed": cfg.seed, "sets": key_sets, "stimuli": key_stimuli}
+    _write_json(out / "key.json", key)
+    _write_json(out / "manifest.json", manifest)
+    total = sum(e["bytes"] for es in listed.values() for e in es)
+    return BuildResult(out, len(key_stimuli), n_cached, total)
+
+
+class _SetBuilder:
+    """Makes the motions of one set lazily: a fully cached set never loads noise or methods."""
+
+    def __init__(self, plan: SetPlan, clip: Any) -> None:
+        self.plan, self.clip = plan, clip
+        self._truth = self._noisy = self._mesh = None
+
+    def truth(self):
+        if self._truth is None:
+            from processing.stimuli.variants import ground_truth
+
+            self._truth = ground_truth(self.plan, self.clip)
+        return self._truth
+
+    def noisy(self):
+        if self._noisy is None:
+            from processing.stimuli.variants import noisy
+
+            self._noisy = noisy(self.plan, self.truth())
+        return self._noisy
+
+    def stimulus(self, v: VariantPlan, cache_dir: Path | None) -> tuple[bytes, dict[str, float], bool]:
+        key = _cache_key(self.plan, v)
+        if cache_dir is not None:
+            glb, meta = cache_dir / f"{key}.glb", cache_dir / f"{key}.json"
+            if glb.is_file() and meta.is_file():
+                data = glb.read_bytes()
+                record = json.loads(meta.read_text())
+                if record.get("sha256") == hashlib.sha256(data).hexdigest():
+                    return data, record["metrics"], True
+        data, metrics = self._make(v)
+        if cache_dir is not None:
+            glb.write_bytes(data)
+            _write_json(meta, {"sha256": hashlib.sha256(data).hexdigest(), "metrics": metrics})
+        return data, metrics, False
+
+    def _make(self, v: VariantPlan) -> tuple[bytes, dict[str, float]]:
+        from processing import metrics
+        from processing.stimuli.character import build_character
+        from processing.stimuli.gltf import motion_to_glb
+        from processing.stimuli.variants import variant_motion
+
+        truth = self.truth()
+        motion = variant_motion(v, truth, self.noisy() if v.kind not in ("ground_truth", "broken") else truth)
+        if self._mesh is None:
+            self._mesh = build_character(truth.skeleton)
+        scores = {"mpjpe_mm": _fixed(metrics.mpjpe(motion, truth)),
+                  "accel_mm_per_frame2": _fixed(metrics.acceleration_error(motion, truth))}
+        return motion_to_glb(motion, self._mesh), scores
+
+
+def _fixed(x: float) -> float:
+    # Six decimals: far below what matters, and the same text on every run.
+    return float(f"{x:.6f}")
+
+
+def _set_key(s: SetPlan) -> dict[str, Any]:
+    return {"section_id": s.section_id, "clip": s.clip, "priority": s.priority,
+            "noise": {"model": s.noise_model, "seed": s.noise_seed, "params": s.noise_params},
+            "frames": s.n_frames, "fps": s.fps, "attention_check": s.attention_check}
+
+
+def _manifest(plan: SurveyPlan, listed: dict[str, list[dict[str, Any]]]) -> dict[str, Any]:
+    cfg = plan.config
+    n_labels = len(plan.all_sets()[0].variants)
+    by_id = {s.set_id: s for s in plan.all_sets()}
+
+    def set_entry(set_id: str) -> dict[str, Any]:
+        s = by_id[set_id]
+        return {"set_id": set_id, "frames": s.n_frames, "fps": s.fps,
+                "duration_s": _fixed((s.n_frames - 1) / s.fps), "stimuli": listed[set_id]}
+
+    sections_by_id = {sec.id: sec for sec in cfg.sections}
+    return {
+        "format": MANIFEST_FORMAT,
+        "survey_id": cfg.survey_id,
+        "title": cfg.title,
+        "texts": cfg.texts.model_dump(),
+        "feedback": [q.model_dump(exclude_none=True) for q in cfg.feedback],
+        "completion": {"code": cfg.completion.code, "redirect_url": cfg.completion.redirect_url},
+        "counterbalance": cfg.counterbalance.model_dump(),
+        "labels": [chr(ord("A") + i) for i in range(n_labels)],
+        "training": ({"set_id": plan.training.set_id, "stimuli": listed[plan.training.set_id]}
+                     if plan.training else None),
+        "sections": [
+            {"section_id": sid, "title": sections_by_id[sid].title, "criterion": sections_by_id[sid].criterion,
+             "sets": [set_entry(s.set_id) for s in sets]}
+            for sid, sets in plan.sections
+        ],
+    }
+
+
+def _write_json(path: Path, data: Any) -> None:
+    text = json.dumps(data, sort_keys=True, indent=2, ensure_ascii=False, allow_nan=False) + "\n"
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    tmp.replace(path)
+
+
+def _cache_key(s: SetPlan, v: VariantPlan) -> str:
+    parts: dict[str, Any] = {
+        "code": code_version(), "clip": _file_digest(s.source), "cut": list(s.cut), "kind": v.kind,
+        "method": v.method, "params": v.params,
+    }
+    if v.kind != "ground_truth":
+        parts["noise"] = [s.noise_model, s.noise_seed, s.noise_params]
+    if isinstance(v.params.get("checkpoint"), str):
+        parts["checkpoint"] = _file_digest(v.params["checkpoint"])
+    text = json.dumps(parts, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:32]
+
+
+@lru_cache(maxsize=64)
+def _file_digest(source: str) -> str:
+    from processing.datasets.embedded import EMBEDDED_PREFIX, embedded_path
+
+    path = embedded_path(source) if source.startswith(EMBEDDED_PREFIX) and not Path(source).exists() else Path(source)
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return f"missing:{source}"
+
+
+@lru_cache(maxsize=1)
+def code_version() -> str:
+    """Hash of every Python file of the ``processing`` package: any code change invalidates the cache."""
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode())
+        h.update(b"\0")
+        h.update(path.read_bytes())
+    return h.hexdigest()

@@ -1,0 +1,268 @@
+"""A skinned humanoid mesh generated from a :class:`processing.skeletons.Skeleton`.
+
+The body is built from rounded primitives (capsules for limbs, rounded ellipsoids for the torso, head, hands and
+feet), each rigidly attached to one joint, in the skeleton's rest pose. Parts are coloured by vertex colour so the
+whole character is one mesh with one material: one draw call per character in the viewer.
+
+Body parts are recognised by joint name (``hip``, ``knee``, ``ankle``, ``shoulder``, ``elbow``, ``wrist``,
+``neck``, ``head``, ``spine``/``chest``); a bone whose joints match none of them becomes a plain capsule, so any
+humanoid-like tree gets a readable figure.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from processing.skeletons import Skeleton
+
+__all__ = ["CharacterMesh", "build_character", "rest_positions", "body_frame"]
+
+# Colours (linear-ish sRGB bytes) chosen to read well on a light floor: skin, shirt, trousers, shoes.
+SKIN = (224, 172, 138, 255)
+SHIRT = (52, 110, 190, 255)
+TROUSERS = (64, 64, 80, 255)
+SHOES = (40, 32, 28, 255)
+FACE = (120, 70, 60, 255)
+
+# Sphere tessellation: rings of latitude (odd, so that no ring sits on the equator where a capsule is split)
+# and meridians. 9 x 14 keeps a 15-joint character near 2,000 vertices.
+_N_LAT = 9
+_N_LON = 14
+
+_TORSO = re.compile(r"pelvis|root|^hips$|spine|chest|torso|abdomen")
+_LEG_ROOT = re.compile(r"hip|thigh|upleg")
+_ARM_ROOT = re.compile(r"collar|clavicle|shoulder")
+
+
+@dataclass(frozen=True)
+class CharacterMesh:
+    """A rigidly skinned triangle mesh in the skeleton's rest pose.
+
+    Attributes
+    ----------
+    positions : ndarray, shape (V, 3), float32
+        Vertex positions in metres, rest pose, world frame of the skeleton (root at its rest offset).
+    normals : ndarray, shape (V, 3), float32
+        Unit vertex normals.
+    colors : ndarray, shape (V, 4), uint8
+        Vertex colours, RGBA.
+    joints : ndarray, shape (V,), uint16
+        The one joint each vertex follows (weight 1).
+    indices : ndarray, shape (F * 3,), uint16 or uint32
+        Triangle corner indices, counter-clockwise seen from outside.
+    """
+
+    positions: np.ndarray
+    normals: np.ndarray
+    colors: np.ndarray
+    joints: np.ndarray
+    indices: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Part:
+    joint: int
+    centre: np.ndarray  # (3,)
+    frame: np.ndarray  # (3, 3) columns: lateral, long axis, depth
+    radii: tuple[float, float, float]
+    half_length: float  # straight part of a capsule along the long axis
+    roundness: float  # 1 = ellipsoid, < 1 = boxier (superellipsoid exponent)
+    color: tuple[int, int, int, int]
+
+
+def rest_positions(skeleton: Skeleton) -> np.ndarray:
+    """World joint positions of the rest pose (identity local rotations), shape (J, 3), metres."""
+    pos = np.zeros((skeleton.n_joints, 3))
+    for d in range(1, int(skeleton.depth.max()) + 1):  # loop over tree depth, not joints
+        js = np.flatnonzero(skeleton.depth == d)
+        pos[js] = pos[skeleton.parents[js]] + skeleton.offsets[js]
+    return pos
+
+
+def body_frame(skeleton: Skeleton) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unit vectors (left, up, forward) of the character in its rest pose, each shape (3,).
+
+    ``left`` points from the right hip to the left hip (sign from the joint names, axis from
+    ``skeleton.lateral``); ``forward = left x up``, which is the direction a y-up character with that left faces.
+    """
+    up = np.array([0.0, 1.0, 0.0])
+    left = np.zeros(3)
+    left[skeleton.lateral] = 1.0
+    rest = rest_positions(skeleton)
+    names = skeleton.joint_names
+    lefts = [i for i, n in enumerate(names) if n.startswith("left_")]
+    rights = [i for i, n in enumerate(names) if n.startswith("right_")]
+    if lefts and rights:
+        side = rest[lefts, skeleton.lateral].mean() - rest[rights, skeleton.lateral].mean()
+        if side < 0:
+            left = -left
+    return left, up, np.cross(left, up)
+
+
+def build_character(skeleton: Skeleton) -> CharacterMesh:
+    """The humanoid mesh for ``skeleton``: one mesh, one joint per vertex, vertex-coloured parts.
+
+    The result depends only on the skeleton, so the six characters of a set look exactly alike.
+    """
+    parts = _parts(skeleton)
+    unit = _unit_sphere()
+    faces = _sphere_faces()
+    positions, normals, colors, joints, indices = [], [], [], [], []
+    base = 0
+    for part in parts:  # a few dozen parts, each vectorised over its vertices
+        p, n = _place(part, unit)
+        positions.append(p)
+        normals.append(n)
+        colors.append(np.broadcast_to(np.array(part.color, dtype=np.uint8), (len(p), 4)))
+        joints.append(np.full(len(p), part.joint, dtype=np.uint16))
+        indices.append(faces + base)
+        base += len(p)
+    index_type = np.uint16 if base < 65535 else np.uint32
+    return CharacterMesh(
+        positions=np.concatenate(positions).astype(np.float32),
+        normals=np.concatenate(normals).astype(np.float32),
+        colors=np.ascontiguousarray(np.concatenate(colors)),
+        joints=np.concatenate(joints),
+        indices=np.concatenate(indices).astype(index_type),
+    )
+
+
+# -- body plan -------------------------------------------------------------------------------------------------
+
+
+def _parts(skeleton: Skeleton) -> list[_Part]:
+    rest = rest_positions(skeleton)
+    left, up, forward = body_frame(skeleton)
+    names = [n.lower() for n in skeleton.joint_names]
+    children = [np.flatnonzero(skeleton.parents == j).tolist() for j in range(skeleton.n_joints)]
+    # Leg length scales every thickness, so a child-sized or giant skeleton gets the same proportions.
+    scale = float(np.clip((rest[:, 1].max() - rest[:, 1].min()) / 1.5, 0.3, 3.0))
+    parts: list[_Part] = []
+
+    def add(joint, centre, axis, radii, half_length=0.0, roundness=1.0, color=SHIRT):
+        frame = _frame(axis, left, up)
+        parts.append(_Part(joint, np.asarray(centre, float), frame, tuple(r * scale for r in radii),
+                           half_length, roundness, color))
+
+    for j, name in enumerate(names):
+        pos = rest[j]
+        if _TORSO.search(name) and skeleton.parents[j] < 0:
+            # Pelvis block between the hips.
+            add(j, pos - 0.02 * scale * up, up, (0.145, 0.10, 0.10), roundness=0.8, color=TROUSERS)
+        for c in children[j]:
+            child = names[c]
+            vec = rest[c] - pos
+            length = float(np.linalg.norm(vec))
+            if length < 1e-6:
+                continue
+            axis = vec / length
+            mid = pos + 0.5 * vec
+            if _TORSO.search(name):
+                if _LEG_ROOT.search(child) or _ARM_ROOT.search(child):
+                    continue  # the pelvis and chest cover hip and shoulder joints
+                has_arms = any(_ARM_ROOT.search(names[g]) for g in children[c] + children[j])
+                width = 0.16 if has_arms else 0.13
+                depth = 0.105 if has_arms else 0.095
+                add(j, mid, axis, (width, 0.5 * length / scale + 0.05, depth), roundness=0.8, color=SHIRT)
+            elif "neck" in name and "head" in child:
+                add(j, mid, axis, (0.045, 0.045, 0.045), half_length=0.5 * length, color=SKIN)
+            elif "collar" in name or "clavicle" in name:
+                add(j, mid, axis, (0.055, 0.055, 0.055), half_length=0.5 * length, color=SHIRT)
+            elif _ARM_ROOT.search(name):
+                add(j, mid, axis, (0.052, 0.052, 0.052), half_length=0.5 * length, color=SHIRT)
+            elif "elbow" in name or "forearm" in name:
+                add(j, mid, axis, (0.042, 0.042, 0.042), half_length=0.5 * length, color=SHIRT)
+            elif _LEG_ROOT.search(name):
+                add(j, mid, axis, (0.075, 0.075, 0.075), half_length=0.5 * length, color=TROUSERS)
+            elif "knee" in name or "shin" in name or "leg" in name:
+                add(j, mid, axis, (0.056, 0.056, 0.056), half_length=0.5 * length, color=TROUSERS)
+            elif "ankle" in name or "foot" in name or "toe" in name:
+                continue  # the foot is drawn once, from the ankle
+            else:
+                add(j, mid, axis, (0.04, 0.04, 0.04), half_length=0.5 * length, color=SHIRT)
+        if "ankle" in name:
+            below = pos[1] - min([pos[1]] + [rest[c][1] for c in children[j]])
+            sole = below + skeleton.ground_clearance
+            half_h = 0.5 * sole
+            centre = pos + (half_h - sole) * up + 0.055 * scale * forward
+            add(j, centre, forward, (0.052, 0.115, half_h / scale), roundness=0.55, color=SHOES)
+        if not children[j] and ("wrist" in name or "hand" in name):
+            direction = _unit(skeleton.offsets[j], up)
+            add(j, pos + 0.075 * scale * direction, direction, (0.034, 0.075, 0.048), roundness=0.8,
+                color=SKIN)
+        if not children[j] and ("head" in name or "neck" in name):
+            direction = _unit(skeleton.offsets[j], up)
+            rise = 0.15 if "neck" in name else 0.09
+            if "neck" in name:
+                add(j, pos + 0.04 * scale * direction, direction, (0.05, 0.05, 0.05), half_length=0.04 * scale,
+                    color=SKIN)
+            centre = pos + rise * scale * direction
+            add(j, centre, direction, (0.085, 0.108, 0.098), color=SKIN)
+            # A nose shows where the head faces.
+            add(j, centre + 0.095 * scale * forward - 0.01 * scale * up, forward, (0.018, 0.025, 0.018),
+                color=FACE)
+    return parts
+
+
+def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    n = float(np.linalg.norm(v))
+    return v / n if n > 1e-9 else fallback
+
+
+def _frame(axis: np.ndarray, left: np.ndarray, up: np.ndarray) -> np.ndarray:
+    """Columns (lateral, long axis, depth) of an orthonormal frame whose long axis is ``axis``."""
+    b = axis / np.linalg.norm(axis)
+    a = left - np.dot(left, b) * b
+    if np.linalg.norm(a) < 0.3:  # a bone along the lateral axis (a collar bone): use up instead
+        a = up - np.dot(up, b) * b
+    a /= np.linalg.norm(a)
+    c = np.cross(a, b)
+    return np.stack([a, b, c], axis=1)
+
+
+# -- geometry --------------------------------------------------------------------------------------------------
+
+
+def _unit_sphere() -> np.ndarray:
+    """Vertices of the unit sphere: north pole, rings, south pole; shape (2 + (N_LAT - 1) * N_LON, 3)."""
+    lat = np.pi * np.arange(1, _N_LAT) / _N_LAT  # (N_LAT-1,) polar angles, poles excluded
+    lon = 2 * np.pi * np.arange(_N_LON) / _N_LON
+    ring = np.stack(
+        [np.sin(lat)[:, None] * np.cos(lon)[None], np.repeat(np.cos(lat)[:, None], _N_LON, 1),
+         np.sin(lat)[:, None] * np.sin(lon)[None]],
+        axis=-1,
+    ).reshape(-1, 3)
+    return np.concatenate([[[0.0, 1.0, 0.0]], ring, [[0.0, -1.0, 0.0]]])
+
+
+def _sphere_faces() -> np.ndarray:
+    """Triangle indices into :func:`_unit_sphere`, counter-clockwise seen from outside, shape (F * 3,)."""
+    n_rings = _N_LAT - 1
+    lon = np.arange(_N_LON)
+    nxt = (lon + 1) % _N_LON
+    south = 1 + n_rings * _N_LON
+    cap_n = np.stack([np.zeros(_N_LON, int), 1 + nxt, 1 + lon], axis=1)
+    cap_s = np.stack([np.full(_N_LON, south), 1 + (n_rings - 1) * _N_LON + lon,
+                      1 + (n_rings - 1) * _N_LON + nxt], axis=1)
+    r = np.arange(n_rings - 1)[:, None]
+    a = 1 + r * _N_LON + lon  # (rings-1, N_LON)
+    b = 1 + r * _N_LON + nxt
+    c = a + _N_LON
+    d = b + _N_LON
+    quads = np.concatenate([np.stack([a, b, d], -1), np.stack([a, d, c], -1)], axis=1).reshape(-1, 3)
+    return np.concatenate([cap_n, quads, cap_s]).reshape(-1)
+
+
+def _place(part: _Part, unit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices and normals of one part in the rest pose, each shape (V, 3)."""
+    radii = np.asarray(part.radii)
+    e = part.roundness
+    # Superellipsoid: x = r * sign(u) |u|^e; its normal is proportional to sign(u) |u|^(2 - e) / r.
+    local = radii * np.sign(unit) * np.abs(unit) ** e
+    local[:, 1] += np.sign(unit[:, 1]) * part.half_length
+    normal = np.sign(unit) * np.abs(unit) ** (2.0 - e) / radii
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    return local @ part.frame.T + part.centre, normal @ part.frame.T

@@ -1,0 +1,367 @@
+"""Loading a survey config: YAML -> schema -> a checked :class:`SurveyPlan` that the builder follows.
+
+Every mistake is one :class:`ConfigError` whose message names the file, the key path and what was expected, e.g.
+``demo.yaml: sections[1].sets[2].clip: unknown clip 'deepmimic/wlak' (known: deepmimic/backflip, ...)``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+
+from processing.motion import Motion
+from processing.stimuli.schema import SPECIAL_METHODS, SetSpec, SurveyConfig, VariantSpec
+from processing.stimuli.tune import tuned_params
+
+__all__ = ["ConfigError", "SetPlan", "SurveyPlan", "VariantPlan", "load_config", "parse_config"]
+
+
+class ConfigError(ValueError):
+    """A mistake in a survey config: ``FILE: KEY.PATH: problem``."""
+
+    def __init__(self, file: str, path: str, problem: str) -> None:
+        self.file, self.path, self.problem = file, path, problem
+        super().__init__(f"{file}: {path}: {problem}" if path else f"{file}: {problem}")
+
+
+@dataclass(frozen=True)
+class VariantPlan:
+    """A variant with its concrete parameters. ``kind``: ground_truth, noisy, method or broken."""
+
+    name: str
+    method: str
+    params: dict[str, Any]
+    kind: str
+
+
+@dataclass(frozen=True)
+class SetPlan:
+    """One set, resolved: where its clip is, which frames, which noise, which variants with which parameters."""
+
+    set_id: str
+    section_id: str | None  # None for the training set
+    clip: str  # as written in the config
+    source: str  # embedded name or absolute path
+    cut: tuple[str, int, int]  # ("slice", start, stop) or ("tile", n_frames, 0)
+    n_frames: int
+    fps: float
+    noise_model: str
+    noise_seed: int
+    noise_params: dict[str, Any]
+    priority: str
+    variants: tuple[VariantPlan, ...]
+    attention_check: bool = False
+
+
+@dataclass(frozen=True)
+class SurveyPlan:
+    config: SurveyConfig
+    file: str
+    config_sha256: str
+    sections: tuple[tuple[str, tuple[SetPlan, ...]], ...]  # (section_id, sets) in config order
+    training: SetPlan | None
+
+    def all_sets(self) -> list[SetPlan]:
+        """Every set to build, the training set first."""
+        out = [self.training] if self.training else []
+        return out + [s for _, sets in self.sections for s in sets]
+
+
+def load_config(path: str | Path) -> SurveyPlan:
+    """Read, validate and resolve the survey config at ``path``; raises :class:`ConfigError`."""
+    file = str(path)
+    try:
+        raw = Path(path).read_bytes()
+    except OSError as exc:
+        raise ConfigError(file, "", f"cannot be read ({exc.strerror or exc})") from None
+    return parse_config(raw, file=file, base_dir=Path(path).resolve().parent)
+
+
+def parse_config(raw: bytes, *, file: str = "config.yaml", base_dir: Path | None = None) -> SurveyPlan:
+    """Validate and resolve config bytes; relative clip paths are taken from ``base_dir`` (default: cwd)."""
+    try:
+        data = yaml.load(raw.decode("utf-8"), Loader=_UniqueKeyLoader)
+    except UnicodeDecodeError:
+        raise ConfigError(file, "", "is not UTF-8 text") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise ConfigError(file, where, f"invalid YAML: {problem}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(file, "", "must be a YAML mapping (survey_id: ..., sections: ...)")
+    try:
+        config = SurveyConfig.model_validate(data)
+    except ValidationError as exc:
+        raise _first_error(file, exc) from None
+    return _Resolver(config, file, base_dir or Path.cwd()).plan(hashlib.sha256(raw).hexdigest())
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """SafeLoader that refuses a key given twice (PyYAML would keep the last one silently)."""
+
+
+def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict:
+    seen: set = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node)
+        if key in seen:
+            mark = key_node.start_mark
+            raise yaml.constructor.ConstructorError(
+                None, None, f"key {key!r} is given twice", mark
+            )
+        seen.add(key)
+    return loader.construct_mapping(node)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def _loc(parts: tuple) -> str:
+    out = ""
+    for p in parts:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+    return out
+
+
+def _first_error(file: str, exc: ValidationError) -> ConfigError:
+    err = exc.errors(include_url=False)[0]
+    # pydantic appends the union member's type to the location (e.g. "float", "dict[...]"); drop those
+    loc = tuple(p for p in err["loc"] if isinstance(p, int) or not any(c in str(p) for c in "[]()") and
+                str(p) not in ("float", "int", "str", "dict"))
+    kind = err["type"]
+    if kind == "missing":
+        problem = "required key is missing"
+    elif kind == "extra_forbidden":
+        problem = "unknown key"
+    else:
+        problem = err["msg"].removeprefix("Value error, ")
+    return ConfigError(file, _loc(loc), problem)
+
+
+class _Resolver:
+    """Checks that need the data, in config order, and builds the plan."""
+
+    def __init__(self, config: SurveyConfig, file: str, base_dir: Path) -> None:
+        self.config, self.file, self.base_dir = config, file, base_dir
+        self._clips: dict[str, tuple[str, Motion]] = {}
+
+    def fail(self, path: str, problem: str) -> ConfigError:
+        return ConfigError(self.file, path, problem)
+
+    def plan(self, sha: str) -> SurveyPlan:
+        cfg = self.config
+        self._unique([q.id for q in cfg.feedback], "feedback", "question id")
+        section_ids = [s.id for s in cfg.sections]
+        self._unique(section_ids, "sections", "section id")
+        self._check_variant_list(cfg.variants, "variants")
+        # (section id, [(path, spec, set id)], the section copied by sets_from or None)
+        specs: list[tuple[str, list[tuple[str, SetSpec, str]], str | None]] = []
+        for i, section in enumerate(cfg.sections):
+            path = f"sections[{i}]"
+            if section.sets_from is not None:
+                sources = [s for s in specs if s[0] == section.sets_from]
+                if not sources:
+                    earlier = ", ".join(s[0] for s in specs) or "none"
+                    raise self.fail(f"{path}.sets_from", f"unknown section {section.sets_from!r} (sections before "
+                                    f"this one: {earlier})")
+                sets = [(p, spec, "") for p, spec, _ in sources[0][1]]
+            else:
+                sets = [(f"{path}.sets[{k}]", spec, "") for k, spec in enumerate(section.sets or [])]
+            ids = [(p, spec, spec.id if section.sets is not None and spec.id else f"{section.id}-{k + 1}")
+                   for k, (p, spec, _) in enumerate(sets)]
+            specs.append((section.id, ids, section.sets_from))
+        check = cfg.attention_check
+        if check is not None and check.section not in section_ids:
+            raise self.fail("attention_check.section",
+                            f"unknown section {check.section!r} (sections: {', '.join(section_ids)})")
+        priorities = self._priorities(specs)
+        sections = []
+        set_ids: dict[str, str] = {}
+        for (section_id, sets, _), section in zip(specs, cfg.sections, strict=True):
+            plans = []
+            for k, (path, spec, set_id) in enumerate(sets):
+                where = path if section.sets is not None else f"sections[{section_ids.index(section_id)}]"
+                self._claim(set_ids, set_id, where)
+                plans.append(self._set(spec, where, set_id, section_id, priorities[(section_id, k)]))
+            if check is not None and check.section == section_id:
+                set_id = check.id or f"{section_id}-{len(sets) + 1}"
+                self._claim(set_ids, set_id, "attention_check")
+                plans.append(self._set(check, "attention_check", set_id, section_id, check.priority or "mpjpe"))
+            sections.append((section_id, tuple(plans)))
+        training = None
+        if cfg.training is not None:
+            set_id = cfg.training.id or "training"
+            self._claim(set_ids, set_id, "training")
+            training = self._set(cfg.training, "training", set_id, None, cfg.training.priority or "mpjpe")
+        counts = {len(p.variants) for _, ps in sections for p in ps} | ({len(training.variants)} if training else set())
+        if len(counts) > 1:
+            raise self.fail("variants", f"every set must show the same number of variants, found {sorted(counts)}")
+        return SurveyPlan(cfg, self.file, sha, tuple(sections), training)
+
+    # -- pieces ------------------------------------------------------------------------------------------------
+    def _unique(self, values: list[str], path: str, what: str) -> None:
+        for i, v in enumerate(values):
+            if v in values[:i]:
+                raise self.fail(f"{path}[{i}]", f"{what} {v!r} is used twice (also {path}[{values.index(v)}])")
+
+    def _claim(self, seen: dict[str, str], set_id: str, path: str) -> None:
+        if set_id in seen:
+            raise self.fail(path, f"set id {set_id!r} is used twice (also {seen[set_id]}); set ids are unique "
+                            "across the whole survey")
+        seen[set_id] = path
+
+    def _priorities(self, specs: list) -> dict[tuple[str, int], str]:
+        """Each set's priority; with priority_rule swap, a clip's priority alternates between sections."""
+        out: dict[tuple[str, int], str] = {}
+        shown: dict[str, list[tuple[str, str, str]]] = {}  # clip -> [(section, priority, path)]
+        swap = self.config.priority_rule == "swap"
+        for section_id, sets, source in specs:
+            for k, (path, spec, _) in enumerate(sets):
+                before = [s for s in shown.get(spec.clip, []) if s[0] != section_id]
+                if source is not None:  # a sets_from copy: the rule decides
+                    theirs = out[(source, k)]
+                    own = ("aae" if theirs == "mpjpe" else "mpjpe") if swap else theirs
+                elif spec.priority is None:
+                    if not (swap and before):
+                        raise self.fail(f"{path}.priority", "required key is missing (mpjpe or aae)")
+                    own = "aae" if before[-1][1] == "mpjpe" else "mpjpe"
+                else:
+                    own = spec.priority
+                    if swap and before and before[-1][1] == own:
+                        raise self.fail(f"{path}.priority",
+                                        f"{own!r} breaks priority_rule swap: clip {spec.clip!r} already has "
+                                        f"priority {own!r} in {before[-1][2]}; use the other one or "
+                                        "priority_rule: none")
+                out[(section_id, k)] = own
+                shown.setdefault(spec.clip, []).append((section_id, own, path))
+        return out
+
+    def _clip(self, clip: str, path: str) -> tuple[str, Motion]:
+        if clip not in self._clips:
+            from processing.datasets import EMBEDDED_PREFIX, embedded_clips, load
+            from processing.errors import MotionError
+
+            if clip.startswith(EMBEDDED_PREFIX):
+                if clip not in embedded_clips():
+                    raise self.fail(path, f"unknown clip {clip!r} (known: {', '.join(embedded_clips())})")
+                source = clip
+            else:
+                source = str((self.base_dir / clip).resolve())
+            try:
+                self._clips[clip] = (source, load(source))
+            except MotionError as exc:
+                raise self.fail(path, f"cannot load clip {clip!r}: {exc.problem}") from None
+        return self._clips[clip]
+
+    def _set(self, spec: SetSpec, path: str, set_id: str, section_id: str | None, priority: str) -> SetPlan:
+        source, motion = self._clip(spec.clip, f"{path}.clip")
+        cut = self._cut(spec, motion, path)
+        n_frames = cut[2] - cut[1] if cut[0] == "slice" else cut[1]
+        self._check_noise(spec, path)
+        variant_path = f"{path}.variants" if spec.variants is not None else "variants"
+        specs = spec.variants if spec.variants is not None else self.config.variants
+        if spec.variants is not None:
+            self._check_variant_list(spec.variants, variant_path)
+        variants = [self._variant(v, f"{variant_path}[{i}]", priority, n_frames, motion.fps)
+                    for i, v in enumerate(specs)]
+        self._no_duplicates(variants, variant_path)
+        check = getattr(spec, "broken", None)
+        if check is not None:
+            names = [v.name for v in variants]
+            target = check.replaces or names[-1]
+            if target not in names:
+                raise self.fail(f"{path}.broken.replaces", f"no variant {target!r} (variants: {', '.join(names)})")
+            params = {"sd_deg": check.sd_deg, "seed": check.seed}
+            variants[names.index(target)] = VariantPlan("broken", "broken", params, "broken")
+        return SetPlan(
+            set_id=set_id, section_id=section_id, clip=spec.clip, source=source, cut=cut, n_frames=n_frames,
+            fps=motion.fps, noise_model=spec.noise.model, noise_seed=spec.noise.seed,
+            noise_params=dict(spec.noise.params), priority=priority, variants=tuple(variants),
+            attention_check=check is not None,
+        )
+
+    def _cut(self, spec: SetSpec, motion: Motion, path: str) -> tuple[str, int, int]:
+        t, fps, clip = motion.n_frames, motion.fps, spec.clip
+        length = f"{t} frames, {(t - 1) / fps:.2f} s at {fps:g} fps"
+        if spec.frames is not None:
+            start, stop = spec.frames
+            if stop > t:
+                raise self.fail(f"{path}.frames", f"[{start}, {stop}) is outside clip {clip!r} ({length})")
+            return ("slice", start, stop)
+        if spec.cycles is not None:
+            if not motion.loop:
+                raise self.fail(f"{path}.cycles", f"clip {clip!r} does not loop; use duration_s or frames")
+            return ("tile", spec.cycles * (t - 1) + 1, 0)
+        n = int(round(spec.duration_s * fps)) + 1  # keyframes 0 .. duration_s inclusive
+        if n <= t:
+            return ("slice", 0, n)
+        if not motion.loop:
+            raise self.fail(f"{path}.duration_s", f"clip {clip!r} does not loop and is shorter ({length}) than "
+                            f"{spec.duration_s:g} s")
+        return ("tile", n, 0)
+
+    def _check_noise(self, spec: SetSpec, path: str) -> None:
+        from processing.noise import NoiseParams
+
+        unknown = sorted(set(spec.noise.params) - set(NoiseParams.__dataclass_fields__))
+        if unknown:
+            raise self.fail(f"{path}.noise.params", f"unknown noise parameter(s) {', '.join(unknown)} (known: "
+                            f"{', '.join(sorted(NoiseParams.__dataclass_fields__))})")
+        try:
+            NoiseParams(**spec.noise.params).validate()
+        except (TypeError, ValueError) as exc:
+            raise self.fail(f"{path}.noise.params", str(exc)) from None
+
+    def _check_variant_list(self, variants: list[VariantSpec], path: str) -> None:
+        from processing.smoothing import names
+
+        if not variants:
+            raise self.fail(path, "at least one variant is needed")
+        self._unique([v.name for v in variants], path, "variant name")
+        known = set(names()) | set(SPECIAL_METHODS)
+        for i, v in enumerate(variants):
+            if v.method_name not in known:
+                key = "method" if v.method else "name"
+                raise self.fail(f"{path}[{i}].{key}", f"unknown method {v.method_name!r} (known: "
+                                f"{', '.join(sorted(known))})")
+            if v.method_name in SPECIAL_METHODS and (v.params or v.by_priority or v.tune):
+                raise self.fail(f"{path}[{i}]", f"{v.method_name} takes no params, by_priority or tune")
+
+    def _variant(self, v: VariantSpec, path: str, priority: str, n_frames: int, fps: float) -> VariantPlan:
+        from processing.smoothing import resolve
+
+        if v.method_name in SPECIAL_METHODS:
+            return VariantPlan(v.name, v.method_name, {}, v.method_name)
+        params: dict[str, Any] = {}
+        if v.tune is not None:
+            weight = v.tune.weight if isinstance(v.tune.weight, float) else v.tune.weight.get(priority)
+            if weight is None:
+                raise self.fail(f"{path}.tune.weight", f"no weight for priority {priority!r}")
+            tune_file = (self.base_dir / v.tune.file).resolve()
+            try:
+                params.update(tuned_params(tune_file, v.method_name, weight))
+            except ValueError as exc:
+                raise self.fail(f"{path}.tune", str(exc)) from None
+        params.update(v.params)
+        params.update(v.by_priority.get(priority, {}))
+        try:
+            resolved = resolve(v.method_name, params, n_frames=n_frames, fps=fps)
+        except ValueError as exc:
+            raise self.fail(path, str(exc)) from None
+        return VariantPlan(v.name, v.method_name, resolved, "method")
+
+    def _no_duplicates(self, variants: list[VariantPlan], path: str) -> None:
+        seen: list[tuple[str, str]] = []
+        for i, v in enumerate(variants):
+            key = (v.method, repr(sorted(v.params.items())))
+            if key in seen:
+                j = seen.index(key)
+                raise self.fail(f"{path}[{i}]", f"variant {v.name!r} is a duplicate of {variants[j].name!r} "
+                                f"({path}[{j}]): same method {v.method!r} with the same parameters")
+            seen.append(key)

@@ -1,0 +1,186 @@
+"""Binary glTF 2.0 (``.glb``) of an animated, skinned character, written with pygltflib.
+
+One file holds one mesh (one primitive, one material), one skin whose joints are the skeleton's joints, and one
+animation: a rotation channel per joint and a translation channel on the root, keyed at every frame of the
+Motion, LINEAR interpolation. Nothing in the file names the variant or the method: nodes are named after joints,
+everything else is unnamed, and the asset's ``generator`` is the same for every stimulus.
+
+The output is deterministic: the same Motion and mesh give the same bytes (no timestamps, fixed layout, JSON with
+sorted keys).
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+
+import numpy as np
+import pygltflib as gl
+
+from processing.motion import Motion
+from processing.stimuli.character import CharacterMesh, rest_positions
+
+__all__ = ["motion_to_glb", "GENERATOR"]
+
+GENERATOR = "jitterlab"
+
+_FLOAT = gl.FLOAT
+_UBYTE = gl.UNSIGNED_BYTE
+
+
+def motion_to_glb(motion: Motion, mesh: CharacterMesh) -> bytes:
+    """The ``.glb`` bytes of ``mesh`` skinned to ``motion.skeleton`` and animated by ``motion``.
+
+    Parameters
+    ----------
+    motion : Motion
+        T frames of J joints: ``rotations`` (T, J, 4) become the joints' rotation channels (glTF's order
+        x, y, z, w is ours), ``translation`` (T, 3) the root's translation channel, keyed at ``k / fps`` s.
+    mesh : CharacterMesh
+        From :func:`processing.stimuli.character.build_character` for the same skeleton.
+
+    Returns
+    -------
+    bytes
+        A GLB container (JSON chunk + BIN chunk).
+    """
+    skeleton = motion.skeleton
+    n_joints = skeleton.n_joints
+    if mesh.joints.size and int(mesh.joints.max()) >= n_joints:
+        raise ValueError(f"mesh refers to joint {int(mesh.joints.max())}, the skeleton has {n_joints} joints")
+    if n_joints > 255:
+        raise ValueError(f"skeleton has {n_joints} joints; at most 255 fit the unsigned-byte JOINTS_0")
+    n_frames = motion.n_frames
+
+    blob = _Blob()
+    pos = blob.add(mesh.positions, gl.ARRAY_BUFFER)
+    nrm = blob.add(mesh.normals, gl.ARRAY_BUFFER)
+    col = blob.add(mesh.colors, gl.ARRAY_BUFFER)
+    joints4 = np.zeros((len(mesh.joints), 4), dtype=np.uint8)
+    joints4[:, 0] = mesh.joints
+    jnt = blob.add(joints4, gl.ARRAY_BUFFER)
+    weights4 = np.zeros((len(mesh.joints), 4), dtype=np.uint8)
+    weights4[:, 0] = 255  # normalised: exactly 1.0
+    wgt = blob.add(weights4, gl.ARRAY_BUFFER)
+    idx = blob.add(mesh.indices, gl.ELEMENT_ARRAY_BUFFER)
+    # Rest rotations are identity, so each inverse bind matrix only undoes the joint's rest position.
+    ibm = np.tile(np.eye(4), (n_joints, 1, 1))
+    ibm[:, :3, 3] = -rest_positions(skeleton)
+    ibm_view = blob.add(np.ascontiguousarray(ibm.transpose(0, 2, 1)).astype(np.float32), None)  # column-major
+    times = (np.arange(n_frames) / motion.fps).astype(np.float32)
+    time_view = blob.add(times, None)
+    rot_view = blob.add(np.ascontiguousarray(motion.rotations.transpose(1, 0, 2)).astype(np.float32), None)
+    trans_view = blob.add(motion.translation.astype(np.float32), None)
+
+    n_vertices = len(mesh.positions)
+    accessors = [
+        _accessor(pos, _FLOAT, n_vertices, "VEC3", mesh.positions),
+        _accessor(nrm, _FLOAT, n_vertices, "VEC3"),
+        _accessor(col, _UBYTE, n_vertices, "VEC4", normalized=True),
+        _accessor(jnt, _UBYTE, n_vertices, "VEC4"),
+        _accessor(wgt, _UBYTE, n_vertices, "VEC4", normalized=True),
+        _accessor(idx, gl.UNSIGNED_SHORT if mesh.indices.dtype == np.uint16 else gl.UNSIGNED_INT,
+                  len(mesh.indices), "SCALAR"),
+        _accessor(ibm_view, _FLOAT, n_joints, "MAT4"),
+        _accessor(time_view, _FLOAT, n_frames, "SCALAR", times[:, None]),
+        _accessor(trans_view, _FLOAT, n_frames, "VEC3"),
+    ]
+    first_rot = len(accessors)
+    accessors += [
+        _accessor(rot_view, _FLOAT, n_frames, "VEC4", byte_offset=j * n_frames * 16) for j in range(n_joints)
+    ]
+
+    children = [np.flatnonzero(skeleton.parents == j).tolist() for j in range(n_joints)]
+    nodes = [
+        gl.Node(name=name, translation=_floats(skeleton.offsets[j]), children=children[j] or [])
+        for j, name in enumerate(skeleton.joint_names)
+    ]
+    nodes.append(gl.Node(mesh=0, skin=0))
+    samplers = [gl.AnimationSampler(input=7, output=first_rot + j, interpolation="LINEAR") for j in range(n_joints)]
+    samplers.append(gl.AnimationSampler(input=7, output=8, interpolation="LINEAR"))
+    channels = [
+        gl.AnimationChannel(sampler=j, target=gl.AnimationChannelTarget(node=j, path="rotation"))
+        for j in range(n_joints)
+    ]
+    channels.append(gl.AnimationChannel(sampler=n_joints, target=gl.AnimationChannelTarget(node=0, path="translation")))
+
+    doc = gl.GLTF2(
+        asset=gl.Asset(version="2.0", generator=GENERATOR),
+        scene=0,
+        scenes=[gl.Scene(nodes=[0, n_joints])],
+        nodes=nodes,
+        meshes=[
+            gl.Mesh(
+                primitives=[
+                    gl.Primitive(
+                        attributes=gl.Attributes(POSITION=0, NORMAL=1, COLOR_0=2, JOINTS_0=3, WEIGHTS_0=4),
+                        indices=5,
+                        material=0,
+                        mode=gl.TRIANGLES,
+                    )
+                ]
+            )
+        ],
+        materials=[
+            gl.Material(
+                pbrMetallicRoughness=gl.PbrMetallicRoughness(
+                    baseColorFactor=[1.0, 1.0, 1.0, 1.0], metallicFactor=0.0, roughnessFactor=0.65
+                ),
+                doubleSided=False,
+            )
+        ],
+        skins=[gl.Skin(joints=list(range(n_joints)), inverseBindMatrices=6, skeleton=0)],
+        animations=[gl.Animation(samplers=samplers, channels=channels)],
+        accessors=accessors,
+        bufferViews=blob.views,
+        buffers=[gl.Buffer(byteLength=len(blob.data))],
+    )
+    return _pack(doc, bytes(blob.data))
+
+
+class _Blob:
+    """The BIN chunk under construction: each array gets its own 4-byte-aligned buffer view."""
+
+    def __init__(self) -> None:
+        self.data = bytearray()
+        self.views: list[gl.BufferView] = []
+
+    def add(self, array: np.ndarray, target: int | None) -> int:
+        raw = np.ascontiguousarray(array).tobytes()
+        self.data.extend(b"\0" * (-len(self.data) % 4))
+        view = gl.BufferView(buffer=0, byteOffset=len(self.data), byteLength=len(raw))
+        if target is not None:
+            view.target = target
+        self.data.extend(raw)
+        self.views.append(view)
+        return len(self.views) - 1
+
+
+def _accessor(view: int, component: int, count: int, kind: str, bounds: np.ndarray | None = None, *,
+              normalized: bool = False, byte_offset: int = 0) -> gl.Accessor:
+    acc = gl.Accessor(bufferView=view, componentType=component, count=count, type=kind, byteOffset=byte_offset)
+    if normalized:
+        acc.normalized = True
+    if bounds is not None:  # required on POSITION and on animation inputs; exact float32 values
+        b = np.asarray(bounds, dtype=np.float32)
+        acc.min = _floats(b.min(axis=0))
+        acc.max = _floats(b.max(axis=0))
+    return acc
+
+
+def _floats(values: np.ndarray) -> list[float]:
+    # float32 -> shortest repr of the float32 value, so the JSON is the same on every run and machine
+    return [float(np.format_float_positional(np.float32(v), unique=True, trim="-")) for v in np.ravel(values)]
+
+
+def _pack(doc: gl.GLTF2, binary: bytes) -> bytes:
+    """GLB container: 12-byte header, JSON chunk padded with spaces, BIN chunk padded with zeros."""
+    text = json.dumps(json.loads(doc.to_json()), sort_keys=True, separators=(",", ":")).encode("utf-8")
+    text += b" " * (-len(text) % 4)
+    binary += b"\0" * (-len(binary) % 4)
+    total = 12 + 8 + len(text) + 8 + len(binary)
+    return b"".join([
+        struct.pack("<III", 0x46546C67, 2, total),
+        struct.pack("<II", len(text), 0x4E4F534A), text,
+        struct.pack("<II", len(binary), 0x004E4942), binary,
+    ])

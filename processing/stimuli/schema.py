@@ -1,0 +1,168 @@
+"""The survey config schema (pydantic): what a ``survey_configs/*.yaml`` file may hold.
+
+Only the shape of the file is checked here; :mod:`processing.stimuli.config` checks what needs the data (clips
+exist and are long enough, methods and parameters are known, sections referred to exist).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+__all__ = [
+    "AttentionCheckSpec", "BrokenSpec", "CompletionSpec", "CounterbalanceSpec", "FeedbackQuestion", "NoiseSpec",
+    "SectionSpec", "SetSpec", "SurveyConfig", "TextsSpec", "TuneSpec", "VariantSpec", "PRIORITIES",
+    "SPECIAL_METHODS", "THESIS_VARIANTS",
+]
+
+PRIORITIES = ("mpjpe", "aae")
+# Variants that are not smoothing methods: the clip itself and the noisy input every method starts from.
+SPECIAL_METHODS = ("ground_truth", "noisy")
+THESIS_VARIANTS = ("ground_truth", "noisy", "bspline", "savgol", "des", "lstm")
+
+Identifier = Annotated[str, Field(pattern=r"^[a-z0-9][a-z0-9_-]{0,63}$")]
+Priority = Literal["mpjpe", "aae"]
+Params = dict[str, Any]
+
+
+class _Strict(BaseModel):
+    # Unknown keys are errors: a misspelt key would otherwise be silently ignored.
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class NoiseSpec(_Strict):
+    model: Literal["initial", "final", "dropout"] = "final"
+    seed: Annotated[int, Field(ge=0)] = 0
+    params: dict[str, float | str] = Field(default_factory=dict)
+
+
+class TuneSpec(_Strict):
+    """Parameters from a ``jitterlab tune`` result: the entry for this method and weight ``w`` (the weight of
+    MPJPE in ``w MPJPE + (1 - w) AAE``), given once or per priority."""
+
+    file: str
+    weight: Annotated[float, Field(ge=0.0, le=1.0)] | dict[Priority, Annotated[float, Field(ge=0.0, le=1.0)]]
+
+
+class VariantSpec(_Strict):
+    """One version of the motion in every set: ``"savgol"`` alone, or a mapping with method and parameters."""
+
+    name: Identifier
+    method: str | None = None  # default: the name
+    params: Params = Field(default_factory=dict)
+    by_priority: dict[Priority, Params] = Field(default_factory=dict)
+    tune: TuneSpec | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_name(cls, value: Any) -> Any:
+        return {"name": value} if isinstance(value, str) else value
+
+    @property
+    def method_name(self) -> str:
+        return self.method or self.name
+
+
+class SetSpec(_Strict):
+    """One set: a clip, its length (exactly one of ``duration_s``, ``cycles``, ``frames``), noise, priority."""
+
+    id: Identifier | None = None
+    clip: str
+    duration_s: Annotated[float, Field(gt=0.0, le=600.0)] | None = None
+    cycles: Annotated[int, Field(ge=1, le=100)] | None = None
+    frames: tuple[Annotated[int, Field(ge=0)], Annotated[int, Field(ge=1)]] | None = None
+    noise: NoiseSpec = Field(default_factory=NoiseSpec)
+    priority: Priority | None = None
+    variants: list[VariantSpec] | None = None
+
+    @model_validator(mode="after")
+    def _one_length(self) -> SetSpec:
+        given = [k for k in ("duration_s", "cycles", "frames") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(
+                "give exactly one of duration_s (seconds), cycles (whole loops of a looping clip) or frames "
+                f"([start, stop)); got {', '.join(given) if given else 'none'}"
+            )
+        if self.frames is not None and self.frames[0] >= self.frames[1]:
+            raise ValueError(f"frames [start, stop) needs start < stop, got {list(self.frames)}")
+        return self
+
+
+class BrokenSpec(_Strict):
+    """The deliberately broken variant of an attention check: the ground truth shaken by per-frame random
+    rotations of every joint (``sd_deg`` degrees), replacing the variant ``replaces`` (default: the last)."""
+
+    replaces: Identifier | None = None
+    sd_deg: Annotated[float, Field(gt=0.0, le=180.0)] = 25.0
+    seed: Annotated[int, Field(ge=0)] = 0
+
+
+class AttentionCheckSpec(SetSpec):
+    section: Identifier
+    broken: BrokenSpec = Field(default_factory=BrokenSpec)
+
+
+class SectionSpec(_Strict):
+    id: Identifier
+    title: str = Field(min_length=1)
+    criterion: str = Field(min_length=1)
+    sets: list[SetSpec] | None = None
+    sets_from: Identifier | None = None  # the same clips as another section (priorities swapped by the rule)
+
+    @model_validator(mode="after")
+    def _sets_or_from(self) -> SectionSpec:
+        if (self.sets is None) == (self.sets_from is None):
+            raise ValueError("give exactly one of sets (a list) or sets_from (the id of another section)")
+        if self.sets is not None and not self.sets:
+            raise ValueError("sets must hold at least one set")
+        return self
+
+
+class TextsSpec(_Strict):
+    welcome: str = Field(min_length=1)
+    consent: str = Field(min_length=1)
+    instructions: str = Field(min_length=1)
+    completion: str = Field(min_length=1)
+
+
+class FeedbackQuestion(_Strict):
+    id: Identifier
+    text: str = Field(min_length=1)
+    kind: Literal["text", "scale"] = "text"
+    min: int | None = None
+    max: int | None = None
+
+    @model_validator(mode="after")
+    def _scale_bounds(self) -> FeedbackQuestion:
+        if self.kind == "scale" and (self.min is None or self.max is None or self.min >= self.max):
+            raise ValueError("a scale question needs integers min < max")
+        if self.kind == "text" and (self.min is not None or self.max is not None):
+            raise ValueError("min and max belong to kind: scale only")
+        return self
+
+
+class CompletionSpec(_Strict):
+    code: Annotated[str, Field(pattern=r"^[A-Za-z0-9]{4,32}$")]
+    redirect_url: Annotated[str, Field(pattern=r"^https?://\S+$")] | None = None
+
+
+class CounterbalanceSpec(_Strict):
+    sections: Literal["fixed", "random", "latin_square"] = "latin_square"
+    sets: Literal["fixed", "random", "latin_square"] = "random"
+
+
+class SurveyConfig(_Strict):
+    survey_id: Identifier
+    title: str = Field(min_length=1)
+    seed: Annotated[int, Field(ge=0)]
+    texts: TextsSpec
+    feedback: list[FeedbackQuestion] = Field(default_factory=list)
+    completion: CompletionSpec
+    counterbalance: CounterbalanceSpec = Field(default_factory=CounterbalanceSpec)
+    # "swap": a clip shown with MPJPE-priority parameters in one section gets AAE-priority ones in the other.
+    priority_rule: Literal["swap", "none"] = "swap"
+    variants: list[VariantSpec] = Field(default_factory=lambda: [VariantSpec(name=n) for n in THESIS_VARIANTS])
+    sections: list[SectionSpec] = Field(min_length=1)
+    training: SetSpec | None = None
+    attention_check: AttentionCheckSpec | None = None
