@@ -75,8 +75,10 @@ def _insert_ignore(session: Session, values: dict) -> bool:
     """INSERT ... ON CONFLICT DO NOTHING on (participant, set); True when this call stored the row."""
     dialect = session.get_bind().dialect.name
     insert = postgresql.insert if dialect == "postgresql" else sqlite.insert
-    stmt = insert(Ranking).values(**values).on_conflict_do_nothing(index_elements=["participant_pk", "set_id"])
-    return session.execute(stmt).rowcount == 1
+    stmt = (insert(Ranking).values(**values)
+            .on_conflict_do_nothing(index_elements=["participant_pk", "set_id"]).returning(Ranking.id))
+    # RETURNING gives a row only when this statement inserted (rowcount is not reliable across drivers).
+    return session.execute(stmt).first() is not None
 
 
 @bp.put("/participants/<participant_id>/rankings/<set_id>")

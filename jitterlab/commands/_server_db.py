@@ -1,0 +1,28 @@
+"""Shared by the server commands: a migrated database session from DATABASE_URL (server imported lazily)."""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator
+
+
+@contextlib.contextmanager
+def migrated_session() -> Iterator[object]:
+    """A SQLAlchemy session on ``DATABASE_URL`` (default instance/jitterlab.sqlite3), schema at head."""
+    from sqlalchemy.exc import OperationalError
+    from sqlalchemy.orm import Session
+
+    from server.config import default_database_url
+    from server.db import make_engine, upgrade
+
+    url = default_database_url()
+    engine = make_engine(url)
+    try:
+        upgrade(engine)
+        with Session(engine, expire_on_commit=False) as session:
+            yield session
+    except OperationalError as exc:
+        safe = engine.url.render_as_string(hide_password=True)
+        raise ValueError(f"DATABASE_URL={safe}: cannot use the database ({exc.orig})") from None
+    finally:
+        engine.dispose()

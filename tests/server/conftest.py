@@ -1,0 +1,114 @@
+"""Fixtures: a PostgreSQL cluster per session, ``app``/``client`` on a fresh database of each kind, a synthetic
+bundle (docs/contracts.md section 3 layout) and a logged-in researcher client."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+from sqlalchemy import create_engine, text
+
+from server import create_app, synthetic
+from server.bundle import publish, read_bundle
+from server.db import get_session
+from pg_cluster import Cluster, PostgresUnavailable
+
+TABLES = ("rankings", "participants", "stimuli", "surveys", "researchers")
+
+
+@pytest.fixture(scope="session")
+def postgres_url():
+    try:
+        with Cluster() as cluster:
+            yield cluster.url
+    except PostgresUnavailable as exc:
+        pytest.fail(str(exc), pytrace=False)
+
+
+@pytest.fixture(params=["sqlite", "postgres"])
+def database_url(request, tmp_path):
+    if request.param == "sqlite":
+        return f"sqlite:///{tmp_path / 'test.sqlite3'}"
+    url = request.getfixturevalue("postgres_url")
+    # One migrated database for the session, emptied before each test: much faster than a database per test.
+    engine = create_engine(url)
+    with engine.begin() as conn:
+        exists = conn.execute(text("SELECT to_regclass('public.rankings')")).scalar()
+        if exists:
+            conn.execute(text(f"TRUNCATE {', '.join(TABLES)} RESTART IDENTITY CASCADE"))
+    engine.dispose()
+    return url
+
+
+@pytest.fixture
+def web_dist(tmp_path):
+    dist = tmp_path / "dist"
+    (dist / "assets").mkdir(parents=True)
+    (dist / "index.html").write_text("<!doctype html><title>jitterlab app</title><div id=root></div>")
+    (dist / "assets" / "app.js").write_text("console.log('app')")
+    return dist
+
+
+@pytest.fixture
+def app(database_url, web_dist):
+    app = create_app({"TESTING": True, "DATABASE_URL": database_url, "SECRET_KEY": "test-secret",
+                      "WEB_DIST": str(web_dist), "REPORT_BOOTSTRAP": 300})
+    yield app
+    app.extensions["jitterlab_engine"].dispose()
+
+
+@pytest.fixture
+def client(app):
+    return app.test_client()
+
+
+@pytest.fixture
+def make_bundle(tmp_path):
+    """``make_bundle(**kwargs) -> (path, manifest, key)``: a synthetic bundle written in tmp_path."""
+    counter = iter(range(1000))
+
+    def make(**kwargs):
+        manifest, key, blobs = synthetic.make_bundle(**kwargs)
+        path = synthetic.write_bundle(tmp_path / f"bundle-{next(counter)}", manifest, key, blobs)
+        return path, manifest, key
+
+    return make
+
+
+@pytest.fixture
+def published(app, make_bundle):
+    """The default synthetic survey ("synthetic"), published: ``(manifest, key)``."""
+    path, manifest, key = make_bundle()
+    with app.app_context():
+        session = get_session()
+        publish(session, read_bundle(path))
+        session.commit()
+    return manifest, key
+
+
+def csrf_token(html: str) -> str:
+    match = re.search(r'name="csrf_token" type="hidden" value="([^"]+)"', html)
+    if match is None:
+        raise AssertionError("no CSRF token in the form")
+    return match.group(1)
+
+
+@pytest.fixture
+def admin_client(app):
+    from server.admin.auth import create_researcher
+
+    with app.app_context():
+        create_researcher(get_session(), "alice", "correct horse")
+    client = app.test_client()
+    token = csrf_token(client.get("/admin/login").get_data(as_text=True))
+    resp = client.post("/admin/login", data={"username": "alice", "password": "correct horse",
+                                             "csrf_token": token})
+    assert resp.status_code == 302, resp.get_data(as_text=True)
+    return client
+
+
+def start(client, survey_id="synthetic", **ids):
+    resp = client.post(f"/api/v1/surveys/{survey_id}/participants", json=ids)
+    assert resp.status_code == 201, resp.get_data(as_text=True)
+    body = resp.get_json()
+    return body, {"Authorization": f"Bearer {body['token']}"}
