@@ -1,0 +1,195 @@
+// The ranking: a pool of unranked labels and a sortable list, best first. Labels reach the list
+// by dragging or by pressing Enter on them; inside the list they are reordered by dragging or
+// with dnd-kit's keyboard sensor (Space, arrows, Space).
+import {
+  closestCenter,
+  DndContext,
+  KeyboardSensor,
+  PointerSensor,
+  pointerWithin,
+  useDraggable,
+  useDroppable,
+  useSensor,
+  useSensors,
+  type Announcements,
+  type CollisionDetection,
+  type DragEndEvent,
+  type DragStartEvent,
+  type UniqueIdentifier,
+} from "@dnd-kit/core";
+import {
+  SortableContext,
+  sortableKeyboardCoordinates,
+  useSortable,
+  verticalListSortingStrategy,
+} from "@dnd-kit/sortable";
+import { CSS } from "@dnd-kit/utilities";
+import { useState, type PointerEventHandler } from "react";
+import { moveTo, place, unplace, type RankingState } from "../lib/ranking";
+import { texts } from "../texts";
+
+const RANKED = "ranked-list";
+const POOL = "unranked-pool";
+
+interface Props {
+  state: RankingState;
+  onChange: (s: RankingState) => void;
+}
+
+// Prefer the item under the pointer over the list around it; keyboard drags have no pointer and
+// fall back to the nearest item.
+const collision: CollisionDetection = (args) => {
+  const hits = pointerWithin(args);
+  if (hits.length) return hits.filter((h) => h.id !== RANKED && h.id !== POOL).concat(hits).slice(0, 1);
+  return closestCenter(args);
+};
+
+function rankOf(state: RankingState, id: UniqueIdentifier): number {
+  return state.ranked.indexOf(String(id)) + 1;
+}
+
+export function RankingBoard({ state, onChange }: Props) {
+  const [keyboardDrag, setKeyboardDrag] = useState(false);
+  const sensors = useSensors(
+    useSensor(PointerSensor, { activationConstraint: { distance: 4 } }),
+    useSensor(KeyboardSensor, { coordinateGetter: sortableKeyboardCoordinates }),
+  );
+
+  const announcements: Announcements = {
+    onDragStart: ({ active }) => texts.dnd.picked(String(active.id)),
+    onDragOver: ({ active, over }) =>
+      over && state.ranked.includes(String(over.id))
+        ? texts.dnd.over(String(active.id), rankOf(state, over.id))
+        : undefined,
+    onDragEnd: ({ active, over }) =>
+      over && state.ranked.includes(String(over.id))
+        ? texts.dnd.dropped(String(active.id), rankOf(state, over.id))
+        : texts.dnd.droppedOutside(String(active.id)),
+    onDragCancel: ({ active }) => texts.dnd.cancelled(String(active.id)),
+  };
+
+  const onDragStart = (e: DragStartEvent) => {
+    setKeyboardDrag(e.activatorEvent instanceof KeyboardEvent);
+  };
+
+  const onDragEnd = ({ active, over }: DragEndEvent) => {
+    setKeyboardDrag(false);
+    if (!over) return;
+    const label = String(active.id);
+    const target = String(over.id);
+    if (target === POOL || state.unranked.includes(target)) onChange(unplace(state, label));
+    else if (target === RANKED) onChange(place(state, label));
+    else if (state.ranked.includes(label)) onChange(moveTo(state, label, state.ranked.indexOf(target)));
+    else onChange(place(state, label, state.ranked.indexOf(target)));
+  };
+
+  return (
+    <DndContext
+      sensors={sensors}
+      collisionDetection={collision}
+      onDragStart={onDragStart}
+      onDragEnd={onDragEnd}
+      onDragCancel={() => setKeyboardDrag(false)}
+      accessibility={{ announcements, screenReaderInstructions: { draggable: texts.dnd.instructions } }}
+    >
+      <div className="ranking">
+        <RankedList state={state} onChange={onChange} disabled={keyboardDrag} />
+        <Pool state={state} onChange={onChange} disabled={keyboardDrag} />
+      </div>
+    </DndContext>
+  );
+}
+
+function RankedList({ state, onChange, disabled }: Props & { disabled: boolean }) {
+  // During a keyboard drag the list itself must not be a drop target, or the arrow keys would
+  // jump to its centre instead of the neighbouring item.
+  const { setNodeRef, isOver } = useDroppable({ id: RANKED, disabled });
+  const n = state.labels.length;
+  return (
+    <section className="ranked" aria-labelledby="ranked-heading">
+      <h3 id="ranked-heading">
+        {texts.rankingHeading} <span className="muted">(1 = {texts.rankingBest}, {n} = {texts.rankingWorst})</span>
+      </h3>
+      <SortableContext items={[...state.ranked]} strategy={verticalListSortingStrategy}>
+        <ol ref={setNodeRef} className={`ranked-list${isOver ? " over" : ""}`} data-testid="ranked-list">
+          {state.ranked.map((label, i) => (
+            <RankedItem key={label} label={label} rank={i + 1} total={n} onRemove={() => onChange(unplace(state, label))} />
+          ))}
+          {Array.from({ length: n - state.ranked.length }, (_, i) => (
+            <li key={`empty-${i}`} className="slot" aria-hidden="true">
+              <span className="rank">{state.ranked.length + i + 1}</span>
+              {i === 0 && state.ranked.length === 0 ? <span className="muted">{texts.rankedEmpty}</span> : null}
+            </li>
+          ))}
+        </ol>
+      </SortableContext>
+    </section>
+  );
+}
+
+function RankedItem({ label, rank, total, onRemove }: { label: string; rank: number; total: number; onRemove: () => void }) {
+  const { attributes, listeners, setNodeRef, setActivatorNodeRef, transform, transition, isDragging } = useSortable({
+    id: label,
+  });
+  return (
+    <li
+      ref={setNodeRef}
+      className={`ranked-item${isDragging ? " dragging" : ""}`}
+      style={{ transform: CSS.Translate.toString(transform), transition }}
+      data-label={label}
+    >
+      <span className="rank">{rank}</span>
+      <button
+        type="button"
+        ref={setActivatorNodeRef}
+        className="handle"
+        {...attributes}
+        {...listeners}
+        aria-label={texts.rankedItem(label, rank, total)}
+        data-testid={`ranked-${label}`}
+      >
+        <span aria-hidden="true">⠿</span> {label}
+      </button>
+      <button type="button" className="remove" onClick={onRemove} aria-label={texts.unrank(label)}>
+        ×
+      </button>
+    </li>
+  );
+}
+
+function Pool({ state, onChange, disabled }: Props & { disabled: boolean }) {
+  const { setNodeRef, isOver } = useDroppable({ id: POOL, disabled });
+  return (
+    <section className="pool" aria-labelledby="pool-heading">
+      <h3 id="pool-heading">{texts.unrankedHeading}</h3>
+      <ul ref={setNodeRef} className={`pool-list${isOver ? " over" : ""}`} data-testid="pool">
+        {state.unranked.map((label) => (
+          <PoolItem key={label} label={label} nextRank={state.ranked.length + 1} onPlace={() => onChange(place(state, label))} />
+        ))}
+        {state.unranked.length === 0 ? <li className="muted">{texts.unrankedEmpty}</li> : null}
+      </ul>
+    </section>
+  );
+}
+
+function PoolItem({ label, nextRank, onPlace }: { label: string; nextRank: number; onPlace: () => void }) {
+  const { setNodeRef, listeners, transform, isDragging } = useDraggable({ id: label });
+  return (
+    <li>
+      <button
+        type="button"
+        ref={setNodeRef}
+        className={`chip${isDragging ? " dragging" : ""}`}
+        style={{ transform: CSS.Translate.toString(transform) }}
+        // Only the pointer starts a drag here; Enter and Space click the button, which places
+        // the label at the next free rank.
+        onPointerDown={listeners?.onPointerDown as PointerEventHandler<HTMLButtonElement> | undefined}
+        onClick={onPlace}
+        aria-label={texts.placeLabel(label, nextRank)}
+        data-testid={`pool-${label}`}
+      >
+        {label}
+      </button>
+    </li>
+  );
+}

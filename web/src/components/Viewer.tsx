@@ -1,0 +1,122 @@
+// The React shell around the stage: one canvas for the lifetime of the page, controls that call
+// into the stage. Nothing here sets React state per frame; the stage reports finished loops only.
+import { useEffect, useRef, useState } from "react";
+import { texts } from "../texts";
+import { Stage, type LaneSpec } from "../viewer/stage";
+
+export interface JitterlabHooks {
+  times(): number[];
+  clockTime(): number | null;
+  loops(): number;
+  frames(): number;
+  firstSyncedFrameAt(): number | null;
+  setCharactersVisible(visible: boolean): void;
+  renderer(): string;
+}
+
+declare global {
+  interface Window {
+    __jitterlab?: JitterlabHooks;
+  }
+}
+
+function exposeHooks(stage: Stage): void {
+  // Read-only introspection for the end-to-end tests and the benchmark; it changes nothing a
+  // participant sees except through setCharactersVisible, which the benchmark uses.
+  window.__jitterlab = {
+    times: () => stage.times(),
+    clockTime: () => stage.clock?.time ?? null,
+    loops: () => stage.clock?.loops ?? 0,
+    frames: () => stage.frames,
+    firstSyncedFrameAt: () => stage.firstSyncedFrameAt,
+    setCharactersVisible: (v) => stage.setCharactersVisible(v),
+    renderer: () => {
+      const gl = stage.renderer.getContext();
+      const ext = gl.getExtension("WEBGL_debug_renderer_info");
+      return String(ext ? gl.getParameter(ext.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER));
+    },
+  };
+}
+
+interface Props {
+  lanes: LaneSpec[] | null;
+  onLoop?: (loops: number) => void;
+  speedMultiplier?: number;
+  /** Changes when a new set starts, so the controls return to playing. */
+  setKey: string;
+}
+
+export function Viewer({ lanes, onLoop, speedMultiplier = 1, setKey }: Props) {
+  const canvasRef = useRef<HTMLCanvasElement>(null);
+  const stageRef = useRef<Stage | null>(null);
+  const onLoopRef = useRef(onLoop);
+  const [playing, setPlaying] = useState(true);
+  const [half, setHalf] = useState(false);
+  const halfRef = useRef(false);
+  const [shownKey, setShownKey] = useState(setKey);
+  // A new set plays from the start: reset the button during render, not in an effect.
+  if (shownKey !== setKey) {
+    setShownKey(setKey);
+    setPlaying(true);
+  }
+
+  useEffect(() => {
+    onLoopRef.current = onLoop;
+  }, [onLoop]);
+
+  useEffect(() => {
+    const canvas = canvasRef.current;
+    if (!canvas) return;
+    const stage = new Stage(canvas, { onLoop: (n) => onLoopRef.current?.(n) });
+    stageRef.current = stage;
+    exposeHooks(stage);
+    return () => {
+      stage.dispose();
+      stageRef.current = null;
+      delete window.__jitterlab;
+    };
+  }, []);
+
+  useEffect(() => {
+    const stage = stageRef.current;
+    if (!stage) return;
+    stage.speedMultiplier = speedMultiplier;
+    if (lanes) stage.setLanes(lanes);
+    else stage.clearLanes();
+    // Playback restarts with every set; the half-speed choice carries over.
+    stage.setSpeed(halfRef.current ? 0.5 : 1);
+  }, [lanes, speedMultiplier]);
+
+  const togglePlay = () => {
+    const next = !playing;
+    stageRef.current?.setPlaying(next);
+    setPlaying(next);
+  };
+  const toggleHalf = () => {
+    const next = !half;
+    stageRef.current?.setSpeed(next ? 0.5 : 1);
+    halfRef.current = next;
+    setHalf(next);
+  };
+
+  return (
+    <div className="viewer">
+      <canvas ref={canvasRef} className="viewer-canvas" role="img" aria-label={texts.viewerLabel} />
+      <div className="viewer-controls" role="toolbar" aria-label={texts.cameraHint}>
+        <button type="button" onClick={togglePlay} aria-pressed={!playing}>
+          {playing ? texts.pause : texts.play}
+        </button>
+        <button type="button" onClick={() => stageRef.current?.restart()}>
+          {texts.restart}
+        </button>
+        <button type="button" onClick={toggleHalf} aria-pressed={half}>
+          {texts.halfSpeed}
+        </button>
+        <button type="button" onClick={() => stageRef.current?.resetCamera()}>
+          {texts.resetCamera}
+        </button>
+        <span className="hint">{texts.cameraHint}</span>
+      </div>
+    </div>
+  );
+}

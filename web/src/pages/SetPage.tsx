@@ -1,0 +1,145 @@
+// One set: the six characters, the playback controls and the ranking. The page stays mounted
+// from set to set so the canvas (one WebGL context) lives for the whole survey.
+import { useCallback, useEffect, useRef, useState } from "react";
+import { ProgressBar } from "../components/ProgressBar";
+import { RankingBoard } from "../components/RankingBoard";
+import { Viewer } from "../components/Viewer";
+import { initialRanking, isComplete, type RankingState } from "../lib/ranking";
+import type { AssignedSet } from "../lib/types";
+import { texts } from "../texts";
+import { loadSet, preloadSet } from "../viewer/loader";
+import type { LaneSpec } from "../viewer/stage";
+
+export interface SetAnswer {
+  ranking: string[];
+  seconds_on_set: number;
+  loops_watched: number;
+}
+
+interface Props {
+  set: AssignedSet;
+  heading: string;
+  criterion: string;
+  progressLabel: string;
+  progress: number;
+  nextSet: AssignedSet | null;
+  speedMultiplier: number;
+  onNext: (answer: SetAnswer) => void;
+  note?: string;
+}
+
+interface PerSet {
+  setId: string;
+  ranking: RankingState;
+  loops: number;
+}
+
+function fresh(set: AssignedSet): PerSet {
+  return { setId: set.set_id, ranking: initialRanking(set.stimuli.map((s) => s.label)), loops: 0 };
+}
+
+export function SetPage(props: Props) {
+  const { set, nextSet, speedMultiplier, onNext } = props;
+  const [perSet, setPerSet] = useState<PerSet>(() => fresh(set));
+  // Results are tagged with their set id, so nothing from the previous set shows while the next loads.
+  const [result, setResult] = useState<{ setId: string; lanes?: LaneSpec[]; error?: string } | null>(null);
+  const [loadedState, setLoaded] = useState<{ setId: string; fraction: number }>({ setId: "", fraction: 0 });
+  const [attempt, setAttempt] = useState(0);
+  const shownAt = useRef(0);
+
+  // A new set resets the ranking during render, so the old set's answer is never shown with it.
+  let current = perSet;
+  if (perSet.setId !== set.set_id) {
+    current = fresh(set);
+    setPerSet(current);
+  }
+
+  useEffect(() => {
+    let cancelled = false;
+    const setId = set.set_id;
+    const urls = set.stimuli.map((s) => s.url);
+    loadSet(urls, (fraction) => !cancelled && setLoaded({ setId, fraction }))
+      .then((gltfs) => {
+        if (cancelled) return;
+        const lanes = set.stimuli.map((s, i): LaneSpec => ({
+          label: s.label,
+          layers: [{ gltf: gltfs[i], look: "default", source: s.url }],
+        }));
+        setResult({ setId, lanes });
+        shownAt.current = performance.now();
+        if (nextSet) preloadSet(nextSet.stimuli.map((s) => s.url));
+      })
+      .catch((err: unknown) => {
+        if (!cancelled) setResult({ setId, error: err instanceof Error ? err.message : String(err) });
+      });
+    return () => {
+      cancelled = true;
+    };
+  }, [set, nextSet, attempt]);
+
+  const lanes = result?.setId === set.set_id ? (result.lanes ?? null) : null;
+  const error = result?.setId === set.set_id ? (result.error ?? null) : null;
+  const loaded = loadedState.setId === set.set_id ? loadedState.fraction : 0;
+
+  const onLoop = useCallback(
+    (loops: number) => setPerSet((p) => (p.setId === set.set_id ? { ...p, loops } : p)),
+    [set.set_id],
+  );
+
+  const complete = isComplete(current.ranking);
+  const watched = current.loops >= 1;
+  const submit = () => {
+    onNext({
+      ranking: [...current.ranking.ranked],
+      seconds_on_set: Math.round((performance.now() - shownAt.current) / 100) / 10,
+      loops_watched: current.loops,
+    });
+  };
+
+  return (
+    <main className="page set-page" data-set-id={set.set_id}>
+      <header className="set-header">
+        <ProgressBar value={props.progress} label={props.progressLabel} />
+        <p className="section-title">{props.heading}</p>
+        <h1 className="criterion">{props.criterion}</h1>
+        {props.note ? <p className="muted">{props.note}</p> : null}
+      </header>
+      <div className="set-body">
+        <div className="stage-wrap">
+          <Viewer lanes={lanes} onLoop={onLoop} speedMultiplier={speedMultiplier} setKey={set.set_id} />
+          {!lanes && !error ? (
+            <div className="stage-overlay">
+              <ProgressBar value={loaded} label={texts.loadingSet(Math.round(loaded * 100))} />
+            </div>
+          ) : null}
+          {error ? (
+            <div className="stage-overlay" role="alert">
+              <p>
+                {texts.loadSetFailed} {error}
+              </p>
+              <button
+                type="button"
+                onClick={() => {
+                  setResult(null);
+                  setAttempt((a) => a + 1);
+                }}
+              >
+                {texts.retry}
+              </button>
+            </div>
+          ) : null}
+        </div>
+        <aside className="side">
+          <RankingBoard state={current.ranking} onChange={(ranking) => setPerSet({ ...current, ranking })} />
+          <p className="status" aria-live="polite" data-testid="loops">
+            {watched ? texts.loopsWatched(current.loops) : texts.watchOnce}
+          </p>
+          {!complete ? <p className="muted">{texts.rankAllSix(current.ranking.labels.length)}</p> : null}
+          <button type="button" className="primary next" disabled={!complete || !watched || !lanes} onClick={submit}>
+            {texts.next}
+          </button>
+        </aside>
+      </div>
+    </main>
+  );
+}

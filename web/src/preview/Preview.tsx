@@ -1,0 +1,119 @@
+// The researcher's preview: any set of a survey with the method names visible, and an overlay
+// that draws the ground truth in green under each variant in translucent red.
+import { useEffect, useMemo, useState } from "react";
+import { ProgressBar } from "../components/ProgressBar";
+import { Viewer } from "../components/Viewer";
+import { api, ApiError } from "../lib/api";
+import type { PreviewData, PreviewSet } from "../lib/types";
+import { loadSet } from "../viewer/loader";
+import type { LaneSpec } from "../viewer/stage";
+import type { GLTF } from "three/examples/jsm/loaders/GLTFLoader.js";
+
+function describe(params: Record<string, unknown>): string {
+  const parts = Object.entries(params).map(([k, v]) => `${k}=${JSON.stringify(v)}`);
+  return parts.length ? ` (${parts.join(", ")})` : "";
+}
+
+export function buildPreviewLanes(set: PreviewSet, gltfs: GLTF[], overlay: boolean): LaneSpec[] {
+  const truthIndex = set.stimuli.findIndex((s) => s.is_ground_truth);
+  return set.stimuli.flatMap((s, i): LaneSpec[] => {
+    const own = { gltf: gltfs[i], source: s.url };
+    if (!overlay) return [{ label: s.variant, layers: [{ ...own, look: "default" }] }];
+    if (truthIndex < 0) return [{ label: s.variant, layers: [{ ...own, look: "variant" }] }];
+    if (i === truthIndex) return [{ label: s.variant, layers: [{ ...own, look: "truth" }] }];
+    const truth = { gltf: gltfs[truthIndex], source: set.stimuli[truthIndex].url, look: "truth" as const };
+    return [{ label: s.variant, layers: [truth, { ...own, look: "variant" }] }];
+  });
+}
+
+export function Preview({ surveyId }: { surveyId: string }) {
+  const [data, setData] = useState<PreviewData | null>(null);
+  const [error, setError] = useState<string | null>(null);
+  const [setId, setSetId] = useState<string>("");
+  const [overlay, setOverlay] = useState(false);
+  const [gltfs, setGltfs] = useState<{ setId: string; gltfs: GLTF[] } | null>(null);
+  const [loaded, setLoaded] = useState(0);
+
+  useEffect(() => {
+    api
+      .preview(surveyId)
+      .then((d) => {
+        setData(d);
+        setSetId(d.sets[0]?.set_id ?? "");
+      })
+      .catch((err: unknown) => {
+        const needsLogin = err instanceof ApiError && (err.status === 401 || err.status === 403);
+        setError(needsLogin ? "Please log in as a researcher first: /admin/login" : String(err));
+      });
+  }, [surveyId]);
+
+  const set = data?.sets.find((s) => s.set_id === setId) ?? null;
+
+  useEffect(() => {
+    if (!set) return;
+    let cancelled = false;
+    loadSet(
+      set.stimuli.map((s) => s.url),
+      (f) => !cancelled && setLoaded(f),
+    )
+      .then((g) => !cancelled && setGltfs({ setId: set.set_id, gltfs: g }))
+      .catch((err: unknown) => !cancelled && setError(String(err)));
+    return () => {
+      cancelled = true;
+    };
+  }, [set]);
+
+  const lanes = useMemo(
+    () => (set && gltfs?.setId === set.set_id ? buildPreviewLanes(set, gltfs.gltfs, overlay) : null),
+    [set, gltfs, overlay],
+  );
+
+  if (error) return <main className="page narrow" role="alert">{error}</main>;
+  if (!data) return <p className="page">Loading…</p>;
+  return (
+    <main className="page set-page preview">
+      <header className="set-header">
+        <h1>Preview: {surveyId}</h1>
+        <div className="actions">
+          <label>
+            Set{" "}
+            <select value={setId} onChange={(e) => setSetId(e.target.value)} data-testid="preview-set">
+              {data.sets.map((s) => (
+                <option key={s.set_id} value={s.set_id}>
+                  {s.section_id} / {s.set_id} ({s.clip}, {s.priority})
+                </option>
+              ))}
+            </select>
+          </label>
+          <label className="check">
+            <input type="checkbox" checked={overlay} onChange={(e) => setOverlay(e.target.checked)} />
+            Overlay: ground truth (green) under each variant (red)
+          </label>
+        </div>
+      </header>
+      <div className="set-body">
+        <div className="stage-wrap">
+          <Viewer lanes={lanes} setKey={`${setId}:${overlay}`} />
+          {!lanes ? (
+            <div className="stage-overlay">
+              <ProgressBar value={loaded} label={`Loading ${Math.round(loaded * 100)} %`} />
+            </div>
+          ) : null}
+        </div>
+        <aside className="side">
+          <h2>Methods, left to right</h2>
+          <ol className="methods">
+            {set?.stimuli.map((s) => (
+              <li key={s.stimulus_id}>
+                <strong>{s.variant}</strong>
+                {s.method !== s.variant ? ` — ${s.method}` : ""}
+                {describe(s.params)}
+                {s.is_ground_truth ? " (ground truth)" : ""}
+              </li>
+            ))}
+          </ol>
+        </aside>
+      </div>
+    </main>
+  );
+}

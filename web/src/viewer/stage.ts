@@ -1,0 +1,222 @@
+// The stage: one renderer (one WebGL context) and one scene for all six lanes, one camera with
+// orbit controls, and one render loop that poses every character from the same clock time.
+import * as THREE from "three";
+import type { GLTF } from "three/examples/jsm/loaders/GLTFLoader.js";
+import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
+import { Character, makeLabel, type Look } from "./character";
+import { SharedClock } from "./clock";
+import { buildEnvironment, fitShadow, type Environment } from "./environment";
+
+export interface LaneSpec {
+  label: string;
+  layers: { gltf: GLTF; look: Look; source: string }[];
+}
+
+interface Lane {
+  group: THREE.Group;
+  label: THREE.Sprite;
+  characters: Character[];
+}
+
+export interface StageEvents {
+  /** Called once per finished loop, never per frame. */
+  onLoop?: (loops: number) => void;
+}
+
+const LANE_SPACING_M = 1.3;
+const FRAMING_SAMPLES = 16;
+
+export class Stage {
+  readonly renderer: THREE.WebGLRenderer;
+  readonly scene = new THREE.Scene();
+  readonly camera = new THREE.PerspectiveCamera(32, 16 / 9, 0.1, 100);
+  readonly controls: OrbitControls;
+  clock: SharedClock | null = null;
+  /** Frames rendered since the stage was made (read by the benchmark). */
+  frames = 0;
+  /** performance.now() of the first frame with every character of the current set posed. */
+  firstSyncedFrameAt: number | null = null;
+  /** Playback-rate multiplier under every speed choice (the documented test-only `jl_speed` parameter). */
+  speedMultiplier = 1;
+  private userSpeed = 1;
+  private playing = true;
+
+  private readonly env: Environment;
+  private lanes: Lane[] = [];
+  private raf = 0;
+  private last = 0;
+  private readonly resize: ResizeObserver;
+  private readonly tmp = new THREE.Vector3();
+
+  constructor(
+    private readonly canvas: HTMLCanvasElement,
+    private readonly events: StageEvents = {},
+  ) {
+    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: true, powerPreference: "high-performance" });
+    this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+    this.renderer.shadowMap.enabled = true;
+    this.renderer.shadowMap.type = THREE.PCFSoftShadowMap;
+    this.renderer.toneMapping = THREE.ACESFilmicToneMapping;
+    this.env = buildEnvironment(this.scene, this.renderer);
+    this.controls = new OrbitControls(this.camera, canvas);
+    this.controls.maxPolarAngle = Math.PI / 2 - 0.05; // never look from under the floor
+    this.controls.minDistance = 1.5;
+    this.controls.maxDistance = 30;
+    this.frame(new THREE.Box3(new THREE.Vector3(-4, 0, -1), new THREE.Vector3(4, 1.8, 1)));
+    this.resize = new ResizeObserver(() => this.fitCanvas());
+    this.resize.observe(canvas);
+    this.fitCanvas();
+    this.raf = requestAnimationFrame(this.tick);
+  }
+
+  /** Replace the characters. Lanes are laid out left to right in the order given. */
+  setLanes(specs: LaneSpec[]): void {
+    this.clearLanes();
+    const offset = ((specs.length - 1) * LANE_SPACING_M) / 2;
+    let duration = 0;
+    specs.forEach((spec, i) => {
+      const group = new THREE.Group();
+      group.name = `lane-${spec.label}`;
+      group.position.x = i * LANE_SPACING_M - offset;
+      const characters = spec.layers.map((l) => new Character(l.gltf, l.look, l.source));
+      for (const c of characters) {
+        group.add(c.root);
+        duration = Math.max(duration, c.duration);
+      }
+      const label = makeLabel(spec.label);
+      group.add(label);
+      this.scene.add(group);
+      this.lanes.push({ group, label, characters });
+    });
+    this.clock = duration > 0 ? new SharedClock(duration) : null;
+    this.playing = true;
+    this.applyClockSettings();
+    this.firstSyncedFrameAt = null;
+    this.frameLanes();
+  }
+
+  clearLanes(): void {
+    for (const lane of this.lanes) {
+      for (const c of lane.characters) c.dispose();
+      lane.label.material.map?.dispose();
+      lane.label.material.dispose();
+      this.scene.remove(lane.group);
+    }
+    this.lanes = [];
+    this.clock = null;
+  }
+
+  /** Current action time of every character, lane by lane (the synchronisation test reads it). */
+  times(): number[] {
+    return this.lanes.flatMap((l) => l.characters.map((c) => c.action.time));
+  }
+
+  setCharactersVisible(visible: boolean): void {
+    for (const lane of this.lanes) lane.group.visible = visible;
+  }
+
+  /** 1 for normal speed, 0.5 for half speed. */
+  setSpeed(factor: number): void {
+    if (!(factor > 0)) throw new Error(`speed must be positive, got ${factor}`);
+    this.userSpeed = factor;
+    this.applyClockSettings();
+  }
+
+  setPlaying(playing: boolean): void {
+    this.playing = playing;
+    this.applyClockSettings();
+  }
+
+  restart(): void {
+    this.clock?.restart();
+  }
+
+  private applyClockSettings(): void {
+    if (!this.clock) return;
+    this.clock.speed = this.userSpeed * this.speedMultiplier;
+    this.clock.playing = this.playing;
+  }
+
+  resetCamera(): void {
+    this.controls.reset();
+  }
+
+  dispose(): void {
+    cancelAnimationFrame(this.raf);
+    this.resize.disconnect();
+    this.clearLanes();
+    this.controls.dispose();
+    this.env.dispose();
+    this.renderer.dispose();
+  }
+
+  private readonly tick = (now: number): void => {
+    this.raf = requestAnimationFrame(this.tick);
+    // A hidden tab gets no frames; do not count that gap as watched animation.
+    const dt = this.last ? Math.min((now - this.last) / 1000, 0.5) : 0;
+    this.last = now;
+    const clock = this.clock;
+    if (clock) {
+      const looped = clock.advance(dt);
+      const t = clock.time;
+      for (const lane of this.lanes) {
+        for (const c of lane.characters) c.setTime(t);
+        const head = lane.characters[0];
+        if (head) {
+          head.rootPosition(this.tmp);
+          lane.group.worldToLocal(this.tmp);
+          lane.label.position.set(this.tmp.x, 0.16, this.tmp.z + 0.45);
+        }
+      }
+      if (looped) this.events.onLoop?.(clock.loops);
+    }
+    this.controls.update();
+    this.renderer.render(this.scene, this.camera);
+    this.frames += 1;
+    if (clock && this.firstSyncedFrameAt === null && this.lanes.length) this.firstSyncedFrameAt = now;
+  };
+
+  private fitCanvas(): void {
+    const w = this.canvas.clientWidth || 1;
+    const h = this.canvas.clientHeight || 1;
+    this.renderer.setSize(w, h, false);
+    this.camera.aspect = w / h;
+    this.camera.updateProjectionMatrix();
+  }
+
+  /** Frame the space the characters cover over the whole clip (a walk travels). */
+  private frameLanes(): void {
+    const box = new THREE.Box3();
+    const clock = this.clock;
+    for (const lane of this.lanes) {
+      const c = lane.characters[0];
+      if (!c || !clock) continue;
+      for (let i = 0; i < FRAMING_SAMPLES; i++) {
+        c.setTime((clock.duration * i) / (FRAMING_SAMPLES - 1));
+        lane.group.updateMatrixWorld(true);
+        box.expandByPoint(c.rootPosition(this.tmp));
+      }
+      c.setTime(0);
+    }
+    if (box.isEmpty()) return;
+    box.min.y = 0;
+    box.max.y = Math.max(box.max.y + 0.9, 1.8);
+    box.expandByVector(new THREE.Vector3(0.5, 0, 0.5));
+    this.frame(box);
+    fitShadow(this.env.sun, box);
+  }
+
+  private frame(box: THREE.Box3): void {
+    const center = box.getCenter(new THREE.Vector3());
+    const size = box.getSize(new THREE.Vector3());
+    const vfov = THREE.MathUtils.degToRad(this.camera.fov);
+    const aspect = Math.max(this.camera.aspect, 1);
+    const hfov = 2 * Math.atan(Math.tan(vfov / 2) * aspect);
+    const distance = Math.max((size.x / 2) / Math.tan(hfov / 2), (size.y / 2) / Math.tan(vfov / 2)) * 1.1;
+    const target = new THREE.Vector3(center.x, size.y * 0.45, center.z);
+    this.camera.position.set(target.x, target.y + distance * 0.25, target.z + size.z / 2 + distance);
+    this.controls.target.copy(target);
+    this.controls.update();
+    this.controls.saveState();
+  }
+}
