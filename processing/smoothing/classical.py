@@ -5,6 +5,7 @@ Each works on all C channels at once along axis 0, except where noted in :func:`
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
@@ -45,8 +46,12 @@ def bspline(x: np.ndarray, fps: float, *, s: float) -> np.ndarray:
     """
     frames = np.arange(x.shape[0], dtype=np.float64)
     out = np.empty_like(x)
-    for c in range(x.shape[1]):
-        out[:, c] = splev(frames, splrep(frames, x[:, c], k=SPLINE_DEGREE, s=s))
+    with warnings.catch_warnings():
+        # FITPACK warns when a tiny s cannot be met within its knot limit; the fit it returns is then the
+        # closest it can get (near interpolation), which is the natural limit of a smaller s, not an error.
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for c in range(x.shape[1]):
+            out[:, c] = splev(frames, splrep(frames, x[:, c], k=SPLINE_DEGREE, s=s))
     return out
 
 

@@ -1,0 +1,107 @@
+"""What ``jitterlab evaluate`` compares: named variants (a method with parameters) and the default suite."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from processing.smoothing import get, names
+from processing.tuning.run import tuned_params, weight_key
+from processing.tuning.thesis import THESIS_PARAMS
+
+__all__ = ["PRIORITY_WEIGHTS", "Variant", "checkpoints", "parse_variant", "suite"]
+
+# The weight of MPJPE that stands for each of the thesis's two priorities (its w = 0.75 and 0.25 extremes).
+PRIORITY_WEIGHTS = {"mpjpe": 0.75, "aae": 0.25}
+_NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+
+@dataclass(frozen=True)
+class Variant:
+    """A row of the tables: ``label`` shown, ``method`` and ``params`` passed to ``processing.smooth``.
+
+    ``group`` says where the parameters come from: ``thesis`` (tables 4.7/4.9), ``thesis-procedure`` (the
+    thesis's grid searches re-run on our training clips), ``tuned`` (mean-error search), ``explicit``
+    (given on the command line) or ``learned`` (an LSTM checkpoint).
+    """
+
+    label: str
+    method: str
+    params: Mapping[str, Any] = field(default_factory=dict)
+    group: str = "explicit"
+
+    @property
+    def key(self) -> tuple:
+        return (self.method, tuple(sorted(self.params.items())))
+
+
+def _value(text: str) -> Any:
+    if text in ("true", "false"):
+        return text == "true"
+    if _NUMBER.match(text):
+        number = float(text)
+        return int(number) if number.is_integer() and not any(c in text for c in ".eE") else number
+    return text
+
+
+def parse_variant(spec: str) -> Variant:
+    """``"savgol"`` or ``"savgol:window_length=21,polyorder=3"`` (seconds as ``window_length=0.7s``).
+
+    The method must be registered; its parameters are checked against each clip when it is applied.
+    """
+    method, _, rest = spec.partition(":")
+    method = method.strip()
+    get(method)  # unknown method -> ValueError listing the known ones
+    params: dict[str, Any] = {}
+    for item in filter(None, (s.strip() for s in rest.split(","))):
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip() or not value.strip():
+            raise ValueError(f"method spec {spec!r}: {item!r} is not NAME=VALUE")
+        if key.strip() in params:
+            raise ValueError(f"method spec {spec!r}: parameter {key.strip()!r} is given twice")
+        params[key.strip()] = _value(value.strip())
+    for key in params:
+        get(method).param(key)  # unknown parameter -> ValueError listing the method's parameters
+    return Variant(label=spec.strip(), method=method, params=params, group="explicit")
+
+
+def _describe(params: Mapping[str, Any]) -> str:
+    return ", ".join(f"{k}={v}" for k, v in params.items())
+
+
+def checkpoints(models_dir: str | Path = "models") -> list[Path]:
+    """LSTM checkpoints (``*.pt``) in ``models_dir``, sorted; none if the folder is missing."""
+    path = Path(models_dir)
+    return sorted(path.glob("*.pt")) if path.is_dir() else []
+
+
+def suite(tune_result: Mapping[str, Any] | None, lstm_checkpoints: Sequence[Path] = ()) -> dict[str, list[Variant]]:
+    """The default comparison, per priority (``mpjpe``, ``aae``), in the thesis's order.
+
+    Thesis methods with the thesis's parameters; when a tune result is given, the thesis's two procedures
+    re-run on our training clips and the mean-error search for every tuned method, all at the priority's
+    weight; then one LSTM row per checkpoint.
+    """
+    out: dict[str, list[Variant]] = {}
+    for priority, weight in PRIORITY_WEIGHTS.items():
+        rows = [
+            Variant(f"{m} thesis ({_describe(p)})", m, p, "thesis") for m, p in THESIS_PARAMS[priority].items()
+        ]
+        if tune_result is not None:
+            w = weight_key(weight)
+            for strategy, tag in (("standard_grid", "thesis standard grid"), ("adaptive_grid", "thesis adaptive grid")):
+                for m in THESIS_PARAMS[priority]:
+                    if m in tune_result["results"] and strategy in tune_result["results"][m].get(w, {}):
+                        p = tuned_params(tune_result, m, weight, strategy)
+                        rows.append(Variant(f"{m} {tag} w={w} ({_describe(p)})", m, p, "thesis-procedure"))
+            for m in tune_result["results"]:
+                p = tuned_params(tune_result, m, weight, "mean_error")
+                rows.append(Variant(f"{m} tuned w={w} ({_describe(p)})", m, p, "tuned"))
+        if "lstm" in names():
+            for ckpt in lstm_checkpoints:
+                rows.append(Variant(f"lstm ({ckpt.name})", "lstm", {"checkpoint": str(ckpt)}, "learned"))
+        out[priority] = rows
+    return out

@@ -1,0 +1,176 @@
+"""``jitterlab tune``: every search for every method and weight, scored on training and validation cases.
+
+The result is one JSON document (format ``jitterlab-tune/1``)::
+
+    {"format": "jitterlab-tune/1",
+     "config": {"noise": {...}, "seeds": [...], "train": [...], "validation": [...], "weights": [...], ...},
+     "noise": {"train": SUMMARY, "validation": SUMMARY},
+     "thesis": {"grid": table 4.1, "params": tables 4.7/4.9, "reported": tables 4.2/4.3},
+     "results": {METHOD: {"0.75": {"mean_error": ENTRY, "standard_grid": ENTRY, "adaptive_grid": ENTRY}}}}
+
+``ENTRY`` holds ``params`` (pass them to ``processing.smooth``), ``train`` and ``validation`` (SUMMARY:
+pooled ``mpjpe_mm``, ``aae_mm_per_frame2``, their ``%`` of the noise, and the normalised ``objective``) and
+the search's trace. ``standard_grid`` and ``adaptive_grid`` exist for the thesis's methods only. Read it with
+:func:`tuned_params`.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from processing.evaluation.cases import Case, Score, pooled
+from processing.tuning.objective import Evaluator
+from processing.tuning.search import SPACES, mean_error_search
+from processing.tuning.thesis import (
+    THESIS_GRID,
+    THESIS_PARAMS,
+    THESIS_REPORTED,
+    adaptive_grid_search,
+    standard_grid_search,
+)
+
+__all__ = ["FORMAT", "STRATEGIES", "WEIGHTS", "load_result", "summarise", "tune", "tuned_params", "weight_key"]
+
+FORMAT = "jitterlab-tune/1"
+WEIGHTS = (0.75, 0.5, 0.25)
+STRATEGIES = ("mean_error", "standard_grid", "adaptive_grid")
+OBJECTIVE = ("mean over training cases of w MPJPE/MPJPE_noise + (1 - w) AAE/AAE_noise, each error divided by "
+             "the noisy input's own error on that case so that mm and mm/frame^2 are commensurable")
+THESIS_OBJECTIVE = ("per case: w MPJPE + (1 - w) AAE in mm and mm/frame^2 as they are; the result is the mean "
+                    "of the per-case best grid points (thesis 3.3.1)")
+
+
+def weight_key(weight: float) -> str:
+    """The JSON key of a weight: ``0.75 -> "0.75"``."""
+    return f"{float(weight):g}"
+
+
+def summarise(ev: Evaluator, method: str, params: Mapping[str, Any], weight: float) -> dict[str, Any] | None:
+    """Pooled errors of ``params`` on all of ``ev``'s cases, as % of the noise too; ``None`` if infeasible."""
+    errors = ev.errors(method, dict(params))
+    if errors is None:
+        return None
+    frames = [c.noise.n_frames for c in ev.cases]
+    mpjpe, aae = pooled([Score(m, a, t) for m, a, t in zip(errors.mpjpe, errors.aae, frames, strict=True)])
+    noise_mpjpe, noise_aae = pooled([c.noise for c in ev.cases])
+    return {
+        "mpjpe_mm": round(mpjpe, 4), "mpjpe_pct": round(100 * mpjpe / noise_mpjpe, 2),
+        "aae_mm_per_frame2": round(aae, 4), "aae_pct": round(100 * aae / noise_aae, 2),
+        "objective": round(float(np.mean(errors.normalised(weight))), 5),
+    }
+
+
+def _noise_summary(cases: Sequence[Case]) -> dict[str, float]:
+    mpjpe, aae = pooled([c.noise for c in cases])
+    return {"mpjpe_mm": round(mpjpe, 4), "aae_mm_per_frame2": round(aae, 4), "cases": len(cases)}
+
+
+def tune(
+    train: Sequence[Case],
+    validation: Sequence[Case],
+    *,
+    methods: Sequence[str],
+    weights: Sequence[float] = WEIGHTS,
+    config: Mapping[str, Any] | None = None,
+    thesis_strategies: bool = True,
+    on_stage: Callable[[str], Any] | None = None,
+    on_evaluation: Callable[[], Any] | None = None,
+) -> dict[str, Any]:
+    """Run every search and return the result document (see the module docstring).
+
+    Parameters
+    ----------
+    train, validation : sequences of Case
+        Searches see ``train`` only; ``validation`` scores their results.
+    methods : sequence of str
+        Methods with a search space in :data:`processing.tuning.search.SPACES`.
+    weights : sequence of float
+        Weights ``w`` of MPJPE, each in [0, 1].
+    config : mapping, optional
+        Recorded as ``config`` (noise model, seeds, clips, ...), merged with the weights and methods.
+    thesis_strategies : bool
+        Also run the thesis's standard and adaptive grid searches for bspline, savgol and des.
+    on_stage, on_evaluation : callables, optional
+        Progress hooks: a stage name before each search; after each computed smoothing.
+    """
+    unknown = [m for m in methods if m not in SPACES]
+    if unknown:
+        raise ValueError(f"methods {unknown} have no search space; tunable: {', '.join(SPACES)}")
+    if not methods:
+        raise ValueError("methods is empty: give at least one method to tune")
+    for w in weights:
+        if not (isinstance(w, int | float) and 0.0 <= w <= 1.0):
+            raise ValueError(f"weights must be numbers in [0, 1], got {w!r}")
+    if len({weight_key(w) for w in weights}) != len(weights):
+        raise ValueError(f"weights must be distinct, got {list(weights)}")
+    ev_train = Evaluator(train, on_evaluation)
+    ev_val = Evaluator(validation, on_evaluation)
+    results: dict[str, Any] = {}
+    for method in methods:
+        results[method] = {}
+        for w in weights:
+            entry: dict[str, Any] = {}
+            if on_stage:
+                on_stage(f"{method} w={w:g} mean-error search")
+            found = mean_error_search(ev_train, method, w)
+            entry["mean_error"] = {
+                "params": found["params"], "train": summarise(ev_train, method, found["params"], w),
+                "validation": summarise(ev_val, method, found["params"], w),
+                "optimiser": found["optimiser"], "grid_best": found["grid_best"], "trace": found["trace"],
+            }
+            if thesis_strategies and method in THESIS_GRID:
+                for name, search in (("standard_grid", standard_grid_search), ("adaptive_grid", adaptive_grid_search)):
+                    if on_stage:
+                        on_stage(f"{method} w={w:g} {name.replace('_', ' ')} search")
+                    got = search(ev_train, method, w)
+                    entry[name] = {"params": got["params"], "train": summarise(ev_train, method, got["params"], w),
+                                   "validation": summarise(ev_val, method, got["params"], w),
+                                   **{k: v for k, v in got.items() if k != "params"}}
+            results[method][weight_key(w)] = entry
+    return {
+        "format": FORMAT,
+        "config": {**dict(config or {}), "weights": [float(w) for w in weights], "methods": list(methods),
+                   "objective": OBJECTIVE, "thesis_objective": THESIS_OBJECTIVE},
+        "noise": {"train": _noise_summary(train), "validation": _noise_summary(validation)},
+        "thesis": {"grid": THESIS_GRID, "params": THESIS_PARAMS, "reported": THESIS_REPORTED},
+        "results": results,
+    }
+
+
+def load_result(path: str | Path) -> dict[str, Any]:
+    """Read a tune result; a missing file or another format is a ValueError naming the file."""
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such tune result (run `jitterlab tune --out {path}`)") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: not a readable tune result ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT or not isinstance(doc.get("results"), dict):
+        raise ValueError(f"{path}: not a tune result (expected format {FORMAT!r})")
+    return doc
+
+
+def tuned_params(result: Mapping[str, Any], method: str, weight: float,
+                 strategy: str = "mean_error") -> dict[str, Any]:
+    """The parameters a tune result chose for ``method`` at weight ``weight`` by ``strategy``.
+
+    Raises ValueError naming what is missing (method, weight or strategy) and what the result holds.
+    """
+    if strategy not in STRATEGIES:
+        raise ValueError(f"strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
+    methods = result["results"]
+    if method not in methods:
+        raise ValueError(f"the tune result has no method {method!r} (it has {', '.join(methods)})")
+    key = weight_key(weight)
+    if key not in methods[method]:
+        raise ValueError(f"the tune result has no weight {key} for {method} (it has {', '.join(methods[method])})")
+    entry = methods[method][key]
+    if strategy not in entry:
+        raise ValueError(f"the tune result has no {strategy} search for {method} (it has {', '.join(entry)})")
+    return dict(entry[strategy]["params"])
