@@ -103,11 +103,18 @@ class _SetBuilder:
         self.plan, self.clip = plan, clip
         self._truth = self._noisy = self._mesh = None
 
+    def mesh(self):
+        if self._mesh is None:
+            from processing.stimuli.character import build_character
+
+            self._mesh = build_character(self.clip.skeleton)
+        return self._mesh
+
     def truth(self):
         if self._truth is None:
             from processing.stimuli.variants import ground_truth
 
-            self._truth = ground_truth(self.plan, self.clip)
+            self._truth = ground_truth(self.plan, self.clip, self.mesh())
         return self._truth
 
     def noisy(self):
@@ -134,17 +141,14 @@ class _SetBuilder:
 
     def _make(self, v: VariantPlan) -> tuple[bytes, dict[str, float]]:
         from processing import metrics
-        from processing.stimuli.character import build_character
         from processing.stimuli.gltf import motion_to_glb
         from processing.stimuli.variants import variant_motion
 
         truth = self.truth()
         motion = variant_motion(v, truth, self.noisy() if v.kind not in ("ground_truth", "broken") else truth)
-        if self._mesh is None:
-            self._mesh = build_character(truth.skeleton)
         scores = {"mpjpe_mm": _fixed(metrics.mpjpe(motion, truth)),
                   "accel_mm_per_frame2": _fixed(metrics.acceleration_error(motion, truth))}
-        return motion_to_glb(motion, self._mesh), scores
+        return motion_to_glb(motion, self.mesh()), scores
 
 
 def _fixed(x: float) -> float:

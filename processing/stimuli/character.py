@@ -53,6 +53,8 @@ class CharacterMesh:
         The one joint each vertex follows (weight 1).
     indices : ndarray, shape (F * 3,), uint16 or uint32
         Triangle corner indices, counter-clockwise seen from outside.
+    feet : ndarray, shape (V,), bool
+        The vertices of the feet: the soles are what stands on the floor.
     """
 
     positions: np.ndarray
@@ -60,6 +62,7 @@ class CharacterMesh:
     colors: np.ndarray
     joints: np.ndarray
     indices: np.ndarray
+    feet: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -110,7 +113,7 @@ def build_character(skeleton: Skeleton) -> CharacterMesh:
     parts = _parts(skeleton)
     unit = _unit_sphere()
     faces = _sphere_faces()
-    positions, normals, colors, joints, indices = [], [], [], [], []
+    positions, normals, colors, joints, indices, feet = [], [], [], [], [], []
     base = 0
     for part in parts:  # a few dozen parts, each vectorised over its vertices
         p, n = _place(part, unit)
@@ -118,6 +121,7 @@ def build_character(skeleton: Skeleton) -> CharacterMesh:
         normals.append(n)
         colors.append(np.broadcast_to(np.array(part.color, dtype=np.uint8), (len(p), 4)))
         joints.append(np.full(len(p), part.joint, dtype=np.uint16))
+        feet.append(np.full(len(p), part.color == SHOES))
         indices.append(faces + base)
         base += len(p)
     index_type = np.uint16 if base < 65535 else np.uint32
@@ -127,6 +131,7 @@ def build_character(skeleton: Skeleton) -> CharacterMesh:
         colors=np.ascontiguousarray(np.concatenate(colors)),
         joints=np.concatenate(joints),
         indices=np.concatenate(indices).astype(index_type),
+        feet=np.concatenate(feet),
     )
 
 
@@ -191,8 +196,10 @@ def _parts(skeleton: Skeleton) -> list[_Part]:
             add(j, centre, forward, (0.052, 0.115, half_h / scale), roundness=0.55, color=SHOES)
         if not children[j] and ("wrist" in name or "hand" in name):
             direction = _unit(skeleton.offsets[j], up)
-            add(j, pos + 0.075 * scale * direction, direction, (0.034, 0.075, 0.048), roundness=0.8,
-                color=SKIN)
+            # A wrist without rotations of its own (DeepMimic's) marks the centre of a rigid hand; a jointed
+            # wrist (SMPL's) is where the hand begins.
+            reach = 0.025 if skeleton.fixed[j] else 0.075
+            add(j, pos + reach * scale * direction, direction, (0.034, 0.07, 0.048), roundness=0.8, color=SKIN)
         if not children[j] and ("head" in name or "neck" in name):
             direction = _unit(skeleton.offsets[j], up)
             rise = 0.15 if "neck" in name else 0.09

@@ -9,22 +9,52 @@ from __future__ import annotations
 import numpy as np
 
 from processing.motion import Motion
+from processing.stimuli.character import CharacterMesh
 from processing.stimuli.config import SetPlan, VariantPlan
 
-__all__ = ["ground_truth", "noisy", "variant_motion", "broken"]
+__all__ = ["ground_truth", "noisy", "variant_motion", "broken", "lowest_point"]
 
 
-def ground_truth(plan: SetPlan, clip: Motion) -> Motion:
-    """The set's frames of ``clip``, grounded: a slice, or a looping clip tiled to ``plan.n_frames`` frames.
+def ground_truth(plan: SetPlan, clip: Motion, mesh: CharacterMesh) -> Motion:
+    """The set's frames of ``clip``, standing on the floor: the lowest sole of ``mesh`` over the clip at y = 0.
 
-    A non-looping clip is never tiled (the config loader refuses a duration longer than the clip); in the viewer
-    it loops by jumping back from its last frame to its first, as every variant of the set does at the same time.
+    The frames are a slice, or a looping clip tiled to ``plan.n_frames`` frames. A non-looping clip is never
+    tiled (the config loader refuses a duration longer than the clip); in the viewer it loops by jumping back
+    from its last frame to its first, as every variant of the set does at the same time.
     """
     kind, a, b = plan.cut
     cut = clip.slice(a, b) if kind == "slice" else clip.tile(a / clip.fps)
     if cut.n_frames != plan.n_frames:
         raise ValueError(f"set {plan.set_id}: expected {plan.n_frames} frames, the clip gave {cut.n_frames}")
-    return cut.grounded()
+    translation = cut.translation.copy()
+    translation[:, 1] -= lowest_point(cut, mesh)
+    return cut.replace(translation=translation)
+
+
+def lowest_point(motion: Motion, mesh: CharacterMesh) -> float:
+    """The lowest height that a foot vertex of ``mesh`` reaches while it plays ``motion``, metres.
+
+    Feet, not the whole body: a cartwheel's hands may dip a little below the floor, but feet that float above
+    it through a whole walk would be seen at once.
+
+    Skinning is rigid (one joint per vertex), so a vertex's height at frame t is
+    ``R[t, j][1] . (v - rest[j]) + p[t, j][1]`` with ``R`` the joint's world rotation: one einsum over (T, V).
+    """
+    from processing import rotations as rot
+    from processing.stimuli.character import rest_positions
+
+    skeleton = motion.skeleton
+    world = np.empty_like(motion.rotations)
+    world[:, 0] = motion.rotations[:, 0]
+    for d in range(1, int(skeleton.depth.max()) + 1):  # loop over tree depth only
+        js = np.flatnonzero(skeleton.depth == d)
+        world[:, js] = rot.quat_multiply(world[:, skeleton.parents[js]], motion.rotations[:, js])
+    up_row = rot.quat_to_matrix(world)[:, :, 1, :]  # (T, J, 3)
+    on_floor = mesh.feet if mesh.feet.any() else np.ones(len(mesh.joints), bool)
+    joints = mesh.joints[on_floor].astype(np.intp)
+    local = mesh.positions[on_floor].astype(np.float64) - rest_positions(skeleton)[joints]  # (V, 3)
+    heights = np.einsum("tvc,vc->tv", up_row[:, joints], local) + motion.positions()[:, joints, 1]
+    return float(heights.min())
 
 
 def noisy(plan: SetPlan, truth: Motion) -> Motion:
