@@ -45,7 +45,7 @@ def _frames(path: Path) -> tuple[np.ndarray, bool]:
         raise MotionError(path, f"file of {size} bytes is too large for a DeepMimic motion")
     try:
         doc = json.loads(path.read_bytes())
-    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+    except (ValueError, RecursionError) as exc:  # JSONDecodeError, bad UTF-8, integers over 4300 digits
         raise MotionError(path, f"not a known motion format (not an .npz, and not DeepMimic JSON: {exc})") from None
     if not isinstance(doc, dict) or "Frames" not in doc:
         raise MotionError(path, "DeepMimic JSON needs an object with a 'Frames' list")
@@ -57,8 +57,8 @@ def _frames(path: Path) -> tuple[np.ndarray, bool]:
         raise MotionError(path, f"Frames[{bad}] must be a list of {FRAME_WIDTH} numbers")
     try:
         frames = np.array(raw, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise MotionError(path, "'Frames' must hold numbers only") from None
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an integer beyond float64's range
+        raise MotionError(path, "'Frames' must hold numbers only (within float64's range)") from None
     if not np.all(np.isfinite(frames)):
         row = int(np.flatnonzero(~np.all(np.isfinite(frames), axis=1))[0])
         raise MotionError(path, f"Frames[{row}] holds NaN or infinite values")
@@ -85,7 +85,10 @@ def load_deepmimic(path: str | Path) -> Motion:
     if positive.size == 0:
         raise MotionError(path, "no frame has a positive duration, so the frame rate is unknown")
     # One clip (roll) has a single frame of double length; the median is the clip's frame period.
-    fps = float(1.0 / np.median(positive))
+    with np.errstate(over="ignore"):  # checked just below
+        fps = float(1.0 / np.median(positive))
+    if not np.isfinite(fps):
+        raise MotionError(path, f"frame duration {np.median(positive)!r} s is too small for a frame rate")
     # Durations are written with 4 to 6 decimals (0.016666): 60.0024 fps means 60.
     if abs(fps - round(fps)) < 1e-3 * fps:
         fps = float(round(fps))

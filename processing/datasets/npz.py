@@ -5,6 +5,7 @@ Files are opened with ``allow_pickle=False``: an untrusted file can never run pi
 
 from __future__ import annotations
 
+import math
 import zipfile
 from pathlib import Path
 
@@ -17,10 +18,42 @@ from processing.motion import Motion
 
 __all__ = ["load_npz", "read_npz"]
 
+# Uncompressed bytes one file may hold: real BEDLAM / AMASS files are under 100 MB, and a few kB of zip can
+# declare gigabytes (a zip bomb, or a .npy header claiming a huge shape that numpy would allocate up front).
+MAX_UNCOMPRESSED_BYTES = 2 * 1024**3
+
+
+def _check_members(path: Path) -> None:
+    """Refuse members that are not .npy arrays or that declare more data than they hold, before numpy reads them."""
+    with zipfile.ZipFile(path) as zf:
+        infos = zf.infolist()
+        total = sum(info.file_size for info in infos)
+        if total > MAX_UNCOMPRESSED_BYTES:
+            raise MotionError(path, f"uncompresses to {total} bytes, over the limit of {MAX_UNCOMPRESSED_BYTES}")
+        for info in infos:
+            with zf.open(info) as fh:
+                try:
+                    version = np.lib.format.read_magic(fh)
+                    read_header = (
+                        np.lib.format.read_array_header_1_0
+                        if version == (1, 0)
+                        else np.lib.format.read_array_header_2_0
+                    )
+                    shape, _, dtype = read_header(fh)
+                    declared = math.prod(shape) * dtype.itemsize
+                except (ValueError, OverflowError, TypeError, SyntaxError) as exc:
+                    raise MotionError(path, f"member {info.filename!r} is not a valid .npy array ({exc})") from None
+                held = info.file_size - fh.tell()
+                if not dtype.hasobject and declared > held:
+                    raise MotionError(
+                        path, f"member {info.filename!r} declares shape {shape} ({declared} bytes) but holds {held}"
+                    )
+
 
 def read_npz(path: Path, keys: list[str] | None = None) -> dict[str, np.ndarray]:
     """All arrays (or the named ones) of an ``.npz`` file, read without pickle; errors name the file and key."""
     try:
+        _check_members(path)
         with np.load(path, allow_pickle=False) as data:
             names = list(data.files)
             wanted = names if keys is None else [k for k in keys if k in names]
@@ -37,7 +70,7 @@ def read_npz(path: Path, keys: list[str] | None = None) -> dict[str, np.ndarray]
             return out
     except MotionError:
         raise
-    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as exc:
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError, OverflowError) as exc:
         raise MotionError(path, f"corrupt or truncated .npz file ({type(exc).__name__}: {exc})") from None
 
 

@@ -33,10 +33,19 @@ def detect_up(files: set[str]) -> str | None:
     return None
 
 
+def _real(value: np.ndarray) -> bool:
+    # np.number would admit complex values, whose imaginary part float() or a cast would drop or choke on.
+    return np.issubdtype(value.dtype, np.integer) or np.issubdtype(value.dtype, np.floating)
+
+
+def _describe(value: np.ndarray | None) -> str:
+    return "an object array" if value is None else f"shape {value.shape} dtype {value.dtype}"
+
+
 def _scalar(data: dict, key: str, path: Path) -> float:
     value = data[key]
-    if value is None or value.size != 1 or not np.issubdtype(value.dtype, np.number):
-        raise MotionError(path, f"key {key!r} must be one number, got {getattr(value, 'shape', None)}")
+    if value is None or value.size != 1 or not _real(value):
+        raise MotionError(path, f"key {key!r} must be one real number, got {_describe(value)}")
     number = float(value.reshape(()))
     if not np.isfinite(number) or number <= 0:
         raise MotionError(path, f"key {key!r} must be a positive frame rate, got {number}")
@@ -62,6 +71,8 @@ def motion_from_smpl(path: Path, data: dict, up: str | None = None, fps: float |
         raise MotionError(path, "'poses' must be a non-empty float array")
     if "trans" not in files or data.get("trans") is None:
         raise MotionError(path, "missing key 'trans' (root translation)")
+    if not _real(data["trans"]):
+        raise MotionError(path, f"'trans' must be a real number array, got dtype {data['trans'].dtype}")
     trans = np.asarray(data["trans"], dtype=np.float64)
     if trans.shape != (poses.shape[0], 3):
         raise MotionError(path, f"'trans' must have shape ({poses.shape[0]}, 3), got {trans.shape}")
