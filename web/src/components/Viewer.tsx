@@ -6,6 +6,8 @@ import { Stage, type LaneSpec } from "../viewer/stage";
 
 export interface JitterlabHooks {
   times(): number[];
+  lanes(): { label: string; sources: string[] }[];
+  camera(): number[];
   clockTime(): number | null;
   loops(): number;
   frames(): number;
@@ -25,6 +27,8 @@ function exposeHooks(stage: Stage): void {
   // participant sees except through setCharactersVisible, which the benchmark uses.
   window.__jitterlab = {
     times: () => stage.times(),
+    lanes: () => stage.laneInfo(),
+    camera: () => stage.camera.position.toArray(),
     clockTime: () => stage.clock?.time ?? null,
     loops: () => stage.clock?.loops ?? 0,
     frames: () => stage.frames,

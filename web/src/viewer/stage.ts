@@ -6,6 +6,7 @@ import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
 import { Character, makeLabel, type Look } from "./character";
 import { SharedClock } from "./clock";
 import { buildEnvironment, fitShadow, type Environment } from "./environment";
+import { computeLayout, type Layout } from "./layout";
 
 export interface LaneSpec {
   label: string;
@@ -13,6 +14,8 @@ export interface LaneSpec {
 }
 
 interface Lane {
+  name: string;
+  sources: string[];
   group: THREE.Group;
   label: THREE.Sprite;
   characters: Character[];
@@ -23,8 +26,7 @@ export interface StageEvents {
   onLoop?: (loops: number) => void;
 }
 
-const LANE_SPACING_M = 1.3;
-const FRAMING_SAMPLES = 16;
+const PATH_SAMPLES = 33;
 
 export class Stage {
   readonly renderer: THREE.WebGLRenderer;
@@ -43,6 +45,9 @@ export class Stage {
 
   private readonly env: Environment;
   private lanes: Lane[] = [];
+  private follow: Layout["follow"] = null;
+  /** The follow offset the camera currently has. */
+  private followAt = 0;
   private raf = 0;
   private last = 0;
   private readonly resize: ResizeObserver;
@@ -55,7 +60,7 @@ export class Stage {
     this.renderer = new THREE.WebGLRenderer({ canvas, antialias: true, powerPreference: "high-performance" });
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
     this.renderer.shadowMap.enabled = true;
-    this.renderer.shadowMap.type = THREE.PCFSoftShadowMap;
+    this.renderer.shadowMap.type = THREE.PCFShadowMap;
     this.renderer.toneMapping = THREE.ACESFilmicToneMapping;
     this.env = buildEnvironment(this.scene, this.renderer);
     this.controls = new OrbitControls(this.camera, canvas);
@@ -72,12 +77,10 @@ export class Stage {
   /** Replace the characters. Lanes are laid out left to right in the order given. */
   setLanes(specs: LaneSpec[]): void {
     this.clearLanes();
-    const offset = ((specs.length - 1) * LANE_SPACING_M) / 2;
     let duration = 0;
-    specs.forEach((spec, i) => {
+    for (const spec of specs) {
       const group = new THREE.Group();
       group.name = `lane-${spec.label}`;
-      group.position.x = i * LANE_SPACING_M - offset;
       const characters = spec.layers.map((l) => new Character(l.gltf, l.look, l.source));
       for (const c of characters) {
         group.add(c.root);
@@ -86,13 +89,13 @@ export class Stage {
       const label = makeLabel(spec.label);
       group.add(label);
       this.scene.add(group);
-      this.lanes.push({ group, label, characters });
-    });
+      this.lanes.push({ name: spec.label, sources: spec.layers.map((l) => l.source), group, label, characters });
+    }
     this.clock = duration > 0 ? new SharedClock(duration) : null;
     this.playing = true;
     this.applyClockSettings();
     this.firstSyncedFrameAt = null;
-    this.frameLanes();
+    this.layOut();
   }
 
   clearLanes(): void {
@@ -104,11 +107,17 @@ export class Stage {
     }
     this.lanes = [];
     this.clock = null;
+    this.follow = null;
   }
 
   /** Current action time of every character, lane by lane (the synchronisation test reads it). */
   times(): number[] {
     return this.lanes.flatMap((l) => l.characters.map((c) => c.action.time));
+  }
+
+  /** What each lane shows, left to right (the tests compare it with the stored ranking). */
+  laneInfo(): { label: string; sources: string[] }[] {
+    return this.lanes.map((l) => ({ label: l.name, sources: [...l.sources] }));
   }
 
   setCharactersVisible(visible: boolean): void {
@@ -139,6 +148,9 @@ export class Stage {
 
   resetCamera(): void {
     this.controls.reset();
+    // The saved view belongs to the follow position at time 0; the next frame moves it along.
+    this.shiftFollow(-this.followAt + (this.follow?.a ?? 0));
+    this.followAt = this.follow?.a ?? 0;
   }
 
   dispose(): void {
@@ -163,10 +175,17 @@ export class Stage {
         for (const c of lane.characters) c.setTime(t);
         const head = lane.characters[0];
         if (head) {
+          // The label sits on the floor just in front of the character, wherever it walks.
           head.rootPosition(this.tmp);
+          this.tmp.set(this.tmp.x, 0.16, this.tmp.z + 0.45);
           lane.group.worldToLocal(this.tmp);
-          lane.label.position.set(this.tmp.x, 0.16, this.tmp.z + 0.45);
+          lane.label.position.copy(this.tmp);
         }
+      }
+      if (this.follow) {
+        const z = this.follow.a + this.follow.b * t;
+        this.shiftFollow(z - this.followAt);
+        this.followAt = z;
       }
       if (looped) this.events.onLoop?.(clock.loops);
     }
@@ -184,26 +203,42 @@ export class Stage {
     this.camera.updateProjectionMatrix();
   }
 
-  /** Frame the space the characters cover over the whole clip (a walk travels). */
-  private frameLanes(): void {
-    const box = new THREE.Box3();
+  /** Turn, space and frame the lanes from the clip's root path (a walk or run travels). */
+  private layOut(): void {
     const clock = this.clock;
-    for (const lane of this.lanes) {
-      const c = lane.characters[0];
-      if (!c || !clock) continue;
-      for (let i = 0; i < FRAMING_SAMPLES; i++) {
-        c.setTime((clock.duration * i) / (FRAMING_SAMPLES - 1));
-        lane.group.updateMatrixWorld(true);
-        box.expandByPoint(c.rootPosition(this.tmp));
-      }
-      c.setTime(0);
+    const head = this.lanes[0]?.characters[0];
+    if (!clock || !head) return;
+    const path = { t: [] as number[], x: [] as number[], z: [] as number[] };
+    const lane0 = this.lanes[0].group;
+    for (let i = 0; i < PATH_SAMPLES; i++) {
+      const t = (clock.duration * i) / (PATH_SAMPLES - 1);
+      head.setTime(t);
+      lane0.updateMatrixWorld(true);
+      head.rootPosition(this.tmp);
+      path.t.push(t);
+      path.x.push(this.tmp.x);
+      path.z.push(this.tmp.z);
     }
-    if (box.isEmpty()) return;
-    box.min.y = 0;
-    box.max.y = Math.max(box.max.y + 0.9, 1.8);
-    box.expandByVector(new THREE.Vector3(0.5, 0, 0.5));
+    const layout = computeLayout(path, this.lanes.length);
+    this.lanes.forEach((lane, i) => {
+      lane.group.rotation.y = layout.yaw;
+      lane.group.position.set(layout.lanes[i].x, 0, layout.lanes[i].z);
+      for (const c of lane.characters) c.setTime(0);
+    });
+    const b = layout.box;
+    const box = new THREE.Box3(new THREE.Vector3(b.minX, 0, b.minZ), new THREE.Vector3(b.maxX, 1.9, b.maxZ));
+    this.follow = layout.follow;
+    this.followAt = layout.follow?.a ?? 0;
     this.frame(box);
     fitShadow(this.env.sun, box);
+  }
+
+  private shiftFollow(dz: number): void {
+    if (dz === 0) return;
+    this.camera.position.z += dz;
+    this.controls.target.z += dz;
+    this.env.sun.position.z += dz;
+    this.env.sun.target.position.z += dz;
   }
 
   private frame(box: THREE.Box3): void {
