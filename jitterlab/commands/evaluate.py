@@ -1,0 +1,116 @@
+"""`jitterlab evaluate`: smoothing methods on noisy clips, in the thesis's table form (text, CSV, JSON, Markdown)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from jitterlab.commands._smoothing_args import add_case_arguments, case_config, noise_params
+
+HELP = ("Evaluate smoothing methods on noisy clips: MPJPE and AAE per frame and as % of the noise, printed and "
+        "written as CSV, JSON and Markdown; --results-md writes docs/results.md.")
+DEFAULT_TUNE = "models/tune.json"
+DEFAULT_BENCH = "build/bench/bench_smoothing.json"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_case_arguments(parser, clips="test", seeds=[0, 1, 2, 3, 4])
+    parser.add_argument("--methods", nargs="+", default=None, metavar="SPEC",
+                        help="variants to compare, e.g. savgol or 'savgol:window_length=0.5s,polyorder=3' "
+                             "(default: the thesis's methods and parameters, the tuned ones and the LSTM)")
+    parser.add_argument("--tune", default=None, metavar="FILE",
+                        help=f"tune result for the tuned rows (default: {DEFAULT_TUNE} if it exists)")
+    parser.add_argument("--no-tune", action="store_true", help="no tuned rows")
+    parser.add_argument("--models-dir", default="models", help="where LSTM checkpoints (*.pt) are (models)")
+    parser.add_argument("--no-lstm", action="store_true", help="no LSTM rows")
+    parser.add_argument("--out", default="build/evaluate", metavar="DIR",
+                        help="folder for evaluate.csv, evaluate.json and evaluate.md (build/evaluate)")
+    parser.add_argument("--results-md", default=None, metavar="FILE",
+                        help="also write the results document (docs/results.md) from this evaluation")
+    parser.add_argument("--bench-json", default=DEFAULT_BENCH, metavar="FILE",
+                        help=f"benchmark figures for the results document's closing note ({DEFAULT_BENCH})")
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from processing import evaluation as ev
+    from processing.evaluation.report import results_markdown
+    from processing.splits import resolve_clips
+    from processing.tuning import load_result
+
+    clips = resolve_clips(args.clips, seed=args.split_seed)
+    tune = None
+    if not args.no_tune:
+        if args.tune is not None:
+            tune = load_result(args.tune)
+        elif Path(DEFAULT_TUNE).is_file():
+            tune = load_result(DEFAULT_TUNE)
+    if args.methods:
+        variants = [ev.parse_variant(s) for s in args.methods]
+        tables_spec = {"methods": variants}
+    else:
+        ckpts = [] if args.no_lstm else ev.checkpoints(args.models_dir)
+        tables_spec = ev.suite(tune, ckpts)
+    if args.results_md and args.methods:
+        raise ValueError("--results-md writes the standard comparison; leave out --methods")
+
+    cases = ev.make_cases(clips, args.noise, args.seeds, noise_params=noise_params(args.noise_param),
+                          tile_seconds=args.tile_seconds)
+    unique = {v.key: v for vs in tables_spec.values() for v in vs}
+    with tqdm(total=len(unique) * len(cases), desc="evaluate", unit=" smoothings", file=sys.stderr,
+              disable=True if args.no_progress else None, leave=False, mininterval=0.5) as bar:
+        rows = ev.evaluate(cases, list(unique.values()), on_step=bar.update)
+    tables = {name: [rows[("noisy",)]] + [_relabelled(rows[v.key], v) for v in vs]
+              for name, vs in tables_spec.items()}
+
+    config = case_config(args, clips)
+    config["tune"] = None if tune is None else (args.tune or DEFAULT_TUNE)
+    for name, table in tables.items():
+        print(f"\n{_title(name)}\n{ev.table_text(table)}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    doc = {"format": "jitterlab-evaluate/1", "config": config,
+           "tables": {name: [r.to_dict() for r in table] for name, table in tables.items()}}
+    (out / "evaluate.json").write_text(json.dumps(doc, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
+    (out / "evaluate.csv").write_text(ev.table_csv(tables), encoding="utf-8")
+    md = "\n\n".join(f"## {_title(name)}\n\n{ev.table_markdown(t)}" for name, t in tables.items())
+    (out / "evaluate.md").write_text(md + "\n", encoding="utf-8")
+    print(f"\nwrote {out / 'evaluate.csv'}, {out / 'evaluate.json'}, {out / 'evaluate.md'}")
+
+    if args.results_md:
+        bench = _read_bench(Path(args.bench_json))
+        clip_info = [{"clip": c.clip, "frames": c.clean.n_frames, "fps": c.clean.fps}
+                     for c in cases if c.seed == cases[0].seed]
+        path = Path(args.results_md)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(results_markdown(tables, config, tune, bench, clip_info), encoding="utf-8")
+        print(f"wrote {path}")
+    return 0
+
+
+def _relabelled(row, variant):
+    # Two tables may show the same computed row under their own label (e.g. the thesis's AAE parameters).
+    from dataclasses import replace
+
+    return replace(row, label=variant.label, group=variant.group)
+
+
+def _title(name: str) -> str:
+    return {"mpjpe": "MPJPE priority (thesis tables 4.7/4.8)", "aae": "AAE priority (thesis tables 4.9/4.10)",
+            "methods": "Methods"}.get(name, name)
+
+
+def _read_bench(path: Path) -> dict | None:
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: unreadable benchmark result ({exc})") from None
+    needed = {"ratio", "vectorised_fps", "loop_fps", "pipeline_fps"}
+    if not isinstance(data, dict) or not needed <= set(data):
+        raise ValueError(f"{path}: benchmark result lacks {', '.join(sorted(needed - set(data or {})))}")
+    return data
