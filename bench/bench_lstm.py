@@ -1,0 +1,77 @@
+"""LSTM smoother speed on CPU: training windows per second and inference frames per second.
+
+    .venv/bin/python bench/bench_lstm.py [--seconds 3] [--threads 1 2]
+
+For the thesis's model (causal, 2 x 330, seq_len 5) and jitterlab's default (bidirectional, centred windows),
+it times Adam steps on random windows of the real input width, and ``denoise`` on a 60 s noisy clip (the
+embedded walk tiled), with 1 and 2 torch threads. The ratio shows what a second thread buys on this machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import torch
+
+import processing
+from processing.smoothing.lstm.config import default_model, thesis_model
+from processing.smoothing.lstm.infer import denoise, predict
+from processing.smoothing.lstm.model import build_model
+
+
+def _timed(fn, seconds: float) -> float:
+    """Calls of ``fn`` per second, after one warm-up call."""
+    fn()
+    n, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        fn()
+        n += 1
+    return n / (time.perf_counter() - start)
+
+
+def bench(name: str, config, seconds: float, threads: int, clip: processing.Motion) -> dict[str, float]:
+    torch.manual_seed(0)
+    torch.set_num_threads(threads)
+    n_joints = clip.n_joints
+    net = build_model(config, n_joints)
+    opt = torch.optim.Adam(net.parameters(), lr=1e-3)
+    batch = 64 if config.window == "causal" else 32
+    x = torch.randn(batch, config.seq_len, n_joints * config.feature_width * config.input_copies)
+    y = torch.randn(batch, config.seq_len, n_joints * config.feature_width)
+    fixed = torch.tensor(clip.skeleton.fixed)
+
+    def step() -> None:
+        loss = torch.mean((predict(net, x, fixed) - y) ** 2)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+
+    train_rate = _timed(step, seconds) * batch
+    net.eval()
+    infer_rate = _timed(lambda: denoise(net, config, clip), seconds) * clip.n_frames
+    return {"model": name, "threads": threads, "train_windows_per_s": train_rate,
+            "train_frames_per_s": train_rate * config.seq_len, "infer_frames_per_s": infer_rate}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seconds", type=float, default=3.0, help="time per measurement")
+    parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    args = parser.parse_args()
+    clip = processing.noise.apply(processing.load("deepmimic/walk").tile(60.0), "final", seed=0)
+    print(f"CPU, torch {torch.__version__}; inference on a {clip.n_frames}-frame clip ({clip.duration:.0f} s)")
+    print(f"{'model':8s} {'threads':>7s} {'train windows/s':>16s} {'train frames/s':>15s} {'infer frames/s':>15s}")
+    for name, config in (("thesis", thesis_model()), ("default", default_model())):
+        rows = [bench(name, config, args.seconds, t, clip) for t in args.threads]
+        for r in rows:
+            print(f"{name:8s} {r['threads']:7d} {r['train_windows_per_s']:16.0f} {r['train_frames_per_s']:15.0f} "
+                  f"{r['infer_frames_per_s']:15.0f}")
+        if len(rows) > 1:
+            print(f"{name:8s} ratio {rows[-1]['threads']}/{rows[0]['threads']} threads: training "
+                  f"{rows[-1]['train_windows_per_s'] / rows[0]['train_windows_per_s']:.2f}x, inference "
+                  f"{rows[-1]['infer_frames_per_s'] / rows[0]['infer_frames_per_s']:.2f}x")
+
+
+if __name__ == "__main__":
+    main()

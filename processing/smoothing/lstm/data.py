@@ -1,0 +1,103 @@
+"""Training data: clean clips -> (augmented) -> noisy copies -> windows of network features.
+
+Every random draw comes from one ``numpy.random.Generator`` seeded by the training seed, in a fixed order (clip
+by clip, copy by copy), so the same config gives the same windows.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from processing import rotations as rot
+from processing.motion import Motion
+from processing.smoothing.lstm.augment import augment
+from processing.smoothing.lstm.config import ModelConfig, TrainConfig
+from processing.smoothing.lstm.features import encode
+from processing.smoothing.lstm.windows import cut
+
+__all__ = ["Windows", "noisy_pairs", "make_windows", "load_clips", "network_input"]
+
+
+@dataclass(frozen=True)
+class Windows:
+    """Network inputs and targets.
+
+    Attributes
+    ----------
+    noisy : ndarray, shape (N, L, C * F) float32: network input of the noisy windows (see network_input)
+    clean : ndarray, shape (N, L, F) float32: features of the same frames without noise
+    """
+
+    noisy: np.ndarray
+    clean: np.ndarray
+
+    def __len__(self) -> int:
+        return self.noisy.shape[0]
+
+
+def load_clips(names: list[str]) -> list[Motion]:
+    """The clips named (embedded names or paths), all on one skeleton; a ValueError names the odd one out."""
+    import processing
+
+    clips = [processing.load(name) for name in names]
+    if not clips:
+        raise ValueError("no clips given")
+    first = clips[0].skeleton
+    for name, clip in zip(names, clips, strict=True):
+        if not clip.skeleton.same_as(first):
+            raise ValueError(
+                f"{name}: skeleton {clip.skeleton.name!r} differs from {names[0]}'s {first.name!r}; "
+                "one model is trained for one skeleton"
+            )
+    return clips
+
+
+def noisy_pairs(clips: list[Motion], train: TrainConfig, rng: np.random.Generator,
+                augmented: bool) -> list[tuple[Motion, Motion]]:
+    """(noisy, clean) motions: ``train.noise_copies`` per clip, augmented first when ``augmented``."""
+    from processing import noise
+
+    pairs = []
+    for clip in clips:
+        for _ in range(train.noise_copies if augmented else 1):
+            clean = clip
+            if augmented:
+                clean = augment(clip, rng, mirror_p=0.5 if train.mirror else 0.0, yaw=train.yaw,
+                                speed=tuple(train.speed) if train.speed else None,
+                                tile_seconds=train.tile_seconds)
+            seed = int(rng.integers(2**31 - 1))
+            noisy = noise.apply(clean, train.noise["model"], seed=seed, **train.noise.get("params", {}))
+            pairs.append((noisy, clean))
+    return pairs
+
+
+def network_input(motion: Motion, model: ModelConfig) -> np.ndarray:
+    """The network's input for a (noisy) motion, shape (T, C * F) float32.
+
+    Features of the time-unrolled rotations; with a ``prefilter``, the features of the prefiltered motion
+    follow as a second block (the block a residual network corrects).
+    """
+    feats = encode(rot.unroll(motion.rotations, axis=0), model.representation)
+    if not model.prefilter:
+        return feats
+    from processing.smoothing import smooth
+
+    filtered = smooth(motion, model.prefilter["method"], **model.prefilter.get("params", {}))
+    return np.concatenate([feats, encode(rot.unroll(filtered.rotations, axis=0), model.representation)], axis=1)
+
+
+def make_windows(pairs: list[tuple[Motion, Motion]], model: ModelConfig, stride: int) -> Windows:
+    """All windows of every pair, noisy and clean aligned frame by frame.
+
+    A causal model takes a window ending at every frame (as at inference); a centred one every ``stride``
+    frames. Quaternions are unrolled in time first so that axis-angle and 6-D features change smoothly.
+    """
+    step = 1 if model.window == "causal" else stride
+    noisy, clean = [], []
+    for n, c in pairs:
+        noisy.append(cut(network_input(n, model), model.seq_len, model.window, stride=step))
+        clean_feats = encode(rot.unroll(c.rotations, axis=0), model.representation)
+        clean.append(cut(clean_feats, model.seq_len, model.window, stride=step))
+    return Windows(np.ascontiguousarray(np.concatenate(noisy)), np.ascontiguousarray(np.concatenate(clean)))

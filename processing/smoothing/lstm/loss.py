@@ -1,0 +1,75 @@
+"""The training loss: the thesis's (3.4.3), generalised to joint positions and to centred windows."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+from processing.smoothing.lstm.features import decode_matrices, forward_kinematics
+
+__all__ = ["LossSpec", "window_loss"]
+
+
+@dataclass(frozen=True)
+class LossSpec:
+    """What the loss compares.
+
+    Attributes
+    ----------
+    causal : only the last frame is scored, and the acceleration over the last three (the thesis); otherwise
+        every frame of the window and every acceleration in it.
+    representation : feature representation, for decoding to rotations.
+    rotation_weight, position_weight, acc_weight : see :class:`processing.smoothing.lstm.config.TrainConfig`.
+    parents : (J,) parent indices, offsets : (J, 3) tensor; used when ``position_weight > 0``.
+    """
+
+    causal: bool
+    representation: str
+    rotation_weight: float
+    position_weight: float
+    acc_weight: float
+    parents: list[int]
+    offsets: torch.Tensor
+
+
+def _second_difference(x: torch.Tensor) -> torch.Tensor:
+    return x[:, 2:] - 2 * x[:, 1:-1] + x[:, :-2]
+
+
+def _value_and_acc(pred: torch.Tensor, target: torch.Tensor, causal: bool, acc_weight: float) -> torch.Tensor:
+    """MSE of the scored frames plus ``acc_weight`` times the MSE of their accelerations; time on axis 1."""
+    value = pred[:, -1:] if causal else pred
+    loss = torch.mean((value - (target[:, -1:] if causal else target)) ** 2)
+    if acc_weight > 0 and pred.shape[1] >= 3:
+        tail_p, tail_t = (pred[:, -3:], target[:, -3:]) if causal else (pred, target)
+        loss = loss + acc_weight * torch.mean((_second_difference(tail_p) - _second_difference(tail_t)) ** 2)
+    return loss
+
+
+def window_loss(pred: torch.Tensor, target: torch.Tensor, spec: LossSpec) -> torch.Tensor:
+    """Loss of predicted windows against clean ones.
+
+    Parameters
+    ----------
+    pred, target : Tensor, shape (B, L, J * D): network output and clean features
+    spec : LossSpec
+
+    Returns
+    -------
+    Tensor, scalar.
+    """
+    loss = pred.new_zeros(())
+    if spec.rotation_weight > 0:
+        loss = loss + spec.rotation_weight * _value_and_acc(pred, target, spec.causal, spec.acc_weight)
+    if spec.position_weight > 0:
+        # Only the frames the loss reads go through forward kinematics.
+        if spec.causal:
+            pred, target = pred[:, -3:], target[:, -3:]
+        p = forward_kinematics(decode_matrices(pred, spec.representation), spec.parents, spec.offsets)
+        with torch.no_grad():
+            t = forward_kinematics(decode_matrices(target, spec.representation), spec.parents, spec.offsets)
+        b, n = p.shape[:2]
+        loss = loss + spec.position_weight * _value_and_acc(p.reshape(b, n, -1), t.reshape(b, n, -1),
+                                                            spec.causal, spec.acc_weight)
+    return loss

@@ -1,0 +1,191 @@
+"""The training loop: Adam, early stopping on the validation loss (thesis 3.4.3), seeded and deterministic."""
+
+from __future__ import annotations
+
+import copy
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import torch
+
+from processing.motion import Motion
+from processing.skeletons import Skeleton
+from processing.smoothing.lstm.config import ModelConfig, TrainConfig
+from processing.smoothing.lstm.data import Windows, load_clips, make_windows, noisy_pairs
+from processing.smoothing.lstm.evaluation import percent_left
+from processing.smoothing.lstm.infer import denoise, predict
+from processing.smoothing.lstm.loss import LossSpec, window_loss
+from processing.smoothing.lstm.model import SmootherNet, build_model
+
+__all__ = ["EpochReport", "TrainResult", "train", "score", "resolve_split", "describe"]
+
+# Separate random streams, so that e.g. the validation noise does not change when augmentation is switched on.
+_STREAM_TRAIN, _STREAM_VALIDATION = 0, 1
+
+
+@dataclass(frozen=True)
+class EpochReport:
+    """Sent to the progress callback after every epoch."""
+
+    epoch: int
+    epochs: int
+    train_loss: float
+    validation_loss: float
+    best_validation_loss: float
+    seconds: float
+    samples: int
+
+
+@dataclass
+class TrainResult:
+    """A trained network and everything a checkpoint records about it."""
+
+    net: SmootherNet
+    model: ModelConfig
+    train: TrainConfig
+    skeleton: Skeleton
+    split: dict[str, list[str]]
+    history: list[dict[str, float]] = field(default_factory=list)
+    metrics: dict[str, float] = field(default_factory=dict)
+    best_epoch: int = 0
+    seconds: float = 0.0  # wall time; kept out of the checkpoint, which must not depend on the machine's speed
+
+
+def resolve_split(train: TrainConfig) -> dict[str, list[str]]:
+    """Train/validation/test clip lists: the config's, or the embedded clips' default split."""
+    if train.train_clips and train.validation_clips:
+        return {"train": list(train.train_clips), "validation": list(train.validation_clips), "test": []}
+    if train.train_clips or train.validation_clips:
+        raise ValueError("give both train_clips and validation_clips, or neither (the default split)")
+    from processing.splits import default_split
+
+    split = default_split()
+    return {"train": list(split["train"]), "validation": list(split["validation"]), "test": list(split["test"])}
+
+
+def _deterministic(seed: int, threads: int) -> None:
+    torch.manual_seed(seed)
+    torch.set_num_threads(threads)
+    torch.use_deterministic_algorithms(True)
+
+
+def _loss_spec(model: ModelConfig, train: TrainConfig, skeleton: Skeleton) -> LossSpec:
+    return LossSpec(
+        causal=model.window == "causal", representation=model.representation,
+        rotation_weight=train.rotation_weight, position_weight=train.position_weight,
+        acc_weight=train.acc_weight, parents=[int(p) for p in skeleton.parents],
+        offsets=torch.tensor(skeleton.offsets, dtype=torch.float32),
+    )
+
+
+def _mean_loss(net: SmootherNet, w: Windows, spec: LossSpec, fixed: torch.Tensor, batch: int) -> float:
+    total, n = 0.0, 0
+    with torch.inference_mode():
+        for x, y in zip(torch.split(torch.from_numpy(w.noisy), batch),
+                        torch.split(torch.from_numpy(w.clean), batch), strict=True):
+            total += float(window_loss(predict(net, x, fixed), y, spec)) * len(x)
+            n += len(x)
+    return total / max(n, 1)
+
+
+def score(net: SmootherNet, model: ModelConfig, pairs: list[tuple[Motion, Motion]],
+          post_filter: dict[str, Any] | None = None) -> dict[str, float]:
+    """:func:`percent_left` of the network (then ``post_filter``, if given) on ``pairs`` (noisy, clean)."""
+    net.eval()
+
+    def smoother(noisy: Motion) -> Motion:
+        out = noisy.replace(rotations=denoise(net, model, noisy))
+        if post_filter:
+            from processing.smoothing import smooth
+
+            out = smooth(out, post_filter["method"], **post_filter.get("params", {}))
+        return out
+
+    return percent_left(pairs, smoother)
+
+
+def train(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[EpochReport], None] | None = None,
+          post_filter: dict[str, Any] | None = None) -> TrainResult:
+    """Train ``model`` as ``train_cfg`` says.
+
+    Each epoch draws its (augmented, noisy) training windows, takes Adam steps over them in a seeded random
+    order, and measures the loss on the validation clips (one fixed noise draw, no augmentation). Training stops
+    after ``patience`` epochs without a better validation loss, or after ``epochs``; the weights of the best
+    epoch are kept. The same configs give the same weights on the same machine and thread count.
+
+    Returns
+    -------
+    TrainResult, with ``metrics`` from :func:`score` on the validation clips: the network alone, and with
+    ``post_filter`` after it (keys prefixed ``hybrid_``) when one is given.
+    """
+    _deterministic(train_cfg.seed, train_cfg.threads)
+    split = resolve_split(train_cfg)
+    train_clips = load_clips(split["train"])
+    skeleton = train_clips[0].skeleton
+    validation_clips = load_clips(split["validation"])
+    if not validation_clips[0].skeleton.same_as(skeleton):
+        raise ValueError(f"validation clips use skeleton {validation_clips[0].skeleton.name!r}, "
+                         f"training clips {skeleton.name!r}")
+    rng = np.random.default_rng([train_cfg.seed, _STREAM_TRAIN])
+    validation_pairs = noisy_pairs(validation_clips, train_cfg,
+                                   np.random.default_rng([train_cfg.seed, _STREAM_VALIDATION]), augmented=False)
+    validation = make_windows(validation_pairs, model, stride=max(model.seq_len // 2, 1))
+    fixed_pairs = None if train_cfg.fresh_noise else noisy_pairs(train_clips, train_cfg, rng, augmented=True)
+
+    net = build_model(model, skeleton.n_joints)
+    optimiser = torch.optim.Adam(net.parameters(), lr=train_cfg.lr)
+    spec = _loss_spec(model, train_cfg, skeleton)
+    fixed = torch.tensor(skeleton.fixed, dtype=torch.bool)
+    order = torch.Generator().manual_seed(train_cfg.seed)
+
+    result = TrainResult(net, model, train_cfg, skeleton, split)
+    net.eval()
+    initial = _mean_loss(net, validation, spec, fixed, batch=256)
+    best, best_state, stale = float("inf"), copy.deepcopy(net.state_dict()), 0
+    start = time.perf_counter()
+    for epoch in range(1, train_cfg.epochs + 1):
+        pairs = fixed_pairs if fixed_pairs is not None else noisy_pairs(train_clips, train_cfg, rng, augmented=True)
+        windows = make_windows(pairs, model, stride=train_cfg.stride)
+        x_all, y_all = torch.from_numpy(windows.noisy), torch.from_numpy(windows.clean)
+        net.train()
+        total = 0.0
+        for idx in torch.randperm(len(windows), generator=order).split(train_cfg.batch_size):
+            x, y = x_all[idx], y_all[idx]
+            loss = window_loss(predict(net, x, fixed), y, spec)
+            optimiser.zero_grad(set_to_none=True)
+            loss.backward()
+            optimiser.step()
+            total += float(loss.detach()) * len(idx)
+        net.eval()
+        val = _mean_loss(net, validation, spec, fixed, batch=256)
+        if val < best:
+            best, best_state, stale, result.best_epoch = val, copy.deepcopy(net.state_dict()), 0, epoch
+        else:
+            stale += 1
+        row = {"epoch": epoch, "train_loss": total / len(windows), "validation_loss": val}
+        result.history.append(row)
+        if progress is not None:
+            progress(EpochReport(epoch, train_cfg.epochs, row["train_loss"], val, best,
+                                 time.perf_counter() - start, len(windows)))
+        if stale >= train_cfg.patience:
+            break
+    net.load_state_dict(best_state)
+    net.eval()
+    result.seconds = time.perf_counter() - start
+    result.metrics = {"initial_validation_loss": initial, "validation_loss": best,
+                      **score(net, model, validation_pairs)}
+    if post_filter:
+        hybrid = score(net, model, validation_pairs, post_filter)
+        result.metrics.update({f"hybrid_{k}": v for k, v in hybrid.items()})
+    return result
+
+
+def describe(result: TrainResult) -> dict[str, Any]:
+    """One line of numbers about a training run, for logs and tables."""
+    m = result.metrics
+    return {"epochs": len(result.history), "best_epoch": result.best_epoch,
+            "mpjpe_left_pct": round(m["mpjpe_left_pct"], 2), "aae_left_pct": round(m["aae_left_pct"], 2),
+            "seconds": round(result.seconds, 1)}

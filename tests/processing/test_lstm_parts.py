@@ -1,0 +1,106 @@
+"""The LSTM smoother's building blocks: representations, FK, windows and padding, augmentation, configs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+import processing
+from processing import rotations as rot
+from processing.smoothing.lstm.augment import mirror, resample, turn
+from processing.smoothing.lstm.config import ModelConfig, TrainConfig, preset
+from processing.smoothing.lstm.features import decode_matrices, encode, forward_kinematics
+from processing.smoothing.lstm.windows import cut, stitch
+
+
+@pytest.fixture(scope="module")
+def walk() -> processing.Motion:
+    return processing.load("deepmimic/walk")
+
+
+@pytest.mark.parametrize("representation", ["axis_angle", "rot6d"])
+def test_encode_decode_round_trip(walk, representation):
+    feats = encode(walk.rotations, representation)
+    assert feats.shape == (walk.n_frames, walk.n_joints * (3 if representation == "axis_angle" else 6))
+    m = decode_matrices(torch.from_numpy(feats).double(), representation).numpy()
+    np.testing.assert_allclose(m, rot.quat_to_matrix(walk.rotations), atol=1e-5)
+
+
+def test_torch_forward_kinematics_matches_motion_positions(walk):
+    local = torch.from_numpy(rot.quat_to_matrix(walk.rotations))
+    p = forward_kinematics(local, [int(x) for x in walk.skeleton.parents], torch.tensor(walk.skeleton.offsets))
+    expected = walk.positions() - walk.translation[:, None, :]
+    np.testing.assert_allclose(p.numpy(), expected, atol=1e-9)
+
+
+@pytest.mark.parametrize("window,seq_len", [("causal", 5), ("centred", 8), ("centred", 48)])
+@pytest.mark.parametrize("n_frames", [1, 2, 7, 8, 37])
+def test_cut_then_stitch_is_the_identity(window, seq_len, n_frames):
+    # An identity "network" must give every frame back, however short the clip is against the window.
+    x = np.arange(n_frames * 2, dtype=np.float32).reshape(n_frames, 2)
+    w = cut(x, seq_len, window, stride=1 if window == "causal" else 0)
+    assert w.shape[1:] == (seq_len, 2)
+    np.testing.assert_array_equal(stitch(w, n_frames, seq_len, window), x)
+
+
+def test_padding_repeats_the_edge_frames():
+    x = np.array([[1.0], [2.0], [3.0]])
+    causal = cut(x, 4, "causal")
+    np.testing.assert_array_equal(causal[0, :, 0], [1, 1, 1, 1])  # frame 0 sees only itself, repeated
+    np.testing.assert_array_equal(causal[2, :, 0], [1, 1, 2, 3])
+    centred = cut(x, 8, "centred", stride=0)  # margin 2, one window of 8 frames
+    np.testing.assert_array_equal(centred[0, :, 0], [1, 1, 1, 2, 3, 3, 3, 3])
+
+
+def test_mirror_twice_is_the_identity_and_swaps_sides(walk):
+    twice = mirror(mirror(walk))
+    np.testing.assert_allclose(twice.rotations, walk.rotations, atol=1e-12)
+    sk = walk.skeleton
+    left, right = sk.index("left_ankle"), sk.index("right_ankle")
+    p, pm = walk.positions(), mirror(walk).positions()
+    # The mirrored left ankle is the original right ankle reflected through the lateral axis.
+    reflected = p[:, right].copy()
+    reflected[:, sk.lateral] *= -1
+    np.testing.assert_allclose(pm[:, left], reflected, atol=1e-9)
+
+
+def test_turn_rotates_positions_about_vertical(walk):
+    turned = turn(walk, np.pi / 2)
+    p, pt = walk.positions(), turned.positions()
+    np.testing.assert_allclose(pt[..., 1], p[..., 1], atol=1e-9)  # heights unchanged
+    np.testing.assert_allclose(np.linalg.norm(pt[..., [0, 2]], axis=-1), np.linalg.norm(p[..., [0, 2]], axis=-1),
+                               atol=1e-9)
+    assert not np.allclose(pt, p)
+
+
+def test_resample_speed_one_keeps_and_two_halves(walk):
+    same = resample(walk, 1.0)
+    np.testing.assert_allclose(same.rotations, rot.unroll(walk.rotations), atol=1e-12)
+    fast = resample(walk, 2.0)
+    assert fast.n_frames == (walk.n_frames - 1) // 2 + 1
+    np.testing.assert_allclose(fast.positions(), walk.positions()[::2], atol=1e-9)
+    with pytest.raises(ValueError, match="speed"):
+        resample(walk, 0.0)
+
+
+def test_configs_reject_bad_values_by_name():
+    with pytest.raises(ValueError, match="bidirectional"):
+        ModelConfig(bidirectional=True, window="causal")
+    with pytest.raises(ValueError, match="representation"):
+        ModelConfig(representation="euler")
+    with pytest.raises(ValueError, match="unknown key"):
+        ModelConfig.from_dict({"hiden_size": 3})
+    with pytest.raises(ValueError, match="acc_weight"):
+        TrainConfig(acc_weight=-1)
+    with pytest.raises(ValueError, match="speed"):
+        TrainConfig(speed=[1.2, 0.8])
+    with pytest.raises(ValueError, match="preset"):
+        preset("huge")
+
+
+def test_configs_round_trip_through_plain_dicts():
+    for name in ("default", "thesis"):
+        model, train, _ = preset(name)
+        assert ModelConfig.from_dict(model.to_dict()) == model
+        assert TrainConfig.from_dict(train.to_dict()) == train
