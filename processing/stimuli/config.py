@@ -16,7 +16,6 @@ from pydantic import ValidationError
 
 from processing.motion import Motion
 from processing.stimuli.schema import SPECIAL_METHODS, SetSpec, SurveyConfig, VariantSpec
-from processing.stimuli.tune import tuned_params
 
 __all__ = ["ConfigError", "SetPlan", "SurveyPlan", "VariantPlan", "load_config", "parse_config"]
 
@@ -150,6 +149,7 @@ class _Resolver:
     def __init__(self, config: SurveyConfig, file: str, base_dir: Path) -> None:
         self.config, self.file, self.base_dir = config, file, base_dir
         self._clips: dict[str, tuple[str, Motion]] = {}
+        self._tune_results: dict[str, dict] = {}
 
     def fail(self, path: str, problem: str) -> ConfigError:
         return ConfigError(self.file, path, problem)
@@ -334,7 +334,7 @@ class _Resolver:
                 raise self.fail(f"{path}[{i}]", f"{v.method_name} takes no params, by_priority or tune")
 
     def _variant(self, v: VariantSpec, path: str, priority: str, n_frames: int, fps: float) -> VariantPlan:
-        from processing.smoothing import resolve
+        from processing.smoothing import get, resolve
 
         if v.method_name in SPECIAL_METHODS:
             return VariantPlan(v.name, v.method_name, {}, v.method_name)
@@ -343,9 +343,14 @@ class _Resolver:
             weight = v.tune.weight if isinstance(v.tune.weight, float) else v.tune.weight.get(priority)
             if weight is None:
                 raise self.fail(f"{path}.tune.weight", f"no weight for priority {priority!r}")
-            tune_file = (self.base_dir / v.tune.file).resolve()
+            # processing.evaluation first: importing processing.tuning alone hits a circular import there
+            import processing.evaluation  # noqa: F401
+            from processing.tuning.run import load_result, tuned_params
+
             try:
-                params.update(tuned_params(tune_file, v.method_name, weight))
+                result = self._tune_results.get(v.tune.file) or load_result(self.base_dir / v.tune.file)
+                self._tune_results[v.tune.file] = result
+                params.update(tuned_params(result, v.method_name, weight, v.tune.strategy))
             except ValueError as exc:
                 raise self.fail(f"{path}.tune", str(exc)) from None
         params.update(v.params)
@@ -354,6 +359,11 @@ class _Resolver:
             resolved = resolve(v.method_name, params, n_frames=n_frames, fps=fps)
         except ValueError as exc:
             raise self.fail(path, str(exc)) from None
+        for spec in get(v.method_name).params:
+            # Checked now, not halfway through a build. Paths are used as given: relative to the working folder.
+            if spec.unit == "path" and not Path(resolved[spec.name]).is_file():
+                raise self.fail(path, f"{v.method_name}: {spec.name} {resolved[spec.name]!r} is not a file (relative "
+                                f"paths are taken from the folder jitterlab runs in, {Path.cwd()})")
         return VariantPlan(v.name, v.method_name, resolved, "method")
 
     def _no_duplicates(self, variants: list[VariantPlan], path: str) -> None:

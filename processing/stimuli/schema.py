@@ -38,11 +38,12 @@ class NoiseSpec(_Strict):
 
 
 class TuneSpec(_Strict):
-    """Parameters from a ``jitterlab tune`` result: the entry for this method and weight ``w`` (the weight of
-    MPJPE in ``w MPJPE + (1 - w) AAE``), given once or per priority."""
+    """Parameters from a ``jitterlab tune`` result file (path relative to the config): the entry for this method,
+    weight ``w`` (the weight of MPJPE in ``w MPJPE + (1 - w) AAE``; one, or one per priority) and search."""
 
     file: str
     weight: Annotated[float, Field(ge=0.0, le=1.0)] | dict[Priority, Annotated[float, Field(ge=0.0, le=1.0)]]
+    strategy: Literal["mean_error", "standard_grid", "adaptive_grid"] = "mean_error"
 
 
 class VariantSpec(_Strict):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 import subprocess
 import sys
@@ -80,8 +81,14 @@ def test_attention_check_replaces_one_variant_with_the_broken_one():
     assert len(check.variants) == 6
 
 
-def test_demo_config_has_the_thesis_design():
-    plan = load_config(REPO / "survey_configs" / "demo.yaml")
+def test_demo_config_has_the_thesis_design(tmp_path):
+    # The design, whether or not the LSTM checkpoint is trained yet (`make models` trains it before a build).
+    checkpoint = tmp_path / "lstm.pt"
+    checkpoint.write_bytes(b"")
+    text = (REPO / "survey_configs" / "demo.yaml").read_text()
+    assert "checkpoint: models/deepmimic_lstm.pt" in text
+    text = text.replace("checkpoint: models/deepmimic_lstm.pt", f"checkpoint: {checkpoint}")
+    plan = parse_config(text.encode(), file="demo.yaml", base_dir=REPO / "survey_configs")
     cfg = plan.config
     assert [v.name for v in cfg.variants] == list(THESIS_VARIANTS)
     sections = dict(plan.sections)
@@ -172,6 +179,8 @@ def test_thesis_config_without_the_data_names_the_missing_file():
          "demo.yaml: variants[2]: method 'bspline' has no parameter 'smoothing' (its parameters: s)"),
         ("{clip: deepmimic/walk, cycles: 2,", "{clip: data/missing.npz, cycles: 2,",
          "demo.yaml: sections[0].sets[0].clip: cannot load clip 'data/missing.npz': no such file"),
+        ("    method: gaussian", "    method: lstm\n    params: {checkpoint: models/none.pt}",
+         "demo.yaml: variants[5]: lstm: checkpoint 'models/none.pt' is not a file (relative paths are taken from "),
         ("redirect_url: \"https:", "redirect_url: \"ftp:", "demo.yaml: completion.redirect_url: String should match"),
         ("broken: {replaces: noisy,", "broken: {replaces: nosy,",
          "demo.yaml: attention_check.broken.replaces: no variant 'nosy' (variants: ground_truth, noisy, "),
@@ -198,17 +207,23 @@ def test_no_sections_is_an_error():
 
 def test_tune_result_supplies_parameters_per_priority(tmp_path):
     tune = tmp_path / "tune.json"
-    tune.write_text('{"results": [{"method": "des", "weight": 0.75, "params": {"alpha": 0.7, "beta": 0.05}},'
-                    ' {"method": "des", "weight": 0.25, "params": {"alpha": 0.5, "beta": 0.1}}]}')
+    entry = {"mean_error": {"params": {"alpha": 0.7, "beta": 0.05}},
+             "adaptive_grid": {"params": {"alpha": 0.66, "beta": 0.07}}}
+    tune.write_text(json.dumps({"format": "jitterlab-tune/1", "results": {"des": {
+        "0.75": entry, "0.25": {"mean_error": {"params": {"alpha": 0.5, "beta": 0.1}}}}}}))
     text = _edit("    params: {alpha: 0.6, beta: 0.07}",
                  f"    tune: {{file: {tune}, weight: {{mpjpe: 0.75, aae: 0.25}}}}")
-    plan = _parse(text)
-    jitter = plan.sections[0][1]
+    jitter = _parse(text).sections[0][1]
     des = [{v.name: v for v in s.variants}["des"].params for s in jitter]
     assert des == [{"alpha": 0.7, "beta": 0.05}, {"alpha": 0.5, "beta": 0.1}]
+    grid = _edit("    params: {alpha: 0.6, beta: 0.07}",
+                 f"    tune: {{file: {tune}, weight: 0.75, strategy: adaptive_grid}}")
+    assert {v.name: v for v in _parse(grid).sections[0][1][0].variants}["des"].params == {"alpha": 0.66, "beta": 0.07}
     missing = _edit("    params: {alpha: 0.6, beta: 0.07}", f"    tune: {{file: {tune}, weight: 0.5}}")
-    assert "variants[4].tune: tune result " in _error(missing)
-    assert "has no entry for method 'des' at weight 0.5 (weights for 'des': 0.25, 0.75)" in _error(missing)
+    assert "demo.yaml: variants[4].tune: the tune result has no weight 0.5 for des (it has 0.75, 0.25)" in _error(
+        missing)
+    absent = _edit("    params: {alpha: 0.6, beta: 0.07}", "    tune: {file: nowhere.json, weight: 0.5}")
+    assert "demo.yaml: variants[4].tune: " in _error(absent) and "no such tune result" in _error(absent)
 
 
 def test_cli_prints_one_line_and_exit_code_2(tmp_path):

@@ -1,0 +1,230 @@
+"""The .glb characters: valid glTF, exactly the Motion they were made from, readable, anonymous, grounded."""
+
+from __future__ import annotations
+
+import json
+import re
+import struct
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import processing
+from processing.skeletons import DEEPMIMIC_HUMANOID, SMPL_BODY
+from processing.stimuli import build_bundle, load_config
+from processing.stimuli.character import build_character, rest_positions
+from processing.stimuli.gltf import motion_to_glb
+from processing.stimuli.readback import read_glb
+from processing.stimuli.variants import ground_truth, noisy, variant_motion
+
+REPO = Path(__file__).resolve().parents[2]
+VALIDATOR = REPO / "tests" / "stimuli" / "validate_gltf.mjs"
+SMALL = REPO / "tests" / "stimuli" / "small.yaml"
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    plan = load_config(SMALL)
+    out = tmp_path_factory.mktemp("bundle")
+    build_bundle(plan, out, cache=False)
+    return plan, out, json.loads((out / "key.json").read_text())
+
+
+def _motions(plan, set_id):
+    """The Motion of every variant of a set, made the way the builder makes them."""
+    s = next(x for x in plan.all_sets() if x.set_id == set_id)
+    clip = processing.load(s.source)
+    truth = ground_truth(s, clip, build_character(clip.skeleton))
+    noisy_motion = noisy(s, truth)
+    return {v.name: variant_motion(v, truth, noisy_motion) for v in s.variants}
+
+
+def _files(key, out, set_id):
+    return {info["variant"]: out / "stimuli" / f"{sid}.glb" for sid, info in key["stimuli"].items()
+            if info["set_id"] == set_id}
+
+
+def _json_chunk(path: Path) -> bytes:
+    data = path.read_bytes()
+    length, kind = struct.unpack_from("<II", data, 12)
+    assert kind == 0x4E4F534A
+    return data[20:20 + length]
+
+
+def test_every_file_passes_the_khronos_validator(built):
+    _, out, _ = built
+    files = sorted(str(p) for p in (out / "stimuli").glob("*.glb"))
+    assert len(files) == 36
+    proc = subprocess.run(["node", str(VALIDATOR), *files], capture_output=True, text=True, cwd=REPO, timeout=300)
+    reports = [json.loads(line) for line in proc.stdout.splitlines()]
+    assert len(reports) == len(files), proc.stderr
+    bad = [r for r in reports if r["errors"] or r["warnings"]]
+    assert not bad, bad[:3]
+    assert proc.returncode == 0
+
+
+def test_validator_reports_a_broken_file(tmp_path):
+    # The check above can fail: a file with a wrong accessor count is reported with errors.
+    motion = processing.load("deepmimic/walk").slice(0, 10)
+    data = bytearray(motion_to_glb(motion, build_character(motion.skeleton)))
+    text = _json_chunk_bytes(data)
+    doc = json.loads(text)
+    doc["accessors"][0]["count"] += 10_000
+    broken = json.dumps(doc, separators=(",", ":")).encode()
+    broken += b" " * (-len(broken) % 4)
+    rest = data[20 + len(text):]
+    blob = struct.pack("<III", 0x46546C67, 2, 20 + len(broken) + len(rest)) + struct.pack(
+        "<II", len(broken), 0x4E4F534A) + broken + rest
+    path = tmp_path / "broken.glb"
+    path.write_bytes(blob)
+    proc = subprocess.run(["node", str(VALIDATOR), str(path)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1 and json.loads(proc.stdout)["errors"] > 0
+
+
+def _json_chunk_bytes(data: bytes) -> bytes:
+    length = struct.unpack_from("<I", data, 12)[0]
+    return bytes(data[20:20 + length])
+
+
+@pytest.mark.parametrize("set_id", ["jitter-1", "naturalness-2", "naturalness-3", "training"])
+def test_animation_equals_the_motion(built, set_id):
+    plan, out, key = built
+    motions = _motions(plan, set_id)
+    files = _files(key, out, set_id)
+    assert set(files) == set(motions)
+    for name, motion in motions.items():
+        glb = read_glb(files[name])
+        assert glb.joint_names == list(motion.skeleton.joint_names)
+        assert glb.rotations.shape == motion.rotations.shape
+        np.testing.assert_array_equal(glb.rotations, motion.rotations.astype(np.float32))
+        np.testing.assert_array_equal(glb.translation, motion.translation.astype(np.float32))
+        assert np.abs(glb.rotations - motion.rotations).max() < 1e-6
+        assert np.abs(glb.translation - motion.translation).max() < 1e-6
+        np.testing.assert_allclose(glb.times, np.arange(motion.n_frames) / motion.fps, atol=1e-6)
+        np.testing.assert_allclose(glb.rest_translation, motion.skeleton.offsets, atol=1e-7)
+        # Joint positions through the file's node tree equal forward kinematics of the Motion.
+        positions = motion.positions()
+        for t in (0, motion.n_frames // 2, motion.n_frames - 1):
+            np.testing.assert_allclose(glb.joint_world(t)[:, :3, 3], positions[t], atol=2e-6)
+
+
+def test_training_set_keeps_the_clips_own_frames(built):
+    plan, _, _ = built
+    truth = _motions(plan, "training")["ground_truth"]
+    clip = processing.load("deepmimic/walk").slice(0, 30)
+    np.testing.assert_array_equal(truth.rotations, clip.rotations)
+    np.testing.assert_allclose(truth.translation[:, [0, 2]], clip.translation[:, [0, 2]])
+
+
+def test_file_structure_one_mesh_one_material_one_skin_linear_channels(built):
+    _, out, key = built
+    path = _files(key, out, "jitter-1")["savgol"]
+    glb = read_glb(path)
+    doc = glb.document
+    n = DEEPMIMIC_HUMANOID.n_joints
+    assert len(doc.meshes) == 1 and len(doc.meshes[0].primitives) == 1 and len(doc.materials) == 1
+    assert len(doc.skins) == 1 and len(doc.skins[0].joints) == n
+    assert [doc.nodes[j].name for j in doc.skins[0].joints] == list(DEEPMIMIC_HUMANOID.joint_names)
+    channels = doc.animations[0].channels
+    assert sorted(c.target.path for c in channels) == ["rotation"] * n + ["translation"]
+    assert {doc.animations[0].samplers[c.sampler].interpolation for c in channels} == {"LINEAR"}
+    pbr = doc.materials[0].pbrMetallicRoughness
+    assert pbr.metallicFactor == 0.0 and 0.3 < pbr.roughnessFactor < 0.9
+
+
+def test_nothing_in_a_file_tells_the_variants_apart(built):
+    _, out, key = built
+    words = {"ground", "truth", "noisy", "noise", "bspline", "savgol", "des", "gaussian", "smooth", "broken",
+             "method", "variant", "jitter", "natural", "mpjpe", "aae", "lstm", "small", "test"}
+    for set_id in ("jitter-1", "naturalness-3"):
+        files = _files(key, out, set_id)
+        chunks = {name: _json_chunk(p) for name, p in files.items()}
+        # The JSON of all six files of a set is byte-identical and the files are the same size.
+        assert len(set(chunks.values())) == 1
+        assert len({p.stat().st_size for p in files.values()}) == 1
+        doc = json.loads(next(iter(chunks.values())))
+        strings = [v for part in ("meshes", "materials", "skins", "animations", "scenes", "asset")
+                   for v in _strings(doc.get(part))]
+        strings += [node.get("name", "") for node in doc["nodes"] if "mesh" in node]
+        tokens = {t for s in strings for t in re.split(r"[^a-z]+", s.lower()) if t}
+        assert not tokens & words, tokens & words
+        assert "extras" not in chunks["ground_truth"].decode()
+
+
+def _strings(value):
+    if isinstance(value, str):
+        yield value
+    elif isinstance(value, dict):
+        for k, v in value.items():
+            yield k
+            yield from _strings(v)
+    elif isinstance(value, list):
+        for v in value:
+            yield from _strings(v)
+
+
+def test_character_is_a_coloured_humanoid_of_human_size():
+    for skeleton in (DEEPMIMIC_HUMANOID, SMPL_BODY):
+        mesh = build_character(skeleton)
+        height = mesh.positions[:, 1].max() - mesh.positions[:, 1].min()
+        assert 1.4 < height < 2.0, (skeleton.name, height)
+        width = np.ptp(mesh.positions[:, skeleton.lateral])
+        assert width > 0.3, (skeleton.name, width)
+        colours = {tuple(c) for c in mesh.colors[:, :3]}
+        assert len(colours) >= 4
+        assert mesh.colors[:, :3].mean() < 200, "not a white figure"
+        # Every joint that moves a body part owns vertices: limbs, torso, head, hands and feet all follow.
+        owned = set(np.unique(mesh.joints).tolist())
+        for name in ("left_knee", "right_elbow", "left_ankle", "right_wrist"):
+            assert skeleton.index(name) in owned, (skeleton.name, name)
+        assert mesh.feet.sum() > 0
+        np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1.0, atol=1e-5)
+
+
+def test_inverse_bind_matrices_undo_the_rest_pose(built):
+    _, out, key = built
+    glb = read_glb(_files(key, out, "training")["noisy"])
+    rest = np.tile(np.eye(4), (DEEPMIMIC_HUMANOID.n_joints, 1, 1))
+    rest[:, :3, 3] = rest_positions(DEEPMIMIC_HUMANOID)
+    np.testing.assert_allclose(rest @ glb.inverse_bind, np.tile(np.eye(4), (len(rest), 1, 1)), atol=1e-6)
+
+
+def test_five_seconds_at_30_fps_is_small():
+    walk = processing.load("deepmimic/walk").tile(151 / 30)
+    assert walk.n_frames == 151
+    data = motion_to_glb(walk, build_character(walk.skeleton))
+    assert len(data) < 300_000, len(data)
+
+
+def test_ground_truth_stands_on_the_floor_and_variants_share_its_offset(built):
+    plan, out, key = built
+    files = _files(key, out, "jitter-1")
+    truth = read_glb(files["ground_truth"])
+    feet = np.all(truth.colors == np.array([40, 32, 28, 255], np.uint8), axis=1)
+    lowest = min(truth.skinned(t)[feet, 1].min() for t in range(len(truth.times)))
+    assert abs(lowest) < 1e-5
+    noisy_glb = read_glb(files["noisy"])
+    np.testing.assert_array_equal(noisy_glb.translation, truth.translation)
+
+
+def test_a_cycles_set_loops_seamlessly(built):
+    plan, _, _ = built
+    truth = _motions(plan, "jitter-1")["ground_truth"]
+    # The last keyframe is the first pose one stride on: same joint rotations, same height.
+    np.testing.assert_allclose(np.abs(np.sum(truth.rotations[0, 1:] * truth.rotations[-1, 1:], axis=-1)), 1.0,
+                               atol=1e-9)
+    assert abs(truth.translation[0, 1] - truth.translation[-1, 1]) < 1e-9
+
+
+def test_smpl_character_from_a_bedlam_file_validates(tmp_path, bedlam_path):
+    motion = processing.load(bedlam_path).slice(0, 60)
+    assert motion.skeleton.name == SMPL_BODY.name
+    path = tmp_path / "smpl.glb"
+    path.write_bytes(motion_to_glb(motion, build_character(motion.skeleton)))
+    proc = subprocess.run(["node", str(VALIDATOR), str(path)], capture_output=True, text=True, timeout=120)
+    report = json.loads(proc.stdout)
+    assert report["errors"] == 0 and report["warnings"] == 0, report
+    glb = read_glb(path)
+    np.testing.assert_array_equal(glb.rotations, motion.rotations.astype(np.float32))
