@@ -16,6 +16,7 @@ __all__ = ["THESIS_REMOVED", "results_markdown"]
 
 # Thesis 4.3: the best share of the noise it removed (B-spline for MPJPE, table 4.8; Savitzky-Golay for AAE,
 # table 4.10), in %.
+# (Its text says 12.66 % for AAE; table 4.10's 87.44 % left means 12.56 %.)
 THESIS_REMOVED = {"mpjpe": ("bspline", 100 - 92.85), "aae": ("savgol", 100 - 87.44)}
 _TITLES = {"mpjpe": ("MPJPE priority", "4.7/4.8", "0.75"), "aae": ("AAE priority", "4.9/4.10", "0.25")}
 
@@ -39,12 +40,15 @@ def _closing(tables: Mapping[str, Sequence[Row]], bench: Mapping[str, Any] | Non
             f"(The thesis itself removed {removed:.2f} % of {unit} at best, with {method}, on BEDLAM.)"
         )
     if bench:
+        per_method = ", ".join(f"{m} {d['ratio']:.1f}x" for m, d in bench.get("per_method", {}).items())
         lines.append(
             f"- **Speed** (`{bench.get('command', 'python bench/bench_smoothing.py')}`): the vectorised B-spline, "
             f"Savitzky-Golay and DES together run **{bench['ratio']:.1f}x** the frames per second of the "
             f"straightforward per-channel loops the thesis describes ({bench['vectorised_fps']:.0f} vs "
-            f"{bench['loop_fps']:.0f} frames/s); the whole evaluate pipeline runs at "
-            f"{bench['pipeline_fps']:.0f} frames/s ({bench.get('machine', 'unknown machine')})."
+            f"{bench['loop_fps']:.0f} frames/s; per method: {per_method}); the whole evaluate pipeline runs at "
+            f"{bench['pipeline_fps']:.0f} frames/s ({bench.get('machine', 'unknown machine')}). B-spline "
+            "dominates both sides: with s > 0 FITPACK places each channel's knots adaptively, so it stays one "
+            "compiled call per channel in both implementations."
         )
     else:
         lines.append("- **Speed**: run `python bench/bench_smoothing.py` (`make bench`), then `make results` again, "

@@ -1,0 +1,92 @@
+"""`jitterlab evaluate` and the tables it writes, on short embedded clips."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+from jitterlab.cli import main
+from processing.evaluation import evaluate, make_cases, parse_variant, suite
+from processing.tuning.thesis import THESIS_PARAMS
+
+
+def test_parse_variant_reads_numbers_seconds_and_rejects_mistakes() -> None:
+    v = parse_variant("savgol:window_length=0.5s,polyorder=3")
+    assert (v.method, dict(v.params)) == ("savgol", {"window_length": "0.5s", "polyorder": 3})
+    assert dict(parse_variant("des:alpha=0.5,beta=1e-2").params) == {"alpha": 0.5, "beta": 0.01}
+    with pytest.raises(ValueError, match="unknown smoothing method 'sagvol'"):
+        parse_variant("sagvol")
+    with pytest.raises(ValueError, match="'alpha' is not NAME=VALUE"):
+        parse_variant("des:alpha")
+    with pytest.raises(ValueError, match="no parameter 'window'"):
+        parse_variant("savgol:window=21")
+
+
+def test_rows_are_pooled_errors_as_percent_of_the_noise() -> None:
+    cases = make_cases(["deepmimic/walk"], "final", [0, 1], tile_seconds=0)
+    rows = evaluate(cases, [parse_variant("gaussian:sigma=2")])
+    noise, row = rows[("noisy",)], rows[parse_variant("gaussian:sigma=2").key]
+    assert noise.mpjpe_pct == 100.0 and noise.aae_pct == 100.0
+    assert row.mpjpe_pct == pytest.approx(100 * row.mpjpe / noise.mpjpe)
+    assert row.aae < noise.aae  # smoothing removes acceleration error
+    assert [(c["clip"], c["seed"]) for c in row.per_case] == [("deepmimic/walk", 0), ("deepmimic/walk", 1)]
+
+
+def test_a_parameter_a_clip_rejects_names_variant_and_clip() -> None:
+    cases = make_cases(["deepmimic/run"], "final", [0], tile_seconds=0)  # 25 frames
+    with pytest.raises(ValueError, match=r"savgol:window_length=31 on deepmimic/run \(seed 0\).*25 frames"):
+        evaluate(cases, [parse_variant("savgol:window_length=31")])
+
+
+def test_the_default_suite_has_the_thesis_parameters_per_priority() -> None:
+    tables = suite(None)
+    assert [dict(v.params) for v in tables["mpjpe"]] == list(THESIS_PARAMS["mpjpe"].values())
+    assert [dict(v.params) for v in tables["aae"]] == list(THESIS_PARAMS["aae"].values())
+
+
+def test_cli_writes_csv_json_markdown_and_is_reproducible(tmp_path, capsys) -> None:
+    args = ["evaluate", "--clips", "deepmimic/kick", "--seeds", "0", "1", "--no-progress",
+            "--methods", "savgol:window_length=0.5s,polyorder=3", "des", "butterworth:cutoff=4"]
+    assert main([*args, "--out", str(tmp_path / "a")]) == 0
+    printed = capsys.readouterr().out
+    assert "MPJPE/frame (mm)" in printed and "savgol:window_length=0.5s,polyorder=3" in printed
+    assert main([*args, "--out", str(tmp_path / "b")]) == 0
+    for name in ("evaluate.csv", "evaluate.json", "evaluate.md"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
+    rows = list(csv.DictReader((tmp_path / "a" / "evaluate.csv").open()))
+    assert [r["method"] for r in rows] == ["noisy", "savgol", "des", "butterworth"]
+    doc = json.loads((tmp_path / "a" / "evaluate.json").read_text())
+    assert doc["config"]["seeds"] == [0, 1] and doc["config"]["noise"]["model"] == "final"
+    assert "| Noise | " in (tmp_path / "a" / "evaluate.md").read_text()
+
+
+def test_cli_errors_are_one_line(tmp_path, capsys) -> None:
+    assert main(["evaluate", "--clips", "deepmimic/kick", "--methods", "nope", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown smoothing method 'nope'" in err[0]
+    assert main(["evaluate", "--clips", "deepmimic/nothing", "--no-tune", "--out", str(tmp_path)]) == 2
+    assert "unknown embedded clip" in capsys.readouterr().err
+    assert main(["evaluate", "--tune", str(tmp_path / "none.json"), "--out", str(tmp_path)]) == 2
+    assert "no such tune result" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_tune_then_results_document(tmp_path, capsys) -> None:
+    tune_json = tmp_path / "tune.json"
+    assert main(["tune", "--clips", "deepmimic/walk", "deepmimic/punch", "--validation-clips", "deepmimic/run",
+                 "--methods", "gaussian", "savgol", "--weights", "0.75", "0.25", "--tile-seconds", "0",
+                 "--no-progress", "--out", str(tune_json)]) == 0
+    assert "gaussian" in capsys.readouterr().out
+    bench = tmp_path / "bench.json"
+    bench.write_text(json.dumps({"ratio": 3.0, "vectorised_fps": 300.0, "loop_fps": 100.0, "pipeline_fps": 50.0,
+                                 "per_method": {"savgol": {"ratio": 20.0}}}))
+    results = tmp_path / "results.md"
+    assert main(["evaluate", "--clips", "deepmimic/kick", "--seeds", "0", "--tune", str(tune_json),
+                 "--no-lstm", "--no-progress", "--out", str(tmp_path / "ev"), "--results-md", str(results),
+                 "--bench-json", str(bench)]) == 0
+    text = results.read_text()
+    assert "savgol thesis (window_length=21, polyorder=4)" in text
+    assert "gaussian tuned w=0.75" in text and "savgol thesis standard grid w=0.25" in text
+    assert "## Closing note" in text and "**3.0x**" in text and "savgol 20.0x" in text
