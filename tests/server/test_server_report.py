@@ -109,9 +109,9 @@ def test_csv_round_trip_gives_the_same_report(app, client, admin_client, publish
     parsed = from_csv(exported)
     assert parsed == _rows(app)
     assert to_csv(parsed) == exported
-    a = build.compute("synthetic", parsed, n_boot=200, seed=4)
-    b = build.compute("synthetic", _rows(app), n_boot=200, seed=4)
-    assert build.files(a) == build.files(b)  # byte-identical figures and tables
+    a = build.compute("synthetic", parsed, n_boot=200, seed=4, with_figures=False)
+    b = build.compute("synthetic", _rows(app), n_boot=200, seed=4, with_figures=False)
+    assert build.files(a) == build.files(b)  # byte-identical tables (figures: see the zip test)
 
 
 def test_from_csv_names_the_problem():

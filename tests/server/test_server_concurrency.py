@@ -1,0 +1,48 @@
+"""Concurrent requests on one app (threads, a real connection pool): rankings stored exactly once."""
+
+from __future__ import annotations
+
+import threading
+
+from conftest import start
+from sqlalchemy import func, select
+
+from server.assignment import set_ids_in_order
+from server.db import get_session
+from server.models import Participant, Ranking
+
+
+def _together(n, fn):
+    barrier = threading.Barrier(n)
+    results = [None] * n
+
+    def run(i):
+        barrier.wait()
+        results[i] = fn(i)
+
+    threads = [threading.Thread(target=run, args=(i,)) for i in range(n)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=60)
+    return results
+
+
+def test_same_ranking_from_many_tabs_is_stored_once(app, published):
+    client = app.test_client()
+    body, headers = start(client)
+    url = f"/api/v1/participants/{body['participant_id']}/rankings/{set_ids_in_order(body['assignment'])[0]}"
+    results = _together(8, lambda i: app.test_client().put(url, json={"ranking": list("BADCFE")},
+                                                           headers=headers))
+    assert [r.status_code for r in results] == [200] * 8
+    assert sorted(r.get_json()["stored"] for r in results) == [False] * 7 + [True]
+    with app.app_context():
+        assert get_session().scalar(select(func.count()).select_from(Ranking)) == 1
+
+
+def test_concurrent_starts_get_distinct_sequence_numbers(app, published):
+    results = _together(8, lambda i: app.test_client().post("/api/v1/surveys/synthetic/participants", json={}))
+    assert [r.status_code for r in results] == [201] * 8
+    with app.app_context():
+        seqs = sorted(get_session().scalars(select(Participant.sequence)).all())
+    assert seqs == list(range(8))
