@@ -24,8 +24,8 @@ _LIGHT = np.array([0.35, -0.55, 0.75])  # matplotlib axes (x, -z, y): from the f
 def render_set(bundle: str | Path, set_id: str, out: str | Path, *, time_s: float = 1.0, dpi: int = 110) -> Path:
     """Draw the characters of ``set_id`` side by side at ``time_s`` seconds and save a PNG at ``out``.
 
-    Characters are ordered ground truth, noisy, then the others by name, each centred on its own root,
-    so characters that travel stay in the picture.
+    Characters are ordered ground truth, noisy, then the others by name; all are moved and turned alike, so
+    that the ground truth stands in the middle of its floor and faces the camera.
     """
     from matplotlib.figure import Figure
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
@@ -38,10 +38,12 @@ def render_set(bundle: str | Path, set_id: str, out: str | Path, *, time_s: floa
     stimuli.sort(key=lambda item: (not item[1]["is_ground_truth"], not item[1]["is_noisy"], item[1]["variant"]))
     fig = Figure(figsize=(2.2 * len(stimuli), 3.0))
     floor = _floor(1.2)
-    for k, (sid, info) in enumerate(stimuli):
-        character = read_glb(bundle / "stimuli" / f"{sid}.glb")
-        frame = int(np.clip(round(time_s * _fps(character)), 0, len(character.times) - 1))
-        tri, col = _shaded(character, _facing_viewer(character, frame))
+    characters = [read_glb(bundle / "stimuli" / f"{sid}.glb") for sid, _ in stimuli]
+    frame = int(np.clip(round(time_s * _fps(characters[0])), 0, len(characters[0].times) - 1))
+    # Every character gets the ground truth's turn and shift, so a distorted root or heading stays visible.
+    turn, shift = _view_of(characters[0], frame)
+    for k, ((_, info), character) in enumerate(zip(stimuli, characters, strict=True)):
+        tri, col = _shaded(character, (character.skinned(frame) - shift) @ turn)
         # One axes per character (matplotlib draws a 3-D axes in a square), one collection per axes so that
         # its depth sort orders floor tiles and body triangles together.
         ax = fig.add_axes((k / len(stimuli), 0.1, 1 / len(stimuli), 0.9), projection="3d")
@@ -90,22 +92,20 @@ def _floor(span: float) -> tuple[np.ndarray, np.ndarray]:
     return tris, np.stack([tone, tone, tone * 0.97], axis=1)
 
 
-def _facing_viewer(character: GlbCharacter, frame: int) -> np.ndarray:
-    """Skinned vertices at ``frame``, moved over the origin and turned to face the camera at 25 degrees."""
-    verts = character.skinned(frame).astype(np.float64)
+def _view_of(character: GlbCharacter, frame: int) -> tuple[np.ndarray, np.ndarray]:
+    """A rotation (3, 3), for row vectors, and a shift (3,) that put ``character`` over the origin at ``frame``,
+    facing the camera at 25 degrees."""
     world = character.joint_world(frame)[:, :3, 3]
     names = character.joint_names
     lefts = [i for i, n in enumerate(names) if n.startswith("left_") and "hip" in n]
     rights = [i for i, n in enumerate(names) if n.startswith("right_") and "hip" in n]
-    root = world[0]
-    verts -= np.array([root[0], 0.0, root[2]])
-    if lefts and rights:
-        left = world[lefts[0]] - world[rights[0]]
-        forward = np.cross(left, [0.0, 1.0, 0.0])
-        angle = np.radians(25.0) - np.arctan2(forward[0], forward[2])
-        c, s = np.cos(angle), np.sin(angle)
-        verts = verts @ np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
-    return verts
+    shift = np.array([world[0, 0], 0.0, world[0, 2]])
+    if not (lefts and rights):
+        return np.eye(3), shift
+    forward = np.cross(world[lefts[0]] - world[rights[0]], [0.0, 1.0, 0.0])
+    angle = np.radians(25.0) - np.arctan2(forward[0], forward[2])
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]]), shift
 
 
 def main(argv: list[str] | None = None) -> int:
