@@ -31,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from processing.evaluation import make_cases
-    from processing.splits import resolve_clips
+    from processing.splits import default_split, resolve_clips
     from processing.tuning import tune
     from processing.tuning.search import SPACES
 
@@ -44,7 +44,8 @@ def run(args: argparse.Namespace) -> int:
     params = noise_params(args.noise_param)
     train = make_cases(train_clips, args.noise, args.seeds, noise_params=params, tile_seconds=args.tile_seconds)
     val = make_cases(val_clips, args.noise, args.seeds, noise_params=params, tile_seconds=args.tile_seconds)
-    config = {**case_config(args, train_clips), "validation_clips": val_clips}
+    config = {**case_config(args, train_clips), "validation_clips": val_clips,
+              "split": default_split(args.split_seed).to_dict()}
     # disable=None: no bar when stderr is not a terminal (logs, CI)
     with tqdm(desc="tune", unit=" smoothings", file=sys.stderr, disable=True if args.no_progress else None,
               leave=False, mininterval=0.5) as bar:

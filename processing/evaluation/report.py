@@ -111,6 +111,14 @@ def results_markdown(
             f"per-clip winners; the grid's even windows 10 and 30 become 11 and 31); \"tuned\" is jitterlab's search: "
             f"{tc['objective']}, by a coarse grid and a scipy optimiser. Time-like parameters are searched in seconds.",
         ]
+    if not any(r.method == "lstm" for rows in tables.values() for r in rows):
+        lines.append("- LSTM: no checkpoint (`models/*.pt`) was present, so there are no LSTM rows; `make models` "
+                     "then `make results` adds them.")
+    lines += [
+        "- Reproduce: `jitterlab tune` (writes `models/tune.json`, a few minutes), `python bench/bench_smoothing.py` "
+        "(writes `build/bench/bench_smoothing.json`), then `make results`. The same inputs (tune result, "
+        "benchmark file) give the same bytes.",
+    ]
     for priority in ("mpjpe", "aae"):
         title, thesis_tables, w = _TITLES[priority]
         lines += ["", f"## {title} (thesis tables {thesis_tables} form; tuned at w = {w})", "",

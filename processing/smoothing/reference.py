@@ -7,11 +7,13 @@ nothing else should call them.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.interpolate import splev, splrep
 from scipy.signal import savgol_filter
 
-__all__ = ["bspline_loop", "des_loop", "savgol_loop"]
+__all__ = ["bspline_loop", "des_loop", "one_euro_loop", "savgol_loop"]
 
 
 def bspline_loop(x: np.ndarray, *, s: float) -> np.ndarray:
@@ -42,4 +44,25 @@ def des_loop(x: np.ndarray, *, alpha: float, beta: float) -> np.ndarray:
             level = alpha * float(x[t, c]) + (1.0 - alpha) * (level + trend)
             trend = beta * (level - previous) + (1.0 - beta) * trend
             out[t, c] = level  # F_{t+h} of eq. 2.4 with h = 0
+    return out
+
+
+def one_euro_loop(x: np.ndarray, *, fps: float, min_cutoff: float, beta: float, d_cutoff: float) -> np.ndarray:
+    """The One Euro filter as Casiez et al.'s reference code runs it: one sample of one channel at a time."""
+    def factor(cutoff: float) -> float:
+        tau = 1.0 / (2.0 * math.pi * cutoff)
+        return 1.0 / (1.0 + tau * fps)
+
+    n_frames, n_channels = x.shape
+    out = np.empty((n_frames, n_channels))
+    for c in range(n_channels):
+        x_prev = x_hat = float(x[0, c])
+        dx_hat = 0.0
+        out[0, c] = x_hat
+        for t in range(1, n_frames):
+            value = float(x[t, c])
+            dx_hat = dx_hat + factor(d_cutoff) * ((value - x_prev) * fps - dx_hat)
+            x_hat = x_hat + factor(min_cutoff + beta * abs(dx_hat)) * (value - x_hat)
+            x_prev = value
+            out[t, c] = x_hat
     return out

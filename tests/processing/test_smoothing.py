@@ -11,7 +11,7 @@ import pytest
 from processing.motion import Motion
 from processing.skeletons import DEEPMIMIC_HUMANOID
 from processing.smoothing import get, names, resolve, smooth, smooth_channels
-from processing.smoothing.reference import bspline_loop, des_loop, savgol_loop
+from processing.smoothing.reference import bspline_loop, des_loop, one_euro_loop, savgol_loop
 
 CHANNEL_METHODS = [n for n in names() if n != "lstm"]
 RNG_SEED = 20240601
@@ -94,6 +94,15 @@ def test_vectorised_filters_equal_the_per_channel_loops() -> None:
         smooth_channels(x, "savgol", fps=30, window_length=21, polyorder=3),
         savgol_loop(x, window_length=21, polyorder=3), atol=1e-12,
     )
+
+
+def test_one_euro_equals_the_per_sample_reference() -> None:
+    rng = np.random.default_rng(8)
+    x = np.cumsum(rng.normal(scale=0.05, size=(150, 5)), axis=0)
+    for params in ({"min_cutoff": 1.0, "beta": 0.0, "d_cutoff": 1.0},
+                   {"min_cutoff": 0.3, "beta": 4.0, "d_cutoff": 2.0}):
+        np.testing.assert_allclose(smooth_channels(x, "one_euro", fps=60, **params),
+                                   one_euro_loop(x, fps=60, **params), rtol=1e-10, atol=1e-12)
 
 
 def test_bspline_with_s_zero_interpolates() -> None:
