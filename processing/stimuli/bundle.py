@@ -1,7 +1,8 @@
 """The stimulus bundle (docs/contracts.md section 3): ``manifest.json``, ``key.json`` and ``stimuli/*.glb``.
 
-Every (section, set, variant) gets its own opaque id and file, even where two variants give identical motion,
-so that nothing a participant can download tells the variants apart. Files are deterministic, so two builds of
+Every (section, set, variant) gets its own opaque id and file, even where two variants give identical motion;
+each file carries its id, so no two files (and no two hashes in the manifest) are equal. Files are
+deterministic, so two builds of
 one config are byte-identical; each .glb with its metrics is cached under ``DIR/.cache`` by a hash of everything
 it is made from (clip file, frames, noise, method and parameters, checkpoint file, and the code of ``processing``).
 """
@@ -17,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from processing.stimuli.config import SetPlan, SurveyPlan, VariantPlan
+from processing.stimuli.gltf import stamp
 
 __all__ = ["BuildResult", "build_bundle", "stimulus_id"]
 
@@ -72,6 +74,7 @@ def build_bundle(plan: SurveyPlan, out: str | Path, *, progress: bool = False, c
                 if sid in key_stimuli:
                     raise ValueError(f"stimulus id {sid} is not unique (set {s.set_id}, variant {v.name})")
                 data, metrics, hit = builder.stimulus(v, cache_dir if cache else None)
+                data = stamp(data, sid)
                 n_cached += hit
                 (stimuli_dir / f"{sid}.glb").write_bytes(data)
                 entries.append({"stimulus_id": sid, "file": f"stimuli/{sid}.glb", "bytes": len(data),

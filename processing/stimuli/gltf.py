@@ -20,9 +20,13 @@ import pygltflib as gl
 from processing.motion import Motion
 from processing.stimuli.character import CharacterMesh, rest_positions
 
-__all__ = ["motion_to_glb", "GENERATOR"]
+__all__ = ["motion_to_glb", "stamp", "GENERATOR"]
 
 GENERATOR = "jitterlab"
+# Where :func:`stamp` writes a file's stimulus id, so that no two stimuli are byte-identical: identical files (the
+# ground truth shown in two sections) would otherwise have equal hashes in the public manifest and tell a
+# participant which variants never change.
+_STAMP = b"\"stimulus\":\"" + b"0" * 16 + b"\""
 
 _FLOAT = gl.FLOAT
 _UBYTE = gl.UNSIGNED_BYTE
@@ -105,7 +109,7 @@ def motion_to_glb(motion: Motion, mesh: CharacterMesh) -> bytes:
     channels.append(gl.AnimationChannel(sampler=n_joints, target=gl.AnimationChannelTarget(node=0, path="translation")))
 
     doc = gl.GLTF2(
-        asset=gl.Asset(version="2.0", generator=GENERATOR),
+        asset=gl.Asset(version="2.0", generator=GENERATOR, extras={"stimulus": "0" * 16}),
         scene=0,
         scenes=[gl.Scene(nodes=[0, n_joints])],
         nodes=nodes,
@@ -136,6 +140,18 @@ def motion_to_glb(motion: Motion, mesh: CharacterMesh) -> bytes:
         buffers=[gl.Buffer(byteLength=len(blob.data))],
     )
     return _pack(doc, bytes(blob.data))
+
+
+def stamp(glb: bytes, stimulus_id: str) -> bytes:
+    """``glb`` with its stimulus id set to ``stimulus_id`` (16 hex digits; the file's length is unchanged)."""
+    if len(stimulus_id) != 16 or any(c not in "0123456789abcdef" for c in stimulus_id):
+        raise ValueError(f"stimulus_id must be 16 lowercase hex digits, got {stimulus_id!r}")
+    json_end = 20 + struct.unpack_from("<I", glb, 12)[0]
+    at = glb.find(_STAMP, 20, json_end)
+    if at < 0:
+        raise ValueError("glb has no stimulus stamp (not written by motion_to_glb)")
+    field = b"\"stimulus\":\"" + stimulus_id.encode() + b"\""
+    return glb[:at] + field + glb[at + len(field):]
 
 
 class _Blob:

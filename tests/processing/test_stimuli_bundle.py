@@ -70,6 +70,9 @@ def test_manifest_follows_the_contract(bundle):
     for s in manifest["sections"][0]["sets"]:
         assert s["duration_s"] == pytest.approx((s["frames"] - 1) / s["fps"])
     assert {p.stem for p in (out / "stimuli").glob("*")} == listed
+    # The ground truth is the same motion in both sections, yet no two files are equal.
+    hashes = [st["sha256"] for s in sets for st in s["stimuli"]]
+    assert len(set(hashes)) == len(hashes)
     assert result.n_stimuli == len(listed) == 36
 
 

@@ -141,8 +141,12 @@ def test_nothing_in_a_file_tells_the_variants_apart(built):
     for set_id in ("jitter-1", "naturalness-3"):
         files = _files(key, out, set_id)
         chunks = {name: _json_chunk(p) for name, p in files.items()}
-        # The JSON of all six files of a set is byte-identical and the files are the same size.
-        assert len(set(chunks.values())) == 1
+        # Each file carries its own id; apart from that the JSON of all six files of a set is byte-identical,
+        # and the files are the same size.
+        for name, p in files.items():
+            assert json.loads(chunks[name])["asset"]["extras"] == {"stimulus": p.stem}
+        assert len({c.replace(p.stem.encode(), b"") for p, c in zip(files.values(), chunks.values(),
+                                                                    strict=True)}) == 1
         assert len({p.stat().st_size for p in files.values()}) == 1
         doc = json.loads(next(iter(chunks.values())))
         strings = [v for part in ("meshes", "materials", "skins", "animations", "scenes", "asset")
@@ -150,7 +154,6 @@ def test_nothing_in_a_file_tells_the_variants_apart(built):
         strings += [node.get("name", "") for node in doc["nodes"] if "mesh" in node]
         tokens = {t for s in strings for t in re.split(r"[^a-z]+", s.lower()) if t}
         assert not tokens & words, tokens & words
-        assert "extras" not in chunks["ground_truth"].decode()
 
 
 def _strings(value):
