@@ -52,24 +52,19 @@ counterbalance:
 
 priority_rule: swap
 
-# The thesis's six versions. Filter parameters: the thesis's best per priority (tables 4.7 and 4.9; the
-# Savitzky-Golay window made odd: 21). To use a tune result instead, replace params with
-#   tune: {file: ../results/tune.json, weight: {mpjpe: 0.75, aae: 0.25}}
+# The thesis's six versions. Filter parameters come from the tune result that `jitterlab tune` wrote
+# (models/tune.json, its mean-error search on the training clips): weight w = 0.75 on MPJPE for the MPJPE-priority
+# sets, w = 0.25 for the AAE-priority ones (the error tuned is w MPJPE + (1 - w) AAE, each relative to the noise).
+# survey_configs/thesis.yaml shows the thesis's own parameters written out instead.
 variants:
   - ground_truth
   - noisy
   - name: bspline
-    by_priority:
-      mpjpe: {s: 0.0041}
-      aae: {s: 0.0068}
+    tune: {file: ../models/tune.json, weight: {mpjpe: 0.75, aae: 0.25}}
   - name: savgol
-    by_priority:
-      mpjpe: {window_length: 21, polyorder: 4}
-      aae: {window_length: 21, polyorder: 3}
+    tune: {file: ../models/tune.json, weight: {mpjpe: 0.75, aae: 0.25}}
   - name: des
-    by_priority:
-      mpjpe: {alpha: 0.70, beta: 0.05}
-      aae: {alpha: 0.51, beta: 0.09}
+    tune: {file: ../models/tune.json, weight: {mpjpe: 0.75, aae: 0.25}}
   - name: lstm
     params: {checkpoint: models/deepmimic_lstm.pt}
 
