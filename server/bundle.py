@@ -140,7 +140,7 @@ def _check_key(key: dict, manifest: dict, stimuli: dict[str, str], where: str) -
     for sec in manifest["sections"]:
         for st in sec["sets"]:
             _require(st["set_id"] in ksets, where, f"set {st['set_id']!r} of the manifest is missing")
-    for sid, set_id in stimuli.items():
+    for sid in stimuli:
         entry = kstim.get(sid)
         _require(isinstance(entry, dict), where, f"stimulus {sid} of the manifest is missing")
         _require(isinstance(entry.get("variant"), str), f"{where}.stimuli.{sid}", "needs a 'variant'")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from flask import Flask, Response, g, jsonify, request
 from sqlalchemy.exc import DBAPIError, OperationalError
-from werkzeug.exceptions import HTTPException
+from werkzeug.exceptions import HTTPException, MethodNotAllowed
 
 
 class ApiError(Exception):
@@ -51,7 +51,10 @@ def init_app(app: Flask) -> None:
         status = exc.code or 500
         message = {413: f"the request body is larger than {app.config['MAX_CONTENT_LENGTH']} bytes",
                    404: "no such resource"}.get(status, exc.description or exc.name)
-        return json_error(status, _HTTP_CODES.get(status, "http_error"), message)
+        resp = json_error(status, _HTTP_CODES.get(status, "http_error"), message)
+        if isinstance(exc, MethodNotAllowed) and exc.valid_methods:
+            resp.headers["Allow"] = ", ".join(sorted(exc.valid_methods))
+        return resp
 
     @app.errorhandler(OperationalError)
     @app.errorhandler(DBAPIError)

@@ -6,12 +6,12 @@ from __future__ import annotations
 import re
 
 import pytest
+from pg_cluster import Cluster, PostgresUnavailable
 from sqlalchemy import create_engine, text
 
 from server import create_app, synthetic
 from server.bundle import publish, read_bundle
 from server.db import get_session
-from pg_cluster import Cluster, PostgresUnavailable
 
 TABLES = ("rankings", "participants", "stimuli", "surveys", "researchers")
 

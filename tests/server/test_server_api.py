@@ -45,7 +45,8 @@ def test_create_participant_gives_a_full_assignment(client, published):
 def test_unknown_survey_is_404_json(client, published):
     resp = client.post("/api/v1/surveys/nope/participants", json={})
     assert resp.status_code == 404
-    assert resp.get_json()["error"] == {"status": 404, "code": "unknown_survey", "message": "no published survey 'nope'"}
+    assert resp.get_json()["error"] == {"status": 404, "code": "unknown_survey",
+                                        "message": "no published survey 'nope'"}
 
 
 def test_complete_session_and_resume(client, published):

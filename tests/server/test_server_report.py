@@ -39,7 +39,7 @@ def test_method_always_ranked_first_comes_out_first(app, client, published):
     synthetic.run_participants(client, "synthetic", key, 20, _always_first("bspline"), seed=3)
     rep = build.compute("synthetic", _rows(app), n_boot=500, seed=0)
     assert rep.n_participants == 20
-    for (criterion, priority), result in rep.panels.items():
+    for result in rep.panels.values():
         assert result is not None and result.n_participants == 20 and result.n_sets == 2
         i = result.methods.index("bspline")
         assert result.mean_rank[i] == 1.0 and np.all(np.delete(result.mean_rank, i) > 2.0)
@@ -58,7 +58,7 @@ def test_no_effect_gives_no_significant_difference(app, client, published):
     covered = 0
     for result in rep.panels.values():
         assert result.friedman_p > 0.01 and result.kendall_w < 0.15
-        covered += int(((result.ci_low <= 3.5) & (3.5 <= result.ci_high)).sum())
+        covered += int(((result.ci_low <= 3.5) & (result.ci_high >= 3.5)).sum())
     # 95 % CIs of 24 mean ranks should mostly cover the no-effect value 3.5 (about 23 expected; a CI that
     # ignored the participant-level variance, or a biased mean, would miss most of them).
     assert covered >= 19
