@@ -1,7 +1,7 @@
 """Smoothing speed: frames per second of every method, of the whole evaluate pipeline, and of the thesis-style
 per-channel loops (B-spline, Savitzky-Golay, DES) side by side with the vectorised filters, as a ratio.
 
-Run: .venv/bin/python bench/bench_smoothing.py [--repeat 3] [--json build/bench/bench_smoothing.json]
+Run: .venv/bin/python bench/bench_smoothing.py [--repeat 3] [--json bench/bench_smoothing.json]
 
 The clips are the embedded DeepMimic clips prepared as `jitterlab evaluate` prepares them (looping clips tiled
 to 5 s) under the `final` noise model, seed 0. Each figure is the best of `--repeat` runs. The JSON it writes
@@ -45,7 +45,7 @@ def best_of(fn, repeat: int) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3, help="runs per figure; the best is kept (3)")
-    parser.add_argument("--json", default="build/bench/bench_smoothing.json", help="where to write the figures")
+    parser.add_argument("--json", default="bench/bench_smoothing.json", help="where to write the figures")
     args = parser.parse_args()
     if args.repeat < 1:
         parser.error("--repeat must be >= 1")

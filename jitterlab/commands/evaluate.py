@@ -12,7 +12,7 @@ from jitterlab.commands._smoothing_args import add_case_arguments, case_config, 
 HELP = ("Evaluate smoothing methods on noisy clips: MPJPE and AAE per frame and as % of the noise, printed and "
         "written as CSV, JSON and Markdown; --results-md writes docs/results.md.")
 DEFAULT_TUNE = "models/tune.json"
-DEFAULT_BENCH = "build/bench/bench_smoothing.json"
+DEFAULT_BENCH = "bench/bench_smoothing.json"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

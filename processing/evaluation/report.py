@@ -116,7 +116,7 @@ def results_markdown(
                      "then `make results` adds them.")
     lines += [
         "- Reproduce: `jitterlab tune` (writes `models/tune.json`, a few minutes), `python bench/bench_smoothing.py` "
-        "(writes `build/bench/bench_smoothing.json`), then `make results`. The same inputs (tune result, "
+        "(writes `bench/bench_smoothing.json`), then `make results`. The same inputs (tune result, "
         "benchmark file) give the same bytes.",
     ]
     for priority in ("mpjpe", "aae"):
