@@ -21,6 +21,7 @@ from processing.stimuli.variants import ground_truth, noisy, variant_motion
 
 REPO = Path(__file__).resolve().parents[2]
 VALIDATOR = REPO / "tests" / "stimuli" / "validate_gltf.mjs"
+THREE_READBACK = REPO / "tests" / "stimuli" / "three_readback.mjs"
 SMALL = REPO / "tests" / "stimuli" / "small.yaml"
 
 
@@ -108,6 +109,31 @@ def test_animation_equals_the_motion(built, set_id):
         positions = motion.positions()
         for t in (0, motion.n_frames // 2, motion.n_frames - 1):
             np.testing.assert_allclose(glb.joint_world(t)[:, :3, 3], positions[t], atol=2e-6)
+
+
+def test_three_js_plays_the_file_as_written(built):
+    # The web app's own loader and mixer: same joints, same keyframe values, same skinning as our reading.
+    plan, out, key = built
+    motion = _motions(plan, "jitter-1")["savgol"]
+    path = _files(key, out, "jitter-1")["savgol"]
+    # Not the last keyframe: a looping action at time == duration shows the first frame again, which is why a
+    # seamless loop ends on the first pose (cycles: N).
+    frames = [0, 17, motion.n_frames - 2]
+    proc = subprocess.run(["node", str(THREE_READBACK), str(path), *map(str, frames)], capture_output=True,
+                          text=True, cwd=REPO, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    three = json.loads(proc.stdout)
+    assert three["bones"] == list(motion.skeleton.joint_names)
+    assert three["draw_meshes"] == 1 and three["vertex_colors"] is True
+    assert three["n_tracks"] == motion.n_joints + 1
+    assert three["duration"] == pytest.approx((motion.n_frames - 1) / motion.fps, abs=1e-6)
+    glb = read_glb(path)
+    for shown in three["frames"]:
+        t = shown["frame"]
+        q = np.array(shown["quaternions"])
+        assert np.abs(np.abs(np.sum(q * motion.rotations[t], axis=-1)) - 1.0).max() < 1e-6
+        np.testing.assert_allclose(shown["root"], motion.translation[t], atol=1e-6)
+        np.testing.assert_allclose(shown["vertices"], glb.skinned(t)[three["probe"]], atol=1e-5)
 
 
 def test_training_set_keeps_the_clips_own_frames(built):
