@@ -1,0 +1,127 @@
+"""The database's file system fills up or turns read-only: 503 with a JSON error, then recovery.
+
+The SQLite file lives on a small tmpfs mounted for the test (we run as root; root ignores file permissions, so a
+``chmod`` could not make anything read-only). Disk full is real: a filler file takes the last free byte and SQLite
+gets ENOSPC. Read-only is a real ``mount -o remount,ro``; Linux refuses that while files are open for writing, so
+the app's connection pool is emptied first (what a server restart or a pool recycle does).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import subprocess
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+import requests
+
+from bench.load_test import Server, publish
+from server import create_app
+from server.bundle import publish as publish_bundle
+from server.bundle import read_bundle
+from server.db import get_engine, get_session
+
+
+def _mount(*args: str) -> None:
+    result = subprocess.run(["mount", *args], capture_output=True, text=True, timeout=30)
+    if result.returncode != 0:
+        pytest.fail(f"mount {' '.join(args)} failed: {result.stderr.strip()} (these tests need root)", pytrace=False)
+
+
+@pytest.fixture
+def small_fs(tmp_path: Path) -> Iterator[Path]:
+    mnt = tmp_path / "fs"
+    mnt.mkdir()
+    _mount("-t", "tmpfs", "-o", "size=4m,mode=0755", "tmpfs", str(mnt))
+    try:
+        yield mnt
+    finally:
+        subprocess.run(["umount", "--lazy", str(mnt)], capture_output=True, timeout=30)
+
+
+def fill(directory: Path) -> Path:
+    """Write zeros until the file system is full; returns the filler file."""
+    filler = directory / "filler"
+    chunk = b"\0" * 65536
+    with filler.open("wb", buffering=0) as fh:
+        with contextlib.suppress(OSError):
+            while True:
+                fh.write(chunk)
+        while True:  # the last partial block
+            try:
+                fh.write(b"\0" * 512)
+            except OSError as exc:
+                assert exc.errno == errno.ENOSPC
+                break
+    return filler
+
+
+def assert_503(resp) -> None:  # type: ignore[no-untyped-def]
+    assert resp.status_code == 503, resp.text if hasattr(resp, "text") else resp.get_data(as_text=True)
+    body = resp.json() if hasattr(resp, "json") and callable(resp.json) else resp.get_json()
+    assert body["error"]["status"] == 503 and body["error"]["code"] == "database_unavailable"
+    assert "retry" in body["error"]["message"]
+    assert resp.headers.get("Retry-After")
+    raw = resp.text if hasattr(resp, "text") else resp.get_data(as_text=True)
+    assert "Traceback" not in raw and "sqlite3" not in raw
+
+
+def _sets(assignment: dict) -> list[str]:
+    return [s["set_id"] for section in assignment["sections"] for s in section["sets"]]
+
+
+def test_disk_full_gives_503_then_recovers(small_fs: Path, bundle: Path, tmp_path: Path):
+    url = f"sqlite:///{small_fs / 'survey.sqlite3'}"
+    survey_id = publish(bundle, url, tmp_path)
+    with Server(url, tmp_path / "server", workers=2) as server:
+        http = requests.Session()
+        start = http.post(f"{server.base}/api/v1/surveys/{survey_id}/participants", json={}, timeout=30).json()
+        pid, sets = start["participant_id"], _sets(start["assignment"])
+        http.headers["Authorization"] = f"Bearer {start['token']}"
+
+        def put(set_id: str) -> requests.Response:
+            body = {"ranking": ["F", "E", "D", "C", "B", "A"]}
+            return http.put(f"{server.base}/api/v1/participants/{pid}/rankings/{set_id}", json=body, timeout=30)
+
+        assert put(sets[0]).status_code == 200
+        filler = fill(small_fs)
+        assert_503(put(sets[1]))
+        assert_503(put(sets[1]))  # still full: still a clean 503, the worker did not die
+        filler.unlink()
+        for set_id in sets[1:]:
+            resp = put(set_id)
+            assert resp.status_code == 200 and resp.json()["stored"] is True, resp.text
+        assert http.post(f"{server.base}/api/v1/participants/{pid}/complete", timeout=30).status_code == 200
+        state = http.get(f"{server.base}/api/v1/participants/{pid}", timeout=30).json()
+        assert sorted(state["answered"]) == sorted(sets) and state["completed"]
+
+
+def test_read_only_file_system_gives_503_then_recovers(small_fs: Path, bundle: Path):
+    app = create_app(
+        {"TESTING": True, "DATABASE_URL": f"sqlite:///{small_fs / 'survey.sqlite3'}", "SECRET_KEY": "test-secret"}
+    )
+    with app.app_context():
+        session = get_session()
+        published = read_bundle(bundle)
+        publish_bundle(session, published)
+        session.commit()
+    client = app.test_client()
+    start = client.post(f"/api/v1/surveys/{published.survey_id}/participants", json={}).get_json()
+    pid, sets = start["participant_id"], _sets(start["assignment"])
+    auth = {"Authorization": f"Bearer {start['token']}"}
+    body = {"ranking": ["A", "C", "E", "B", "D", "F"]}
+    assert client.put(f"/api/v1/participants/{pid}/rankings/{sets[0]}", json=body, headers=auth).status_code == 200
+    get_engine(app).dispose()  # no file open for writing, so that the remount is allowed
+    _mount("-o", "remount,ro", str(small_fs))
+    try:
+        assert_503(client.put(f"/api/v1/participants/{pid}/rankings/{sets[1]}", json=body, headers=auth))
+        assert_503(client.put(f"/api/v1/participants/{pid}/rankings/{sets[1]}", json=body, headers=auth))
+    finally:
+        _mount("-o", "remount,rw", str(small_fs))
+    resp = client.put(f"/api/v1/participants/{pid}/rankings/{sets[1]}", json=body, headers=auth)
+    assert resp.status_code == 200 and resp.get_json()["stored"] is True, resp.get_data(as_text=True)
+    answered = client.get(f"/api/v1/participants/{pid}", headers=auth).get_json()["answered"]
+    assert answered == {sets[0]: body["ranking"], sets[1]: body["ranking"]}
+    get_engine(app).dispose()
