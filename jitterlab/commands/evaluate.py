@@ -84,9 +84,15 @@ def run(args: argparse.Namespace) -> int:
         bench = _read_bench(Path(args.bench_json))
         clip_info = [{"clip": c.clip, "frames": c.clean.n_frames, "fps": c.clean.fps}
                      for c in cases if c.seed == cases[0].seed]
+        undistorted = None
+        params = noise_params(args.noise_param)
+        if args.noise == "final" and "distort_sd" not in params:
+            plain = ev.make_cases(clips, args.noise, args.seeds, noise_params={**params, "distort_sd": 0.0},
+                                  tile_seconds=args.tile_seconds)
+            undistorted = ev.pooled([c.noise for c in plain])
         path = Path(args.results_md)
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(results_markdown(tables, config, tune, bench, clip_info), encoding="utf-8")
+        path.write_text(results_markdown(tables, config, tune, bench, clip_info, undistorted), encoding="utf-8")
         print(f"wrote {path}")
     return 0
 

@@ -25,8 +25,20 @@ def _best(rows: Sequence[Row], attr: str) -> Row:
     return min((r for r in rows if r.method != "noisy"), key=lambda r: getattr(r, attr))
 
 
-def _closing(tables: Mapping[str, Sequence[Row]], bench: Mapping[str, Any] | None) -> list[str]:
+def _closing(tables: Mapping[str, Sequence[Row]], bench: Mapping[str, Any] | None,
+             undistorted: tuple[float, float] | None) -> list[str]:
     lines = ["## Closing note", ""]
+    why = []
+    if undistorted is not None:
+        noise = tables["mpjpe"][0]
+        why.append(
+            f"- Why MPJPE moves little: with the limb distortions switched off (`--noise-param distort_sd=0`, same "
+            f"seeds) the noise's MPJPE is {undistorted[0]:.3f} mm instead of {noise.mpjpe:.3f} mm "
+            f"({100 * undistorted[0] / noise.mpjpe:.1f} %), its AAE {undistorted[1]:.3f} instead of "
+            f"{noise.aae:.3f} mm/frame². The distortions last for tens of frames (p = 0.96 to go on), slow enough to "
+            "pass any filter that keeps real motion, so they dominate MPJPE, while the frame-to-frame jitter that "
+            "smoothing removes dominates AAE."
+        )
     for priority, attr, pct, unit in (("mpjpe", "mpjpe", "mpjpe_pct", "MPJPE"), ("aae", "aae", "aae_pct", "AAE")):
         rows = tables[priority]
         best = _best(rows, attr)
@@ -39,6 +51,7 @@ def _closing(tables: Mapping[str, Sequence[Row]], bench: Mapping[str, Any] | Non
             f"The thesis's methods with the thesis's parameters leave {thesis_text}. "
             f"(The thesis itself removed {removed:.2f} % of {unit} at best, with {method}, on BEDLAM.)"
         )
+    lines += why
     if bench:
         per_method = ", ".join(f"{m} {d['ratio']:.1f}x" for m, d in bench.get("per_method", {}).items())
         lines.append(
@@ -75,8 +88,12 @@ def results_markdown(
     tune: Mapping[str, Any] | None,
     bench: Mapping[str, Any] | None,
     clip_info: Sequence[Mapping[str, Any]],
+    undistorted: tuple[float, float] | None = None,
 ) -> str:
-    """The whole document as a string (ends with a newline)."""
+    """The whole document as a string (ends with a newline).
+
+    ``undistorted``: the noise's pooled (MPJPE, AAE) on the same cases without limb distortion, if known.
+    """
     noise = config["noise"]
     seeds = " ".join(map(str, config["seeds"]))
     lines = [
@@ -128,5 +145,5 @@ def results_markdown(
                   "B-spline's `s` bounds each channel's sum of squared residuals over the whole clip, so it depends on "
                   "the clip's length and channel scale: the thesis's values (0.0019 to 0.019) were tuned for its own "
                   "clips, and the best `s` on our quaternion channels differs (above)."]
-    lines += ["", *_closing(tables, bench), ""]
+    lines += ["", *_closing(tables, bench, undistorted), ""]
     return "\n".join(lines)
