@@ -206,3 +206,25 @@ def test_noise_is_reproducible_from_the_recorded_seed(bundle):
     again = processing.noise.apply(motion, noise["model"], seed=noise["seed"], **noise["params"])
     # Same seed, same noise (up to the float32 rounding of the stored ground truth).
     assert np.abs(np.abs(np.sum(again.rotations * noisy.rotations, axis=-1)) - 1).max() < 1e-5
+
+
+@pytest.mark.slow
+def test_demo_survey_builds_and_every_file_validates(tmp_path):
+    """The issue's done-when: the demo bundle builds and all its files validate (its speed: bench/bench_build.py).
+
+    `make bundle` trains models/deepmimic_lstm.pt first; until that checkpoint exists (a fresh checkout before
+    `make models`) the LSTM variant is swapped for another method so that the rest is still checked.
+    """
+    text = (REPO / "survey_configs" / "demo.yaml").read_text()
+    if not (REPO / "models" / "deepmimic_lstm.pt").is_file():
+        text = text.replace("  - name: lstm\n    params: {checkpoint: models/deepmimic_lstm.pt}\n", "  - gaussian\n")
+    plan = parse_config(text.encode(), file="demo.yaml", base_dir=REPO / "survey_configs")
+    result = build_bundle(plan, tmp_path / "demo", cache=False)
+    assert result.n_stimuli == 60
+    files = sorted(str(p) for p in (tmp_path / "demo" / "stimuli").glob("*.glb"))
+    proc = subprocess.run(["node", str(REPO / "tests" / "stimuli" / "validate_gltf.mjs"), *files],
+                          capture_output=True, text=True, cwd=REPO, timeout=600)
+    reports = [json.loads(line) for line in proc.stdout.splitlines()]
+    assert len(reports) == 60 and proc.returncode == 0
+    assert all(r["errors"] == 0 and r["warnings"] == 0 for r in reports)
+    assert max(Path(f).stat().st_size for f in files) < 300_000
