@@ -2,9 +2,9 @@
 
 Every (section, set, variant) gets its own opaque id and file, even where two variants give identical motion;
 each file carries its id, so no two files (and no two hashes in the manifest) are equal. Files are
-deterministic, so two builds of
-one config are byte-identical; each .glb with its metrics is cached under ``DIR/.cache`` by a hash of everything
-it is made from (clip file, frames, noise, method and parameters, checkpoint file, and the code of ``processing``).
+deterministic, so two builds of one config are byte-identical; each .glb with its metrics is cached under
+``DIR/.cache`` by a hash of everything it is made from (clip file, frames, noise, method and parameters,
+checkpoint file, and the code of ``processing``).
 """
 
 from __future__ import annotations
@@ -43,8 +43,8 @@ def stimulus_id(seed: int, survey_id: str, section_id: str | None, set_id: str, 
 def build_bundle(plan: SurveyPlan, out: str | Path, *, progress: bool = False, cache: bool = True) -> BuildResult:
     """Build every stimulus of ``plan`` into the folder ``out`` and write the manifest and the key.
 
-    Stale ``.glb`` files in ``out/stimuli`` from an earlier build are removed; the manifest and key are written
-    last, so a build that fails leaves no manifest that points at missing files.
+    Stale ``.glb`` files in ``out/stimuli`` from an earlier build are removed; the manifest and key are deleted
+    first and written last, so a build that fails leaves no manifest.
     """
     from tqdm import tqdm
 
@@ -53,6 +53,10 @@ def build_bundle(plan: SurveyPlan, out: str | Path, *, progress: bool = False, c
     out = Path(out)
     stimuli_dir = out / "stimuli"
     stimuli_dir.mkdir(parents=True, exist_ok=True)
+    # An old manifest would describe files this build is about to overwrite: a build that fails halfway must
+    # leave no manifest at all rather than one whose hashes no longer match.
+    for name in ("manifest.json", "key.json"):
+        (out / name).unlink(missing_ok=True)
     cache_dir = out / ".cache"
     if cache:
         cache_dir.mkdir(exist_ok=True)

@@ -169,6 +169,22 @@ def test_cache_reuses_unchanged_sets_and_never_changes_the_output(tmp_path):
     assert after == _tree(fresh), "a build from the cache equals a build from scratch, byte for byte"
 
 
+def test_a_failed_build_leaves_no_manifest(tmp_path, monkeypatch):
+    out = tmp_path / "b"
+    plan = load_config(SMALL)
+    build_bundle(plan, out)
+    assert (out / "manifest.json").is_file()
+    import processing.stimuli.bundle as bundle_module
+
+    def fail(*args, **kwargs):
+        raise ValueError("method failed")
+
+    monkeypatch.setattr(bundle_module._SetBuilder, "stimulus", fail)
+    with pytest.raises(ValueError, match="method failed"):
+        build_bundle(plan, out)
+    assert not (out / "manifest.json").exists() and not (out / "key.json").exists()
+
+
 def test_stale_stimuli_are_removed(tmp_path):
     out = tmp_path / "b"
     (out / "stimuli").mkdir(parents=True)
