@@ -7,6 +7,7 @@ Every mistake is one :class:`ConfigError` whose message names the file, the key 
 from __future__ import annotations
 
 import hashlib
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -111,9 +112,7 @@ def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict:
         key = loader.construct_object(key_node)
         if key in seen:
             mark = key_node.start_mark
-            raise yaml.constructor.ConstructorError(
-                None, None, f"key {key!r} is given twice", mark
-            )
+            raise yaml.constructor.ConstructorError(None, None, f"key {key!r} is given twice", mark)
         seen.add(key)
     return loader.construct_mapping(node)
 
@@ -128,11 +127,13 @@ def _loc(parts: tuple) -> str:
     return out
 
 
+# pydantic puts the tried member of a union into the location ("float", "dict[...]"): not a key of the file.
+_UNION_MEMBER = re.compile(r"[\[\](),-]|^(float|int|str|dict|list|bool|tuple)$")
+
+
 def _first_error(file: str, exc: ValidationError) -> ConfigError:
     err = exc.errors(include_url=False)[0]
-    # pydantic appends the union member's type to the location (e.g. "float", "dict[...]"); drop those
-    loc = tuple(p for p in err["loc"] if isinstance(p, int) or not any(c in str(p) for c in "[]()") and
-                str(p) not in ("float", "int", "str", "dict"))
+    loc = tuple(p for p in err["loc"] if isinstance(p, int) or not _UNION_MEMBER.search(p))
     kind = err["type"]
     if kind == "missing":
         problem = "required key is missing"
@@ -170,11 +171,12 @@ class _Resolver:
                     earlier = ", ".join(s[0] for s in specs) or "none"
                     raise self.fail(f"{path}.sets_from", f"unknown section {section.sets_from!r} (sections before "
                                     f"this one: {earlier})")
-                sets = [(p, spec, "") for p, spec, _ in sources[0][1]]
+                sets = [(p, spec) for p, spec, _ in sources[0][1]]
             else:
-                sets = [(f"{path}.sets[{k}]", spec, "") for k, spec in enumerate(section.sets or [])]
+                sets = [(f"{path}.sets[{k}]", spec) for k, spec in enumerate(section.sets or [])]
+            # A copied set gets its own id: set ids are unique across the survey.
             ids = [(p, spec, spec.id if section.sets is not None and spec.id else f"{section.id}-{k + 1}")
-                   for k, (p, spec, _) in enumerate(sets)]
+                   for k, (p, spec) in enumerate(sets)]
             specs.append((section.id, ids, section.sets_from))
         check = cfg.attention_check
         if check is not None and check.section not in section_ids:
