@@ -13,7 +13,6 @@ from server.assignment import stimulus_url
 from server.db import get_session
 from server.errors import ApiError
 from server.models import Survey
-from server.report import build
 from server.report.tidy import rows_from_db, to_csv
 from server.webapp import index_response
 
@@ -56,7 +55,10 @@ def export_csv(survey_id: str):  # type: ignore[no-untyped-def]
                     headers={"Content-Disposition": f'attachment; filename="{survey_id}-responses.csv"'})
 
 
-def _report(survey_id: str, with_figures: bool = True) -> build.Report:
+def _report(survey_id: str, with_figures: bool = True):  # type: ignore[no-untyped-def]
+    # Imported here: numpy, pandas, scipy and matplotlib would otherwise load in every worker at start.
+    from server.report import build
+
     _docs(survey_id)
     cfg = current_app.config
     return build.compute(survey_id, rows_from_db(get_session(), survey_id), n_boot=cfg["REPORT_BOOTSTRAP"],
@@ -65,15 +67,19 @@ def _report(survey_id: str, with_figures: bool = True) -> build.Report:
 
 @bp.get("/surveys/<survey_id>/report")
 def report(survey_id: str):  # type: ignore[no-untyped-def]
+    from server.report.build import data_uri
+
     rep = _report(survey_id)
-    images = {name: build.data_uri(data, "image/svg+xml") for name, data in rep.figures.items()
+    images = {name: data_uri(data, "image/svg+xml") for name, data in rep.figures.items()
               if name.endswith(".svg")}
     return render_template("admin/report.html", rep=rep, images=images, logout=LogoutForm())
 
 
 @bp.get("/surveys/<survey_id>/report.zip")
 def report_zip(survey_id: str):  # type: ignore[no-untyped-def]
-    data = build.zip_bytes(_report(survey_id))
+    from server.report.build import zip_bytes
+
+    data = zip_bytes(_report(survey_id))
     return Response(data, mimetype="application/zip",
                     headers={"Content-Disposition": f'attachment; filename="{survey_id}-report.zip"'})
 

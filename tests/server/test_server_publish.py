@@ -142,9 +142,9 @@ def test_serve_help_does_not_import_torch_or_numpy():
     assert out.stdout.strip().splitlines()[-1] == "[]", out.stderr
 
 
-def test_create_app_does_not_import_processing_or_torch(tmp_path):
+def test_create_app_does_not_import_processing_torch_or_the_report_stack(tmp_path):
     code = ("import sys; from server import create_app\n"
             f"create_app({{'DATABASE_URL': 'sqlite:///{tmp_path}/x.sqlite3', 'SECRET_KEY': 'x'}})\n"
-            "print(sorted(m for m in ('torch', 'processing') if m in sys.modules))")
+            "print(sorted(m for m in ('torch', 'processing', 'numpy', 'matplotlib') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, timeout=60)
     assert out.stdout.strip() == "[]", out.stderr
