@@ -46,12 +46,15 @@ export class Stage {
   private readonly env: Environment;
   private lanes: Lane[] = [];
   private follow: Layout["follow"] = null;
+  private framed: THREE.Box3 | null = null;
   /** The follow offset the camera currently has. */
   private followAt = 0;
   private raf = 0;
   private last = 0;
   private readonly resize: ResizeObserver;
   private readonly tmp = new THREE.Vector3();
+  /** Something changed that a paused stage must still draw (camera move, resize, new set). */
+  private dirty = true;
 
   constructor(
     private readonly canvas: HTMLCanvasElement,
@@ -66,6 +69,7 @@ export class Stage {
     this.controls = new OrbitControls(this.camera, canvas);
     this.controls.maxPolarAngle = Math.PI / 2 - 0.05; // never look from under the floor
     this.controls.minDistance = 1.5;
+    this.controls.addEventListener("change", this.invalidate);
     this.controls.maxDistance = 30;
     this.frame(new THREE.Box3(new THREE.Vector3(-4, 0, -1), new THREE.Vector3(4, 1.8, 1)));
     this.resize = new ResizeObserver(() => this.fitCanvas());
@@ -96,6 +100,7 @@ export class Stage {
     this.applyClockSettings();
     this.firstSyncedFrameAt = null;
     this.layOut();
+    this.dirty = true;
   }
 
   clearLanes(): void {
@@ -108,6 +113,7 @@ export class Stage {
     this.lanes = [];
     this.clock = null;
     this.follow = null;
+    this.framed = null;
   }
 
   /** Current action time of every character, lane by lane (the synchronisation test reads it). */
@@ -122,6 +128,7 @@ export class Stage {
 
   setCharactersVisible(visible: boolean): void {
     for (const lane of this.lanes) lane.group.visible = visible;
+    this.dirty = true;
   }
 
   /** 1 for normal speed, 0.5 for half speed. */
@@ -138,16 +145,19 @@ export class Stage {
 
   restart(): void {
     this.clock?.restart();
+    this.dirty = true;
   }
 
   private applyClockSettings(): void {
     if (!this.clock) return;
     this.clock.speed = this.userSpeed * this.speedMultiplier;
     this.clock.playing = this.playing;
+    this.dirty = true;
   }
 
   resetCamera(): void {
     this.controls.reset();
+    this.dirty = true;
     // The saved view belongs to the follow position at time 0; the next frame moves it along.
     this.shiftFollow(-this.followAt + (this.follow?.a ?? 0));
     this.followAt = this.follow?.a ?? 0;
@@ -161,6 +171,10 @@ export class Stage {
     this.env.dispose();
     this.renderer.dispose();
   }
+
+  private readonly invalidate = (): void => {
+    this.dirty = true;
+  };
 
   private readonly tick = (now: number): void => {
     this.raf = requestAnimationFrame(this.tick);
@@ -190,6 +204,10 @@ export class Stage {
       if (looped) this.events.onLoop?.(clock.loops);
     }
     this.controls.update();
+    // A paused, unmoved stage looks the same as last frame: skip the draw and leave the CPU (or
+    // battery) to the rest of the page.
+    if (!this.dirty && !(clock?.playing ?? false)) return;
+    this.dirty = false;
     this.renderer.render(this.scene, this.camera);
     this.frames += 1;
     if (clock && this.firstSyncedFrameAt === null && this.lanes.length) this.firstSyncedFrameAt = now;
@@ -201,6 +219,12 @@ export class Stage {
     this.renderer.setSize(w, h, false);
     this.camera.aspect = w / h;
     this.camera.updateProjectionMatrix();
+    this.dirty = true;
+    // A new aspect needs a new distance to keep all six in view.
+    if (this.framed) {
+      this.frame(this.framed);
+      this.shiftFollow(this.followAt - (this.follow?.a ?? 0));
+    }
   }
 
   /** Turn, space and frame the lanes from the clip's root path (a walk or run travels). */
@@ -229,6 +253,7 @@ export class Stage {
     const box = new THREE.Box3(new THREE.Vector3(b.minX, 0, b.minZ), new THREE.Vector3(b.maxX, 1.9, b.maxZ));
     this.follow = layout.follow;
     this.followAt = layout.follow?.a ?? 0;
+    this.framed = box;
     this.frame(box);
     fitShadow(this.env.sun, box);
   }

@@ -1,0 +1,11 @@
+export const REPO: string;
+export const ADMIN: { username: string; password: string };
+export const CHROMIUM: string;
+export const CHROMIUM_ARGS: string[];
+export function startServer(opts?: { bundle?: string; surveyId?: string }): Promise<{
+  baseURL: string;
+  databaseUrl: string;
+  surveyId: string;
+  stop: () => Promise<void>;
+}>;
+export function bundlePath(bundle?: string): string;

@@ -1,0 +1,120 @@
+// Starts the real jitterlab server for the browser tests and the viewer benchmark: a fresh
+// SQLite database in a temp folder, the demo bundle published into it, a researcher account,
+// and `jitterlab serve` on a free port. stop() ends the server and removes the folder.
+import { spawn, spawnSync } from "node:child_process";
+import { existsSync, mkdtempSync, rmSync } from "node:fs";
+import { createServer } from "node:net";
+import { tmpdir } from "node:os";
+import { join, resolve } from "node:path";
+
+export const REPO = resolve(import.meta.dirname, "..", "..");
+export const ADMIN = { username: "e2e-researcher", password: "e2e-password-1" };
+export const CHROMIUM = "/usr/bin/chromium";
+// Flags from ../shared/reference/browser.md: no sandbox as root, no network chatter, SwiftShader GL.
+export const CHROMIUM_ARGS = [
+  "--no-sandbox",
+  "--disable-gpu",
+  "--disable-quic",
+  "--no-first-run",
+  "--disable-background-networking",
+  "--disable-component-update",
+  "--disable-sync",
+  "--use-angle=swiftshader",
+  "--enable-unsafe-swiftshader",
+];
+
+function jitterlabCommand() {
+  const bin = join(REPO, ".venv", "bin", "jitterlab");
+  if (existsSync(bin)) return [bin];
+  return [join(REPO, ".venv", "bin", "python"), "-m", "jitterlab.cli"];
+}
+
+function freePort() {
+  return new Promise((res, rej) => {
+    const srv = createServer();
+    srv.unref();
+    srv.on("error", rej);
+    srv.listen(0, "127.0.0.1", () => {
+      const { port } = srv.address();
+      srv.close(() => res(port));
+    });
+  });
+}
+
+function run(cmd, args, env) {
+  const r = spawnSync(cmd, args, { cwd: REPO, env, encoding: "utf8" });
+  if (r.status !== 0) {
+    throw new Error(`${[cmd, ...args].join(" ")} failed (exit ${r.status}):\n${r.stderr || r.stdout}`);
+  }
+  return r.stdout;
+}
+
+async function waitFor(url, child, timeoutMs) {
+  const until = Date.now() + timeoutMs;
+  let last = "";
+  while (Date.now() < until) {
+    if (child.exitCode !== null) throw new Error(`the server exited with code ${child.exitCode} before answering`);
+    try {
+      const r = await fetch(url);
+      if (r.ok) return;
+      last = `HTTP ${r.status}`;
+    } catch (err) {
+      last = String(err);
+    }
+    await new Promise((r) => setTimeout(r, 250));
+  }
+  throw new Error(`the server did not answer ${url} within ${timeoutMs} ms (${last})`);
+}
+
+/**
+ * @param {{ bundle?: string, surveyId?: string }} [opts]
+ * @returns {Promise<{ baseURL: string, databaseUrl: string, surveyId: string, stop: () => Promise<void> }>}
+ */
+export function bundlePath(bundle) {
+  return resolve(REPO, bundle ?? process.env.JITTERLAB_E2E_BUNDLE ?? "build/demo");
+}
+
+export async function startServer(opts = {}) {
+  const bundle = bundlePath(opts.bundle);
+  if (!existsSync(join(bundle, "manifest.json"))) {
+    throw new Error(`${bundle}/manifest.json is missing: run \`make bundle\` (jitterlab build survey_configs/demo.yaml --out build/demo)`);
+  }
+  if (!existsSync(join(REPO, "web", "dist", "index.html"))) {
+    throw new Error("web/dist/index.html is missing: run `make web` (npm run build --workspace web)");
+  }
+  const dir = mkdtempSync(join(tmpdir(), "jitterlab-e2e-"));
+  const databaseUrl = `sqlite:///${join(dir, "e2e.sqlite3")}`;
+  const env = { ...process.env, DATABASE_URL: databaseUrl, JITTERLAB_SECRET_KEY: "e2e-only-secret" };
+  const [cmd, ...pre] = jitterlabCommand();
+  run(cmd, [...pre, "publish", bundle], env);
+  run(cmd, [...pre, "admin", "create", "--username", ADMIN.username, "--password", ADMIN.password], env);
+  const port = await freePort();
+  const child = spawn(cmd, [...pre, "serve", "--port", String(port), "--host", "127.0.0.1"], {
+    cwd: dir,
+    env,
+    stdio: ["ignore", "ignore", "pipe"],
+  });
+  let stderr = "";
+  child.stderr.on("data", (d) => {
+    stderr = (stderr + d).slice(-4000);
+  });
+  const baseURL = `http://127.0.0.1:${port}`;
+  const surveyId = opts.surveyId ?? "demo";
+  try {
+    await waitFor(`${baseURL}/api/v1/surveys/${surveyId}`, child, 60_000);
+  } catch (err) {
+    child.kill("SIGTERM");
+    rmSync(dir, { recursive: true, force: true });
+    throw new Error(`${err.message}\n${stderr}`);
+  }
+  const stop = async () => {
+    if (child.exitCode === null) {
+      const exited = new Promise((r) => child.once("exit", r));
+      child.kill("SIGTERM");
+      await Promise.race([exited, new Promise((r) => setTimeout(r, 5000))]);
+      if (child.exitCode === null) child.kill("SIGKILL");
+    }
+    rmSync(dir, { recursive: true, force: true });
+  };
+  return { baseURL, databaseUrl, surveyId, stop };
+}

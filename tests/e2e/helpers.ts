@@ -1,0 +1,147 @@
+// Steps a participant takes, shared by the specs. The app is opened with jl_speed=8 (the
+// documented test-only playback speed-up) so "one full loop" takes a moment under software GL.
+import { expect, type Page } from "@playwright/test";
+import { readFileSync } from "node:fs";
+import { join } from "node:path";
+import { ADMIN, bundlePath } from "./harness.mjs";
+
+export const BASE = () => {
+  const b = process.env.JL_E2E_BASE_URL;
+  if (!b) throw new Error("JL_E2E_BASE_URL is not set: run the suite through playwright.config.ts");
+  return b;
+};
+export const SURVEY = () => process.env.JL_E2E_SURVEY ?? "demo";
+
+export interface Manifest {
+  completion: { code: string; redirect_url: string | null };
+  sections: { sets: { set_id: string }[] }[];
+  training: unknown;
+  feedback: { id: string; kind: string }[];
+}
+
+export function manifest(): Manifest {
+  return JSON.parse(readFileSync(join(bundlePath(), "manifest.json"), "utf8")) as Manifest;
+}
+
+export function totalSets(): number {
+  return manifest().sections.reduce((n, s) => n + s.sets.length, 0);
+}
+
+export function participantUrl(prolificPid: string): string {
+  return `${BASE()}/s/${SURVEY()}?PROLIFIC_PID=${prolificPid}&STUDY_ID=e2e-study&SESSION_ID=${prolificPid}-session&jl_speed=8`;
+}
+
+export interface ShownSet {
+  setId: string;
+  lanes: { label: string; sources: string[] }[];
+}
+
+/** Wait until a set's six characters are on screen and return what is shown where. */
+export async function waitForSet(page: Page, n: number, total: number): Promise<ShownSet> {
+  await expect(page.getByRole("progressbar", { name: `Set ${n} of ${total}` })).toBeVisible({ timeout: 60_000 });
+  const setId = await page.locator(".set-page").getAttribute("data-set-id");
+  if (!setId) throw new Error("the set page has no data-set-id");
+  await page.waitForFunction(() => (window.__jitterlab?.lanes().length ?? 0) === 6, null, { timeout: 90_000 });
+  const lanes = await page.evaluate(() => window.__jitterlab?.lanes() ?? []);
+  return { setId, lanes };
+}
+
+/** Over several rendered frames, all six characters show one and the same animation time. */
+export async function expectSynchronised(page: Page): Promise<void> {
+  const samples = await page.evaluate(
+    () =>
+      new Promise<number[][]>((resolve) => {
+        const out: number[][] = [];
+        const step = () => {
+          out.push(window.__jitterlab?.times() ?? []);
+          if (out.length < 4) requestAnimationFrame(step);
+          else resolve(out);
+        };
+        requestAnimationFrame(step);
+      }),
+  );
+  for (const times of samples) {
+    expect(times).toHaveLength(6);
+    expect(new Set(times).size, `six times differ: ${times.join(", ")}`).toBe(1);
+  }
+  expect(new Set(samples.map((t) => t[0])).size, "the animation does not advance").toBeGreaterThan(1);
+}
+
+export async function waitForFullLoop(page: Page): Promise<void> {
+  await page.waitForFunction(() => (window.__jitterlab?.loops() ?? 0) >= 1, null, { timeout: 60_000 });
+}
+
+export async function rankedOrder(page: Page): Promise<string[]> {
+  return page.locator(".ranked-item").evaluateAll((els) => els.map((e) => e.getAttribute("data-label") ?? ""));
+}
+
+/** A deterministic, set-dependent ranking, so different sets get different answers. */
+export function orderFor(i: number): string[] {
+  const labels = ["A", "B", "C", "D", "E", "F"];
+  const rotated = labels.slice(i % 6).concat(labels.slice(0, i % 6));
+  return i % 2 ? rotated.reverse() : rotated;
+}
+
+export async function session(page: Page): Promise<{ participantId: string; token: string }> {
+  const raw = await page.evaluate((k) => localStorage.getItem(k), `jitterlab:session:${SURVEY()}`);
+  if (!raw) throw new Error("no session in localStorage");
+  return JSON.parse(raw) as { participantId: string; token: string };
+}
+
+export async function serverAnswers(page: Page): Promise<Record<string, string[]>> {
+  const s = await session(page);
+  const r = await page.request.get(`${BASE()}/api/v1/participants/${s.participantId}`, {
+    headers: { Authorization: `Bearer ${s.token}` },
+  });
+  expect(r.status()).toBe(200);
+  return ((await r.json()) as { answered: Record<string, string[]> }).answered;
+}
+
+/** Log in as the suite's researcher and fetch the tidy CSV export. */
+export async function exportCsv(page: Page): Promise<Record<string, string>[]> {
+  await page.goto(`${BASE()}/admin/login`);
+  await page.getByLabel("Username").fill(ADMIN.username);
+  await page.getByLabel("Password").fill(ADMIN.password);
+  await page.getByRole("button", { name: "Log in" }).click();
+  await page.waitForURL((u) => !u.pathname.endsWith("/login"));
+  const r = await page.request.get(`${BASE()}/admin/surveys/${SURVEY()}/export.csv`);
+  expect(r.status()).toBe(200);
+  return parseCsv(await r.text());
+}
+
+export function parseCsv(text: string): Record<string, string>[] {
+  const rows: string[][] = [];
+  let row: string[] = [];
+  let field = "";
+  let quoted = false;
+  for (let i = 0; i < text.length; i++) {
+    const ch = text[i];
+    if (quoted) {
+      if (ch === '"' && text[i + 1] === '"') {
+        field += '"';
+        i++;
+      } else if (ch === '"') quoted = false;
+      else field += ch;
+    } else if (ch === '"') quoted = true;
+    else if (ch === ",") {
+      row.push(field);
+      field = "";
+    } else if (ch === "\n" || ch === "\r") {
+      if (ch === "\r" && text[i + 1] === "\n") i++;
+      row.push(field);
+      rows.push(row);
+      row = [];
+      field = "";
+    } else field += ch;
+  }
+  if (field || row.length) rows.push([...row, field]);
+  const [header, ...body] = rows;
+  return body.filter((r) => r.length === header.length).map((r) => Object.fromEntries(header.map((h, i) => [h, r[i]])));
+}
+
+/** The stimulus id in a .glb URL (/api/v1/stimuli/<id>.glb). */
+export function stimulusId(url: string): string {
+  const m = url.match(/\/([0-9a-f]+)\.glb$/);
+  if (!m) throw new Error(`not a stimulus URL: ${url}`);
+  return m[1];
+}

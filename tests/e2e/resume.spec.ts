@@ -1,0 +1,38 @@
+// Reloading mid-survey resumes at the same set with the same screen order, and a second tab of
+// the same survey follows the first instead of starting or duplicating anything.
+import { expect, test } from "@playwright/test";
+import { orderFor, participantUrl, serverAnswers, session, totalSets, waitForSet } from "./helpers";
+import { answerByClicks, consentAndBegin } from "./participant";
+
+test("a reload mid-survey resumes at the same set, same positions, answers kept", async ({ page, context }) => {
+  const total = totalSets();
+  await page.goto(participantUrl(`reload-${Date.now()}`));
+  await consentAndBegin(page);
+  const first = await waitForSet(page, 1, total);
+  await answerByClicks(page, orderFor(0));
+  const second = await waitForSet(page, 2, total);
+  const before = await session(page);
+  await expect.poll(() => serverAnswers(page)).toEqual({ [first.setId]: orderFor(0) });
+
+  await page.reload();
+  const again = await waitForSet(page, 2, total);
+  expect(again).toEqual(second); // same set id, same stimulus at every label
+  expect(await session(page)).toEqual(expect.objectContaining(before));
+
+  // A second tab joins the same participant at the same set...
+  const tab2 = await context.newPage();
+  await tab2.goto(participantUrl("ignored-second-tab"));
+  const inTab2 = await waitForSet(tab2, 2, total);
+  expect(inTab2.setId).toBe(second.setId);
+  expect((await session(tab2)).participantId).toBe(before.participantId);
+
+  // ...and moves on when the first tab answers, without answering anything itself.
+  await answerByClicks(page, orderFor(1));
+  const third = await waitForSet(page, 3, total);
+  const followed = await waitForSet(tab2, 3, total);
+  expect(followed.setId).toBe(third.setId);
+  await expect.poll(() => serverAnswers(page)).toEqual({
+    [first.setId]: orderFor(0),
+    [second.setId]: orderFor(1),
+  });
+});

@@ -1,0 +1,25 @@
+// The browser suite: real Debian Chromium (software WebGL) against the real Flask server, which
+// tests/e2e/global-setup.ts starts with a fresh SQLite database and the built demo bundle.
+import { defineConfig } from "@playwright/test";
+import { CHROMIUM, CHROMIUM_ARGS } from "../tests/e2e/harness.mjs";
+
+export default defineConfig({
+  testDir: "../tests/e2e",
+  testMatch: "*.spec.ts",
+  outputDir: "../test-results/e2e",
+  globalSetup: "../tests/e2e/global-setup.ts",
+  // Software rendering on two shared cores: one browser at a time, generous per-test limits.
+  workers: 1,
+  fullyParallel: false,
+  retries: 0,
+  timeout: 300_000,
+  expect: { timeout: 30_000 },
+  reporter: [["list"]],
+  use: {
+    // A small viewport keeps software GL fast; the screenshot test switches to 1280 x 720.
+    viewport: { width: 960, height: 600 },
+    launchOptions: { executablePath: CHROMIUM, args: CHROMIUM_ARGS },
+    trace: "off",
+    screenshot: "only-on-failure",
+  },
+});
