@@ -20,12 +20,21 @@ from processing.skeletons import Skeleton
 
 __all__ = ["CharacterMesh", "build_character", "rest_positions", "body_frame"]
 
-# Colours (linear-ish sRGB bytes) chosen to read well on a light floor: skin, shirt, trousers, shoes.
-SKIN = (224, 172, 138, 255)
-SHIRT = (52, 110, 190, 255)
-TROUSERS = (64, 64, 80, 255)
-SHOES = (40, 32, 28, 255)
-FACE = (120, 70, 60, 255)
+
+
+def _linear(srgb: tuple[int, int, int]) -> tuple[int, int, int, int]:
+    """An sRGB colour as the linear RGBA bytes that glTF's COLOR_0 holds (the viewer converts back to sRGB)."""
+    c = np.asarray(srgb, dtype=np.float64) / 255.0
+    lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return (*(int(round(v)) for v in 255.0 * lin), 255)
+
+
+# Colours as they should look on screen (sRGB), chosen to read well on a light floor.
+SKIN = _linear((224, 172, 138))
+SHIRT = _linear((52, 110, 190))
+TROUSERS = _linear((64, 64, 80))
+SHOES = _linear((40, 32, 28))
+FACE = _linear((120, 70, 60))
 
 # Sphere tessellation: rings of latitude (odd, so that no ring sits on the equator where a capsule is split)
 # and meridians. 9 x 14 keeps a 15-joint character near 2,000 vertices.

@@ -93,6 +93,8 @@ def parse_config(raw: bytes, *, file: str = "config.yaml", base_dir: Path | None
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc)
         raise ConfigError(file, where, f"invalid YAML: {problem}") from None
+    except (ValueError, RecursionError) as exc:  # an integer over 4300 digits; nesting deeper than Python's stack
+        raise ConfigError(file, "", f"invalid YAML: {exc}") from None
     if not isinstance(data, dict):
         raise ConfigError(file, "", "must be a YAML mapping (survey_id: ..., sections: ...)")
     try:

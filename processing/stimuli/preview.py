@@ -73,9 +73,10 @@ def _shaded(character: GlbCharacter, verts: np.ndarray) -> tuple[np.ndarray, np.
     normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
     light = _LIGHT / np.linalg.norm(_LIGHT)
     # The axis swap mirrors handedness, so outward normals point the other way: hence the minus sign.
-    shade = 0.35 + 0.65 * np.clip(-normal @ light, 0.0, 1.0)
-    base = character.colors[character.indices[:, 0], :3].astype(float) / 255.0
-    return tri, np.clip(base * shade[:, None], 0.0, 1.0)
+    shade = 0.25 + 0.75 * np.clip(-normal @ light, 0.0, 1.0)
+    # COLOR_0 is linear: shade in linear light, then encode for the screen (sRGB).
+    linear = np.clip(character.colors[character.indices[:, 0], :3].astype(float) / 255.0 * shade[:, None], 0, 1)
+    return tri, np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * linear ** (1 / 2.4) - 0.055)
 
 
 def _floor(span: float) -> tuple[np.ndarray, np.ndarray]:

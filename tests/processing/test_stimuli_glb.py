@@ -14,7 +14,7 @@ import pytest
 import processing
 from processing.skeletons import DEEPMIMIC_HUMANOID, SMPL_BODY
 from processing.stimuli import build_bundle, load_config
-from processing.stimuli.character import build_character, rest_positions
+from processing.stimuli.character import SHOES, build_character, rest_positions
 from processing.stimuli.gltf import motion_to_glb
 from processing.stimuli.readback import read_glb
 from processing.stimuli.variants import ground_truth, noisy, variant_motion
@@ -203,7 +203,7 @@ def test_character_is_a_coloured_humanoid_of_human_size():
         assert width > 0.3, (skeleton.name, width)
         colours = {tuple(c) for c in mesh.colors[:, :3]}
         assert len(colours) >= 4
-        assert mesh.colors[:, :3].mean() < 200, "not a white figure"
+        assert mesh.colors[:, :3].mean() < 150, "not a white figure"
         # Every joint that moves a body part owns vertices: limbs, torso, head, hands and feet all follow.
         owned = set(np.unique(mesh.joints).tolist())
         for name in ("left_knee", "right_elbow", "left_ankle", "right_wrist"):
@@ -231,7 +231,7 @@ def test_ground_truth_stands_on_the_floor_and_variants_share_its_offset(built):
     plan, out, key = built
     files = _files(key, out, "jitter-1")
     truth = read_glb(files["ground_truth"])
-    feet = np.all(truth.colors == np.array([40, 32, 28, 255], np.uint8), axis=1)
+    feet = np.all(truth.colors == np.array(SHOES, np.uint8), axis=1)
     lowest = min(truth.skinned(t)[feet, 1].min() for t in range(len(truth.times)))
     assert abs(lowest) < 1e-5
     noisy_glb = read_glb(files["noisy"])
