@@ -50,6 +50,8 @@ def _value(text: str) -> Any:
 def parse_variant(spec: str) -> Variant:
     """``"savgol"`` or ``"savgol:window_length=21,polyorder=3"`` (seconds as ``window_length=0.7s``).
 
+    ``translation=true`` also smooths the root translation (see :func:`processing.smoothing.smooth`).
+
     The method must be registered; its parameters are checked against each clip when it is applied.
     """
     method, _, rest = spec.partition(":")
@@ -64,7 +66,8 @@ def parse_variant(spec: str) -> Variant:
             raise ValueError(f"method spec {spec!r}: parameter {key.strip()!r} is given twice")
         params[key.strip()] = _value(value.strip())
     for key in params:
-        get(method).param(key)  # unknown parameter -> ValueError listing the method's parameters
+        if key != "translation":  # smooth()'s own switch, common to all channel filters
+            get(method).param(key)  # unknown parameter -> ValueError listing the method's parameters
     return Variant(label=spec.strip(), method=method, params=params, group="explicit")
 
 

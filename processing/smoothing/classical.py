@@ -5,6 +5,7 @@ Each works on all C channels at once along axis 0, except where noted in :func:`
 
 from __future__ import annotations
 
+import math
 import warnings
 from typing import Any
 
@@ -14,7 +15,7 @@ from scipy.signal import lfilter, savgol_filter
 
 from processing.smoothing.registry import Method, Param, register
 
-__all__ = ["bspline", "des", "des_coefficients", "savgol"]
+__all__ = ["bspline", "des", "des_coefficients", "savgol", "savgol_max_polyorder"]
 
 SPLINE_DEGREE = 3  # scipy's default, which the thesis kept
 
@@ -118,6 +119,20 @@ def des(x: np.ndarray, fps: float, *, alpha: float, beta: float) -> np.ndarray:
     return lfilter(b, a, x - x0, axis=0) + x0
 
 
+def savgol_max_polyorder(window_length: int) -> int:
+    """The highest polynomial order ``savgol_filter`` computes accurately for ``window_length``.
+
+    ``savgol_coeffs`` solves a least-squares problem in the raw frame offsets -h .. h (h = half the window),
+    whose conditioning grows like h ** polyorder: with h ** polyorder above about 1e13 its output is wrong by
+    O(1) (a polynomial of that order no longer passes through; found by a property test). Keeping
+    h ** polyorder <= 1e12 bounds the error on such a polynomial near 1e-4 of its size.
+    """
+    half = window_length // 2
+    if half < 2:
+        return window_length - 1
+    return min(window_length - 1, math.floor(12.0 / math.log10(half) + 1e-9))
+
+
 def _check_savgol(p: dict[str, Any], n_frames: int, fps: float) -> None:
     if p["window_length"] > n_frames:
         raise ValueError(
@@ -128,6 +143,13 @@ def _check_savgol(p: dict[str, Any], n_frames: int, fps: float) -> None:
         raise ValueError(
             f"savgol: parameter 'polyorder' ({p['polyorder']}) must be below window_length "
             f"({p['window_length']})"
+        )
+    limit = savgol_max_polyorder(p["window_length"])
+    if p["polyorder"] > limit:
+        raise ValueError(
+            f"savgol: parameter 'polyorder' ({p['polyorder']}) must be at most {limit} for window_length "
+            f"{p['window_length']}: scipy's least-squares fit over frame offsets up to "
+            f"{p['window_length'] // 2} loses all precision beyond (half-window ** polyorder <= 1e12)"
         )
 
 

@@ -22,6 +22,7 @@ def test_parse_variant_reads_numbers_seconds_and_rejects_mistakes() -> None:
         parse_variant("des:alpha")
     with pytest.raises(ValueError, match="no parameter 'window'"):
         parse_variant("savgol:window=21")
+    assert dict(parse_variant("gaussian:sigma=2,translation=true").params) == {"sigma": 2, "translation": True}
 
 
 def test_rows_are_pooled_errors_as_percent_of_the_noise() -> None:

@@ -7,10 +7,13 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from processing.motion import Motion
 from processing.skeletons import DEEPMIMIC_HUMANOID
 from processing.smoothing import get, names, resolve, smooth, smooth_channels
+from processing.smoothing.classical import savgol_max_polyorder
 from processing.smoothing.reference import bspline_loop, des_loop, one_euro_loop, savgol_loop
 
 CHANNEL_METHODS = [n for n in names() if n != "lstm"]
@@ -82,6 +85,15 @@ def test_des_by_hand() -> None:
     # alpha = beta = 0.5 on 0, 2, 2: a = 0 | 0.5*2 + 0.5*(0+0) = 1, b = 0.5*1 = 0.5 | 0.5*2 + 0.5*1.5 = 1.75
     y = smooth_channels(np.array([0.0, 2.0, 2.0]), "des", fps=30, alpha=0.5, beta=0.5)
     np.testing.assert_allclose(y, [0.0, 1.0, 1.75])
+
+
+@pytest.mark.parametrize("window_length", [5, 11, 21, 39, 61, 101, 201])
+def test_savgol_keeps_polynomials_up_to_its_validated_order_limit(window_length: int) -> None:
+    polyorder = savgol_max_polyorder(window_length)
+    t = np.linspace(-1.0, 1.0, 3 * window_length)[:, None]
+    x = sum(np.random.default_rng(window_length).normal(size=(1, 3)) * t**k for k in range(polyorder + 1))
+    y = smooth_channels(x, "savgol", fps=30, window_length=window_length, polyorder=polyorder)
+    assert np.abs(y - x).max() < 1e-3 * np.abs(x).max()
 
 
 def test_vectorised_filters_equal_the_per_channel_loops() -> None:
@@ -198,6 +210,7 @@ def test_translation_is_smoothed_only_when_asked() -> None:
         ("savgol", {"window_length": 91}, "must not exceed the clip's 90 frames"),
         ("savgol", {"window_length": 11, "polyorder": 11}, "'polyorder' (11) must be below window_length"),
         ("savgol", {"window_length": 11.5}, "whole number of frames"),
+        ("savgol", {"window_length": 21, "polyorder": 18}, "'polyorder' (18) must be at most 12 for window_length 21"),
         ("savgol", {"window_length": "ten"}, 'number of frames or seconds such as "0.5s"'),
         ("des", {"alpha": 0.0}, "'alpha' must be in (0, 1], got 0"),
         ("des", {"alpha": 1.2}, "'alpha' must be in (0, 1], got 1.2"),
@@ -243,3 +256,28 @@ def test_importing_the_package_does_not_load_torch_and_lists_lstm() -> None:
     code = "import sys, processing.smoothing as s; print('lstm' in s.names(), 'torch' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.split() == ["True", "False"]
+
+
+# -- properties over the whole parameter space --------------------------------------------------------------
+
+_RANGES = {
+    "bspline": {"s": (0.0, 1.0)}, "des": {"alpha": (1e-3, 1.0), "beta": (0.0, 1.0)},
+    "savgol": {}, "gaussian": {"sigma": (0.1, 20.0)},
+    "one_euro": {"min_cutoff": (0.01, 30.0), "beta": (0.0, 100.0), "d_cutoff": (0.01, 30.0)},
+    "butterworth": {"cutoff": (0.1, 14.9)},
+}
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(method=st.sampled_from(CHANNEL_METHODS), data=st.data(), seed=st.integers(0, 2**16))
+def test_any_valid_parameters_give_unit_quaternions(method: str, data, seed: int) -> None:
+    params = {k: data.draw(st.floats(lo, hi), label=k) for k, (lo, hi) in _RANGES[method].items()}
+    if method == "savgol":
+        window = data.draw(st.integers(1, 30), label="half window") * 2 + 1
+        top = savgol_max_polyorder(window)
+        params = {"window_length": window, "polyorder": data.draw(st.integers(0, top), label="polyorder")}
+    if method == "butterworth":
+        params["order"] = data.draw(st.integers(1, 8), label="order")
+    out = smooth(_noisy_motion(n_frames=64, seed=seed), method, **params)
+    assert np.all(np.isfinite(out.rotations))
+    np.testing.assert_allclose(np.linalg.norm(out.rotations, axis=-1), 1.0, atol=1e-12)
