@@ -23,9 +23,13 @@ def _sid(seed: int, *parts: object) -> str:
 
 
 def make_bundle(survey_id: str = "synthetic", sets_per_panel: int = 2, seed: int = 0,
-                counterbalance: Mapping[str, str] | None = None, training: bool = True
-                ) -> tuple[dict, dict, dict[str, bytes]]:
-    """Return ``(manifest, key, {stimulus_id: glb_bytes})`` for a two-section, two-priority survey."""
+                counterbalance: Mapping[str, str] | None = None, training: bool = True,
+                attention_check: bool = False) -> tuple[dict, dict, dict[str, bytes]]:
+    """Return ``(manifest, key, {stimulus_id: glb_bytes})`` for a two-section, two-priority survey.
+
+    ``attention_check`` adds a set "jitter-check" to the jitter section whose "lstm" slot holds a deliberately
+    "broken" stimulus, as the builder's attention checks do.
+    """
     if sets_per_panel < 1:
         raise ValueError(f"sets_per_panel must be at least 1, got {sets_per_panel}")
     rng = random.Random(seed)
@@ -34,9 +38,9 @@ def make_bundle(survey_id: str = "synthetic", sets_per_panel: int = 2, seed: int
     key_stimuli: dict[str, dict] = {}
     sections = []
 
-    def stimuli_for(section_id: str, set_id: str) -> list[dict]:
+    def stimuli_for(section_id: str, set_id: str, variants: tuple[str, ...] = VARIANTS) -> list[dict]:
         out = []
-        for v_index, variant in enumerate(VARIANTS):
+        for v_index, variant in enumerate(variants):
             sid = _sid(seed, survey_id, section_id, set_id, variant)
             data = b"glTF" + hashlib.sha256(sid.encode()).digest() * 4
             blobs[sid] = data
@@ -45,7 +49,7 @@ def make_bundle(survey_id: str = "synthetic", sets_per_panel: int = 2, seed: int
                 "set_id": set_id, "variant": variant, "method": variant,
                 "params": {"window_length": 21, "polyorder": 4} if variant == "savgol" else {},
                 "is_ground_truth": variant == "ground_truth", "is_noisy": variant == "noisy",
-                "is_attention_check": False,
+                "is_attention_check": variant == "broken",
                 "metrics": {"mpjpe_mm": round(base + rng.uniform(0, 2), 3),
                             "accel_mm_per_frame2": round(base / 4 + rng.uniform(0, 1), 3)}}
             out.append({"stimulus_id": sid, "file": f"stimuli/{sid}.glb", "bytes": len(data),
@@ -63,6 +67,12 @@ def make_bundle(survey_id: str = "synthetic", sets_per_panel: int = 2, seed: int
                                     "fps": 30.0, "attention_check": False}
                 sets.append({"set_id": set_id, "frames": 150, "fps": 30.0, "duration_s": 5.0,
                              "stimuli": stimuli_for(section_id, set_id)})
+        if attention_check and section_id == "jitter":
+            key_sets["jitter-check"] = {"section_id": section_id, "clip": "deepmimic/walk", "priority": "mpjpe",
+                                        "noise": {"model": "final", "seed": 0, "params": {}}, "frames": 150,
+                                        "fps": 30.0, "attention_check": True}
+            sets.append({"set_id": "jitter-check", "frames": 150, "fps": 30.0, "duration_s": 5.0,
+                         "stimuli": stimuli_for(section_id, "jitter-check", VARIANTS[:-1] + ("broken",))})
         sections.append({"section_id": section_id, "title": title,
                          "criterion": f"Rank the characters by {title.lower()}, best first.", "sets": sets})
     manifest = {
@@ -99,9 +109,9 @@ def write_bundle(directory: str | Path, manifest: dict, key: dict, blobs: Mappin
 # Latent quality per (criterion, variant): higher is ranked better. Roughly the thesis's finding that the
 # smoothed variants beat the noisy one and the ground truth beats everything.
 THESIS_LIKE = {"jitter": {"ground_truth": 3.0, "noisy": 0.0, "bspline": 1.6, "savgol": 2.0, "des": 1.0,
-                          "lstm": 1.4},
+                          "lstm": 1.4, "broken": -3.0},
                "naturalness": {"ground_truth": 2.5, "noisy": 0.3, "bspline": 1.5, "savgol": 1.7, "des": 1.1,
-                               "lstm": 1.2}}
+                               "lstm": 1.2, "broken": -3.0}}
 
 
 def thurstone_ranker(quality: Mapping[str, Mapping[str, float]], noise_sd: float = 1.0

@@ -61,6 +61,7 @@ def compute(survey_id: str, rows: Sequence[dict], n_boot: int = 2000, seed: int 
                                    for pos, mr in zip(bias["positions"], bias["mean_rank"], strict=True)]
     rep.tables["position_bias_test"] = [{"n_participants": bias["n_participants"], "chi2": _fmt(bias["chi2"]),
                                          "p": _fmt(bias["p"]), "kendall_w": _fmt(bias["kendall_w"])}]
+    rep.tables["attention_checks"] = stats.attention_checks(rows)
     rep.tables["metric_correlation"] = [
         {"criterion": c["criterion"], "metric": c["metric"], "n_stimuli": c["n_stimuli"],
          "spearman_rho": _fmt(c["spearman_rho"]), "p": _fmt(c["p"])} for c in corr]

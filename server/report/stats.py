@@ -42,6 +42,23 @@ class PanelResult:
     posthoc: pd.DataFrame                 # (k, k) Nemenyi p-values, index and columns = methods
 
 
+def attention_checks(rows: Sequence[dict]) -> list[dict]:
+    """Per participant: attention-check sets answered and passed (the deliberately broken stimulus ranked last)."""
+    df = pd.DataFrame(list(rows))
+    if df.empty:
+        return []
+    n_shown = df.groupby(["participant_id", "set_id"])["rank"].transform("size")
+    broken = df[df["attention_check"].astype(bool) & df["is_attention_check"].astype(bool)]
+    if broken.empty:
+        return []
+    passed = (broken["rank"] == n_shown[broken.index]).astype(int)
+    table = (broken.assign(passed=passed)
+             .groupby(["participant_id", "prolific_pid"], as_index=False)
+             .agg(checks=("set_id", "size"), passed=("passed", "sum")))
+    return [{k: (int(v) if k in ("checks", "passed") else v) for k, v in rec.items()}
+            for rec in table.sort_values("participant_id").to_dict("records")]
+
+
 def frame(rows: Sequence[dict]) -> pd.DataFrame:
     """Rows as a DataFrame, attention-check sets removed (they test the participant, not the methods)."""
     df = pd.DataFrame(list(rows))

@@ -18,9 +18,9 @@ from server.models import Participant, Ranking, Survey
 from server.surveys import docs_for
 
 COLUMNS = ["participant_id", "prolific_pid", "study_id", "session_id", "section_id", "criterion", "set_id",
-           "clip", "priority", "attention_check", "stimulus_id", "variant", "method", "params", "rank", "label",
-           "position", "seconds_on_set", "loops_watched", "mpjpe_mm", "accel_mm_per_frame2", "answered_at",
-           "started_at", "completed_at"]
+           "clip", "priority", "attention_check", "is_attention_check", "stimulus_id", "variant", "method",
+           "params", "rank", "label", "position", "seconds_on_set", "loops_watched", "mpjpe_mm",
+           "accel_mm_per_frame2", "answered_at", "started_at", "completed_at"]
 _INT = {"rank", "position", "loops_watched"}
 _FLOAT = {"seconds_on_set", "mpjpe_mm", "accel_mm_per_frame2"}
 
@@ -71,6 +71,7 @@ def rows_from_db(session: Session, survey_id: str) -> list[dict]:
                         "section_id": sec["section_id"], "criterion": criteria.get(sec["section_id"], ""),
                         "set_id": st["set_id"], "clip": kset.get("clip", ""), "priority": kset.get("priority", ""),
                         "attention_check": bool(kset.get("attention_check", False)),
+                        "is_attention_check": bool(kstim.get("is_attention_check", False)),
                         "stimulus_id": s["stimulus_id"], "variant": kstim["variant"],
                         "method": kstim.get("method", kstim["variant"]),
                         "params": json.dumps(kstim.get("params") or {}, sort_keys=True),
@@ -105,9 +106,9 @@ def from_csv(text: str) -> list[dict]:
                 row[k] = int(v) if v != "" else None
             elif k in _FLOAT:
                 row[k] = float(v) if v != "" else None
-            elif k == "attention_check":
+            elif k in ("attention_check", "is_attention_check"):
                 if v not in ("True", "False"):
-                    raise ValueError(f"csv line {line}: attention_check must be True or False, got {v!r}")
+                    raise ValueError(f"csv line {line}: {k} must be True or False, got {v!r}")
                 row[k] = v == "True"
             else:
                 row[k] = v

@@ -148,3 +148,38 @@ def test_bootstrap_rejects_bad_parameters():
         stats.bootstrap_mean_ci(np.ones((3, 2)), 0, 0)
     with pytest.raises(ValueError, match="level"):
         stats.bootstrap_mean_ci(np.ones((3, 2)), 10, 0, level=1.5)
+
+
+def test_attention_checks_are_counted_and_kept_out_of_the_statistics(app, client, make_bundle):
+    from server.bundle import publish, read_bundle
+    path, _, key = make_bundle(survey_id="checked", attention_check=True)
+    with app.app_context():
+        publish(get_session(), read_bundle(path))
+        get_session().commit()
+
+    careful_checks = []
+
+    def careless_every_other(rng, criterion, shown):
+        labels = [label for label, _ in shown]
+        careless = rng.random() < 0.5
+        if any(v == "broken" for _, v in shown):
+            careful_checks.append(not careless)
+        if careless:
+            rng.shuffle(labels)
+            broken = [label for label, variant in shown if variant == "broken"]
+            if broken and labels[-1] == broken[0]:  # make a careless answer really miss the check
+                labels.insert(0, labels.pop())
+            return labels
+        return _always_first("bspline")(rng, criterion, [(lab, v) for lab, v in shown if v != "broken"]) + \
+            [lab for lab, v in shown if v == "broken"]
+
+    synthetic.run_participants(client, "checked", key, 10, careless_every_other, seed=1)
+    with app.app_context():
+        rows = rows_from_db(get_session(), "checked")
+    rep = build.compute("checked", rows, n_boot=50, with_figures=False)
+    checks = rep.tables["attention_checks"]
+    assert len(checks) == 10 and all(c["checks"] == 1 for c in checks)
+    passed = sum(c["passed"] for c in checks)
+    assert passed == sum(careful_checks) and 0 < passed < 10
+    jitter_mpjpe = rep.panels[("jitter", "mpjpe")]
+    assert jitter_mpjpe.n_sets == 2 and "broken" not in jitter_mpjpe.methods
