@@ -9,7 +9,7 @@ HELP = "build a survey's stimuli (.glb characters, manifest.json, key.json) from
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("config", help="survey config, e.g. survey_configs/demo.yaml")
-    parser.add_argument("--out", required=True, metavar="DIR", help="bundle folder to write, e.g. build/demo")
+    parser.add_argument("--out", metavar="DIR", help="bundle folder to write, e.g. build/demo (not with --check)")
     parser.add_argument("--no-cache", action="store_true", help="rebuild every stimulus (ignore DIR/.cache)")
     parser.add_argument("--check", action="store_true", help="only validate the config; write nothing")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -20,6 +20,9 @@ def run(args: argparse.Namespace) -> int:
 
     from processing.stimuli import build_bundle, load_config
 
+    if args.out is None and not args.check:
+        # ValueError, not UserError: the CLI prints either as one line, and this works under `python -m` too
+        raise ValueError("--out DIR is required (or --check to only validate the config)")
     started = time.perf_counter()
     plan = load_config(args.config)
     n_sets = len(plan.all_sets())
