@@ -62,7 +62,11 @@ def init_app(app: Flask) -> None:
         # A read-only directory, a full disk, a lock held too long or a database restart: the client should
         # keep its answer and retry; the next request gets a fresh connection (pool_pre_ping / rollback).
         app.logger.error("database error on %s %s: %s", request.method, request.path, exc.orig)
-        _rollback()
+        # Throw the connection away rather than return it to the pool: after a read-only directory, a full
+        # disk or a restarted server, a fresh connection is what recovers.
+        session = g.get("db_session")
+        if session is not None:
+            session.invalidate()
         resp = json_error(503, "database_unavailable",
                           "the database cannot store or read answers right now; retry later")
         resp.headers["Retry-After"] = "5"
