@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -236,3 +237,12 @@ def test_cli_prints_one_line_and_exit_code_2(tmp_path):
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "sections[0].sets[1].clip: unknown clip 'deepmimic/wlak'" in lines[0]
     assert not (tmp_path / "o").exists(), "a bad config writes nothing"
+
+
+def test_cli_check_validates_without_writing(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "jitterlab.cli", "build", str(SMALL), "--check"],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=120,
+                          env={**os.environ, "PYTHONPATH": str(REPO)})
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == f"{SMALL}: ok (6 sets, 36 stimuli)"
+    assert list(tmp_path.iterdir()) == []
