@@ -18,8 +18,8 @@ $(VENV)/.installed: pyproject.toml
 	touch $@
 
 node-deps: node_modules/.installed
-node_modules/.installed: package.json web/package.json
-	npm install --no-audit --no-fund --loglevel=error
+node_modules/.installed: package.json web/package.json package-lock.json
+	npm ci --no-audit --no-fund --loglevel=error
 	touch $@
 
 # Debian packages the tests drive for real: Chromium (Playwright) and the PostgreSQL server.
@@ -47,8 +47,9 @@ demo: install web bundle
 
 test: install web bundle lint test-python test-web test-e2e
 
-lint: python-deps
+lint: python-deps node-deps
 	$(BIN)/ruff check .
+	npm run lint --workspace web
 
 test-python: python-deps
 	$(BIN)/pytest -q
