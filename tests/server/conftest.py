@@ -3,10 +3,9 @@ bundle (docs/contracts.md section 3 layout) and a logged-in researcher client.""
 
 from __future__ import annotations
 
-import re
-
 import pytest
 from pg_cluster import Cluster, PostgresUnavailable
+from server_helpers import csrf_token
 from sqlalchemy import create_engine, text
 
 from server import create_app, synthetic
@@ -86,13 +85,6 @@ def published(app, make_bundle):
     return manifest, key
 
 
-def csrf_token(html: str) -> str:
-    match = re.search(r'name="csrf_token" type="hidden" value="([^"]+)"', html)
-    if match is None:
-        raise AssertionError("no CSRF token in the form")
-    return match.group(1)
-
-
 @pytest.fixture
 def admin_client(app):
     from server.admin.auth import create_researcher
@@ -105,10 +97,3 @@ def admin_client(app):
                                              "csrf_token": token})
     assert resp.status_code == 302, resp.get_data(as_text=True)
     return client
-
-
-def start(client, survey_id="synthetic", **ids):
-    resp = client.post(f"/api/v1/surveys/{survey_id}/participants", json=ids)
-    assert resp.status_code == 201, resp.get_data(as_text=True)
-    body = resp.get_json()
-    return body, {"Authorization": f"Bearer {body['token']}"}

@@ -7,7 +7,7 @@ import io
 import re
 
 import pytest
-from conftest import csrf_token, start
+from server_helpers import csrf_token, start
 
 from server import synthetic
 from server.assignment import set_ids_in_order

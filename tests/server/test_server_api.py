@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from conftest import start
+from server_helpers import start
 
 from server.assignment import set_ids_in_order
 

@@ -8,8 +8,8 @@ import json
 import random
 
 import pytest
-from conftest import start
 from scipy import stats
+from server_helpers import start
 from sqlalchemy import select
 
 from server.assignment import balanced_latin_square_row, build_assignment, fisher_yates, order

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import threading
 
-from conftest import start
+from server_helpers import start
 from sqlalchemy import func, select
 
 from server.assignment import set_ids_in_order

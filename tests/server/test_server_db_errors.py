@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sqlite3
 
-from conftest import start
+from server_helpers import start
 from sqlalchemy.engine import make_url
 
 from server import create_app

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import start
+from server_helpers import start
 
 from server.bundle import BundleError, publish, read_bundle
 from server.db import get_session
