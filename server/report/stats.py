@@ -74,7 +74,18 @@ def participant_matrix(df: pd.DataFrame, by: str, value: str = "rank") -> pd.Dat
 
 
 def friedman(matrix: np.ndarray) -> tuple[float, float, float]:
-    """Friedman chi-square, its p-value and Kendall's W for an (n, k) block matrix; NaN when n < 2 or k < 3."""
+    """Friedman test and Kendall's coefficient of concordance.
+
+    Parameters
+    ----------
+    matrix : ndarray, shape (n, k)
+        One row per block (participant), one column per treatment (method or screen position).
+
+    Returns
+    -------
+    chi2, p, w : float
+        The Friedman statistic, its p-value and Kendall's W; NaN when ``n < 2`` or ``k < 3``.
+    """
     n, k = matrix.shape
     if n < 2 or k < 3:
         return float("nan"), float("nan"), float("nan")
@@ -85,9 +96,24 @@ def friedman(matrix: np.ndarray) -> tuple[float, float, float]:
 
 def bootstrap_mean_ci(matrix: np.ndarray, n_boot: int, seed: int, level: float = 0.95
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mean of each column of an (n, k) matrix with a percentile bootstrap CI from resampling rows.
+    """Column means with percentile bootstrap confidence intervals, resampling rows (participants).
 
-    Returns ``(mean (k,), low (k,), high (k,))``. The resampling is vectorised: one (n_boot, n) index draw.
+    Parameters
+    ----------
+    matrix : ndarray, shape (n, k)
+        Per-participant mean rank of each of ``k`` methods.
+    n_boot : int
+        Number of bootstrap resamples, at least 1.
+    seed : int
+        Seed of ``numpy.random.default_rng``; the same seed gives the same intervals.
+    level : float
+        Confidence level in (0, 1).
+
+    Returns
+    -------
+    mean, low, high : ndarray, shape (k,)
+        The column means and the interval bounds (NaN when ``n < 2``). The resampling is one vectorised
+        (n_boot, n) index draw.
     """
     if n_boot < 1:
         raise ValueError(f"n_boot must be at least 1, got {n_boot}")
