@@ -60,14 +60,18 @@ def run(args: argparse.Namespace) -> int:
     cases = ev.make_cases(clips, args.noise, args.seeds, noise_params=noise_params(args.noise_param),
                           tile_seconds=args.tile_seconds)
     unique = {v.key: v for vs in tables_spec.values() for v in vs}
+    skipped: dict[str, str] = {}
     with tqdm(total=len(unique) * len(cases), desc="evaluate", unit=" smoothings", file=sys.stderr,
               disable=True if args.no_progress else None, leave=False, mininterval=0.5) as bar:
-        rows = ev.evaluate(cases, list(unique.values()), on_step=bar.update)
-    tables = {name: [rows[("noisy",)]] + [_relabelled(rows[v.key], v) for v in vs]
+        rows = ev.evaluate(cases, list(unique.values()), on_step=bar.update, skipped=skipped)
+    for label, reason in skipped.items():
+        print(f"jitterlab evaluate: warning: {label} left out: {reason}", file=sys.stderr)
+    tables = {name: [rows[("noisy",)]] + [_relabelled(rows[v.key], v) for v in vs if v.key in rows]
               for name, vs in tables_spec.items()}
 
     config = case_config(args, clips)
     config["tune"] = None if tune is None else (args.tune or DEFAULT_TUNE)
+    config["left_out"] = skipped
     for name, table in tables.items():
         print(f"\n{_title(name)}\n{ev.table_text(table)}")
     out = Path(args.out)

@@ -128,7 +128,9 @@ def results_markdown(
             f"per-clip winners; the grid's even windows 10 and 30 become 11 and 31); \"tuned\" is jitterlab's search: "
             f"{tc['objective']}, by a coarse grid and a scipy optimiser. Time-like parameters are searched in seconds.",
         ]
-    if not any(r.method == "lstm" for rows in tables.values() for r in rows):
+    for label, reason in config.get("left_out", {}).items():
+        lines.append(f"- Left out: {label}, which failed: {reason}")
+    if not any(r.method == "lstm" for rows in tables.values() for r in rows) and not config.get("left_out"):
         lines.append("- LSTM: no checkpoint (`models/*.pt`) was present, so there are no LSTM rows; `make models` "
                      "then `make results` adds them.")
     lines += [

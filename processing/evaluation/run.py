@@ -47,11 +47,14 @@ def _row(label: str, method: str, params: dict, group: str, scores: Sequence[Sco
 
 
 def evaluate(cases: Sequence[Case], variants: Sequence[Variant],
-             on_step: Callable[[], Any] | None = None) -> dict[tuple, Row]:
+             on_step: Callable[[], Any] | None = None,
+             skipped: dict[str, str] | None = None) -> dict[tuple, Row]:
     """Score every distinct variant on every case; returns rows keyed by :attr:`Variant.key`, plus ``("noisy",)``.
 
     A variant whose parameters a case rejects (a window longer than that clip) is a ValueError naming the
-    variant and the case: every row must cover the same cases to be comparable.
+    variant and the case: every row must cover the same cases to be comparable. Only when ``skipped`` is given
+    do *optional* variants (those the default suite found on disk, group ``learned``: an LSTM checkpoint) that
+    fail go into it as ``{label: reason}`` instead, so one unreadable checkpoint does not lose the other rows.
     """
     if not cases:
         raise ValueError("no cases to evaluate")
@@ -59,17 +62,28 @@ def evaluate(cases: Sequence[Case], variants: Sequence[Variant],
     for v in variants:
         if v.key in rows:
             continue
-        scores = []
-        for case in cases:
-            try:
-                smoothed = smooth(case.noisy, v.method, **dict(v.params))
-            except ValueError as exc:
-                raise ValueError(f"{v.label} on {case.label}: {exc}") from None
-            scores.append(score_motion(smoothed, case))
-            if on_step is not None:
-                on_step()
+        try:
+            scores = _scores(cases, v, on_step)
+        except ValueError as exc:
+            if skipped is None or v.group != "learned":
+                raise
+            skipped[v.label] = str(exc)
+            continue
         rows[v.key] = _row(v.label, v.method, dict(v.params), v.group, scores, cases)
     return rows
+
+
+def _scores(cases: Sequence[Case], v: Variant, on_step: Callable[[], Any] | None) -> list[Score]:
+    scores = []
+    for case in cases:
+        try:
+            smoothed = smooth(case.noisy, v.method, **dict(v.params))
+        except ValueError as exc:
+            raise ValueError(f"{v.label} on {case.label}: {exc}") from None
+        scores.append(score_motion(smoothed, case))
+        if on_step is not None:
+            on_step()
+    return scores
 
 
 def _cells(row: Row) -> list[str]:

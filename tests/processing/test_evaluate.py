@@ -91,3 +91,20 @@ def test_tune_then_results_document(tmp_path, capsys) -> None:
     assert "savgol thesis (window_length=21, polyorder=4)" in text
     assert "gaussian tuned w=0.75" in text and "savgol thesis standard grid w=0.25" in text
     assert "## Closing note" in text and "**3.0x**" in text and "savgol 20.0x" in text
+
+
+def test_an_unreadable_checkpoint_is_left_out_with_a_warning_not_a_lost_run(tmp_path, capsys) -> None:
+    models = tmp_path / "models"
+    models.mkdir()
+    (models / "broken.pt").write_bytes(b"not a checkpoint")
+    out = tmp_path / "ev"
+    assert main(["evaluate", "--clips", "deepmimic/kick", "--seeds", "0", "--no-tune", "--no-progress",
+                 "--models-dir", str(models), "--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert "warning: lstm (broken.pt) left out" in captured.err
+    doc = json.loads((out / "evaluate.json").read_text())
+    assert "lstm (broken.pt)" in doc["config"]["left_out"]
+    assert [r["method"] for r in doc["tables"]["mpjpe"]] == ["noisy", "bspline", "savgol", "des"]
+    # Asked for explicitly, the same failure is an error.
+    assert main(["evaluate", "--clips", "deepmimic/kick", "--seeds", "0", "--no-progress", "--out", str(out),
+                 "--methods", f"lstm:checkpoint={models / 'broken.pt'}"]) == 2
