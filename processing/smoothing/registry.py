@@ -56,7 +56,7 @@ import importlib
 import math
 import re
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 __all__ = ["Method", "Param", "get", "names", "register", "register_lazy", "resolve"]
@@ -127,7 +127,6 @@ class Method:
     check: Callable[[dict[str, Any], int, float], None] | None = None
     causal: bool = False
     summary: str = ""
-    extra: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if (self.filter is None) == (self.apply is None):
