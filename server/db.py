@@ -1,8 +1,9 @@
 """The database engine, one session per request, and migrations (plain Alembic, scripts in server/migrations).
 
-SQLite runs in WAL mode with a busy timeout and takes the write lock at ``BEGIN`` (``BEGIN IMMEDIATE``): several
-gunicorn workers then queue for the lock instead of failing with "database is locked" when two readers try to
-upgrade to writers at once. PostgreSQL needs nothing special; row locks serialise the few hot rows.
+SQLite runs in WAL mode with a busy timeout, and a request that may write takes the write lock at ``BEGIN``
+(``BEGIN IMMEDIATE``): several gunicorn workers then queue for the lock instead of failing with "database is
+locked" when two readers try to upgrade to writers at once. GET requests begin deferred and read in parallel.
+PostgreSQL needs nothing special; row locks serialise the few hot rows.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import fcntl
 from collections.abc import Iterator
 from pathlib import Path
 
-from flask import Flask, current_app, g
+from flask import Flask, current_app, g, has_request_context, request
 from sqlalchemy import Engine, create_engine, event, text
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session, sessionmaker
@@ -43,7 +44,10 @@ def make_engine(url: str, busy_timeout_ms: int = 15000) -> Engine:
 
     @event.listens_for(engine, "begin")
     def _sqlite_begin(conn):  # type: ignore[no-untyped-def]
-        conn.exec_driver_sql("BEGIN IMMEDIATE")
+        # Requests that read only (GET: stimuli, resume, dashboards) never write, so they begin deferred and
+        # run in parallel on WAL snapshots; everything else takes the write lock up front.
+        read_only = has_request_context() and request.method in ("GET", "HEAD", "OPTIONS")
+        conn.exec_driver_sql("BEGIN" if read_only else "BEGIN IMMEDIATE")
 
     return engine
 

@@ -54,3 +54,28 @@ def test_sqlite_runs_in_wal_mode(tmp_path):
         assert conn.exec_driver_sql("PRAGMA journal_mode").scalar() == "wal"
         assert conn.exec_driver_sql("PRAGMA busy_timeout").scalar() == 15000
     app.extensions["jitterlab_engine"].dispose()
+
+
+def test_reads_go_on_while_another_process_holds_the_write_lock(tmp_path, make_bundle):
+    """GET requests read a WAL snapshot: a writer holding the lock does not block participants' downloads."""
+    url = f"sqlite:///{tmp_path / 'db.sqlite3'}"
+    app = create_app({"TESTING": True, "DATABASE_URL": url, "SECRET_KEY": "x", "SQLITE_BUSY_TIMEOUT_MS": 200})
+    from server.bundle import publish, read_bundle
+    from server.db import get_session
+    path, _, key = make_bundle()
+    with app.app_context():
+        publish(get_session(), read_bundle(path))
+        get_session().commit()
+    client = app.test_client()
+    body, headers = start(client)
+    blocker = sqlite3.connect(make_url(url).database, isolation_level=None)
+    blocker.execute("BEGIN IMMEDIATE")
+    try:
+        sid = next(iter(key["stimuli"]))
+        assert client.get(f"/api/v1/stimuli/{sid}.glb").status_code == 200
+        assert client.get(f"/api/v1/participants/{body['participant_id']}", headers=headers).status_code == 200
+        assert client.post("/api/v1/surveys/synthetic/participants", json={}).status_code == 503
+    finally:
+        blocker.execute("ROLLBACK")
+        blocker.close()
+    app.extensions["jitterlab_engine"].dispose()
