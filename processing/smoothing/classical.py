@@ -89,8 +89,8 @@ def des_coefficients(alpha: float, beta: float) -> tuple[np.ndarray, np.ndarray]
     return b, a
 
 
-def des(x: np.ndarray, fps: float, *, alpha: float, beta: float) -> np.ndarray:
-    """Double exponential smoothing (thesis eq. 2.3 and 2.4 with h = 0), causal, all channels in one lfilter.
+def des(x: np.ndarray, fps: float, *, alpha: float, beta: float, horizon: float = 0.0) -> np.ndarray:
+    """Double exponential smoothing (thesis eq. 2.3 and 2.4), causal, all channels in one lfilter per stage.
 
     Parameters
     ----------
@@ -102,21 +102,28 @@ def des(x: np.ndarray, fps: float, *, alpha: float, beta: float) -> np.ndarray:
         Level smoothing constant in (0, 1]; 1 returns the input.
     beta : float
         Trend smoothing constant in [0, 1].
+    horizon : float
+        ``h`` of eq. 2.4 in frames: frame t shows ``F_{t+h} = a_t + h b_t``. The default 0 shows the level
+        ``a_t`` itself; h > 0 extrapolates along the trend, which offsets the lag of a causal filter.
 
     Returns
     -------
     ndarray, shape (T, C)
-        The level ``a_t`` = the forecast ``F_{t+h}`` of eq. 2.4 for the current frame (h = 0).
 
     Notes
     -----
     The first frame cannot be computed from the past, so ``a_0 = x_0`` and ``b_0 = 0``, as the thesis did.
     That start equals the recursion resting at ``x_0`` before the clip (``a_{-1} = x_0, b_{-1} = 0``), so
-    filtering ``x - x_0`` from a zero state and adding ``x_0`` back is exact.
+    filtering ``x - x_0`` from a zero state and adding ``x_0`` back is exact. The trend follows from the level
+    by its own recursion, ``b_t = beta (a_t - a_{t-1}) + (1 - beta) b_{t-1}``, a second lfilter.
     """
     b, a = des_coefficients(alpha, beta)
     x0 = x[:1]
-    return lfilter(b, a, x - x0, axis=0) + x0
+    level = lfilter(b, a, x - x0, axis=0)
+    if horizon == 0.0:
+        return level + x0
+    trend = lfilter([beta, -beta], [1.0, beta - 1.0], level, axis=0)
+    return level + horizon * trend + x0
 
 
 def savgol_max_polyorder(window_length: int) -> int:
@@ -182,6 +189,7 @@ register(Method(
     params=(
         Param("alpha", float, default=0.51, low=0.0, low_open=True, high=1.0, help="level constant"),
         Param("beta", float, default=0.09, low=0.0, high=1.0, help="trend smoothing constant"),
+        Param("horizon", float, default=0.0, low=0.0, unit="frames", help="h of eq. 2.4: frames to look ahead"),
     ),
     filter=des,
     causal=True,

@@ -32,8 +32,8 @@ def savgol_loop(x: np.ndarray, *, window_length: int, polyorder: int) -> np.ndar
     return np.stack(columns, axis=1)
 
 
-def des_loop(x: np.ndarray, *, alpha: float, beta: float) -> np.ndarray:
-    """Eq. 2.3 literally, frame by frame and channel by channel, with ``a_0 = x_0`` and ``b_0 = 0``."""
+def des_loop(x: np.ndarray, *, alpha: float, beta: float, horizon: float = 0.0) -> np.ndarray:
+    """Eq. 2.3 and 2.4 literally, frame by frame and channel by channel, with ``a_0 = x_0`` and ``b_0 = 0``."""
     n_frames, n_channels = x.shape
     out = np.empty((n_frames, n_channels))
     for c in range(n_channels):
@@ -43,7 +43,7 @@ def des_loop(x: np.ndarray, *, alpha: float, beta: float) -> np.ndarray:
             previous = level
             level = alpha * float(x[t, c]) + (1.0 - alpha) * (level + trend)
             trend = beta * (level - previous) + (1.0 - beta) * trend
-            out[t, c] = level  # F_{t+h} of eq. 2.4 with h = 0
+            out[t, c] = level + horizon * trend  # F_{t+h} of eq. 2.4
     return out
 
 

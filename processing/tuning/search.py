@@ -80,6 +80,8 @@ SPACES: dict[str, tuple[Dim, ...]] = {
     "des": (
         Dim("alpha", (0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9, 1.0), "linear", low=0.01, high=1.0),
         Dim("beta", (0.0, 0.02, 0.05, 0.1, 0.2, 0.4, 0.7, 1.0), "linear", low=0.0, high=1.0),
+        # eq. 2.4's look-ahead h: extrapolating along the trend can offset the lag of the causal filter
+        Dim("horizon", (0.0, 1.0, 2.0, 4.0), "linear", low=0.0, high=8.0),
     ),
     "one_euro": (
         Dim("min_cutoff", (0.1, 0.3, 1.0, 3.0, 10.0), "log", low=0.01, high=30.0),

@@ -74,17 +74,21 @@ def test_every_method_keeps_a_constant_rotation(method: str) -> None:
 def test_des_equals_a_literal_loop_of_eq_2_3() -> None:
     rng = np.random.default_rng(2)
     x = np.cumsum(rng.normal(size=(120, 9)), axis=0)
-    for alpha, beta in [(0.51, 0.09), (0.7, 0.05), (0.1, 0.4), (1.0, 0.3), (0.3, 0.0), (0.9, 1.0)]:
+    for alpha, beta, h in [(0.51, 0.09, 0), (0.7, 0.05, 0), (0.1, 0.4, 1), (1.0, 0.3, 0), (0.3, 0.0, 2.5),
+                           (0.9, 1.0, 0.5)]:
         np.testing.assert_allclose(
-            smooth_channels(x, "des", fps=30, alpha=alpha, beta=beta), des_loop(x, alpha=alpha, beta=beta),
-            rtol=1e-10, atol=1e-10,
+            smooth_channels(x, "des", fps=30, alpha=alpha, beta=beta, horizon=h),
+            des_loop(x, alpha=alpha, beta=beta, horizon=h), rtol=1e-10, atol=1e-10,
         )
 
 
 def test_des_by_hand() -> None:
-    # alpha = beta = 0.5 on 0, 2, 2: a = 0 | 0.5*2 + 0.5*(0+0) = 1, b = 0.5*1 = 0.5 | 0.5*2 + 0.5*1.5 = 1.75
+    # alpha = beta = 0.5 on 0, 2, 2: a = 0 | 0.5*2 + 0.5*(0+0) = 1, b = 0.5*1 = 0.5 | 0.5*2 + 0.5*1.5 = 1.75,
+    # b = 0.5*0.75 + 0.5*0.5 = 0.625; with h = 2 the forecasts a + 2b are 0 | 2 | 3.
     y = smooth_channels(np.array([0.0, 2.0, 2.0]), "des", fps=30, alpha=0.5, beta=0.5)
     np.testing.assert_allclose(y, [0.0, 1.0, 1.75])
+    y = smooth_channels(np.array([0.0, 2.0, 2.0]), "des", fps=30, alpha=0.5, beta=0.5, horizon=2)
+    np.testing.assert_allclose(y, [0.0, 2.0, 3.0])
 
 
 @pytest.mark.parametrize("window_length", [5, 11, 21, 39, 61, 101, 201])
@@ -241,7 +245,7 @@ def test_seconds_are_converted_with_the_clip_fps_and_recorded() -> None:
     assert resolve("savgol", {"window_length": "0.7s"}, n_frames=200, fps=60)["window_length"] == 43
     assert resolve("savgol", {"window_length": "0.5s"}, n_frames=200, fps=16)["window_length"] == 9
     assert resolve("gaussian", {"sigma": "0.1s"}, n_frames=200, fps=60)["sigma"] == pytest.approx(6.0)
-    assert resolve("des", {}, n_frames=200, fps=30) == {"alpha": 0.51, "beta": 0.09}
+    assert resolve("des", {}, n_frames=200, fps=30) == {"alpha": 0.51, "beta": 0.09, "horizon": 0.0}
     with pytest.raises(ValueError, match="'alpha' must be a number of units, got '0.5s'"):
         resolve("des", {"alpha": "0.5s"}, n_frames=200, fps=30)
 
@@ -261,7 +265,7 @@ def test_importing_the_package_does_not_load_torch_and_lists_lstm() -> None:
 # -- properties over the whole parameter space --------------------------------------------------------------
 
 _RANGES = {
-    "bspline": {"s": (0.0, 1.0)}, "des": {"alpha": (1e-3, 1.0), "beta": (0.0, 1.0)},
+    "bspline": {"s": (0.0, 1.0)}, "des": {"alpha": (1e-3, 1.0), "beta": (0.0, 1.0), "horizon": (0.0, 10.0)},
     "savgol": {}, "gaussian": {"sigma": (0.1, 20.0)},
     "one_euro": {"min_cutoff": (0.01, 30.0), "beta": (0.0, 100.0), "d_cutoff": (0.01, 30.0)},
     "butterworth": {"cutoff": (0.1, 14.9)},
