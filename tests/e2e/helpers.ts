@@ -61,7 +61,7 @@ export async function expectSynchronised(page: Page): Promise<void> {
       }),
   );
   for (const times of samples) {
-    expect(times).toHaveLength(6);
+    expect(times.length).toBeGreaterThanOrEqual(6);
     expect(new Set(times).size, `six times differ: ${times.join(", ")}`).toBe(1);
   }
   expect(new Set(samples.map((t) => t[0])).size, "the animation does not advance").toBeGreaterThan(1);

@@ -35,7 +35,7 @@ export async function rankByMouse(page: Page, order: string[]): Promise<string[]
 /** Press Tab until the element matching `selector` has focus. */
 export async function tabTo(page: Page, selector: string, maxTabs = 60): Promise<void> {
   for (let i = 0; i < maxTabs; i++) {
-    if (await page.locator(selector).evaluate((el) => el === document.activeElement).catch(() => false)) return;
+    if (await page.locator(selector).first().evaluate((el) => el === document.activeElement).catch(() => false)) return;
     await page.keyboard.press("Tab");
   }
   throw new Error(`Tab never reached ${selector}`);

@@ -14,15 +14,33 @@ function describe(params: Record<string, unknown>): string {
   return parts.length ? ` (${parts.join(", ")})` : "";
 }
 
+// The thesis's order of the variants; the bundle lists stimuli by opaque id, which says nothing.
+const VARIANT_ORDER = ["ground_truth", "noisy", "bspline", "savgol", "des", "lstm"];
+
+function variantRank(v: string): number {
+  const i = VARIANT_ORDER.indexOf(v);
+  return i < 0 ? VARIANT_ORDER.length : i;
+}
+
+/** Stimuli of a set in the variant order, with their GLTFs alongside. */
+export function orderedStimuli(set: PreviewSet, gltfs: GLTF[]): { stim: PreviewSet["stimuli"][number]; gltf: GLTF }[] {
+  return set.stimuli
+    .map((stim, i) => ({ stim, gltf: gltfs[i] }))
+    .sort((a, b) => variantRank(a.stim.variant) - variantRank(b.stim.variant) || a.stim.variant.localeCompare(b.stim.variant));
+}
+
 export function buildPreviewLanes(set: PreviewSet, gltfs: GLTF[], overlay: boolean): LaneSpec[] {
-  const truthIndex = set.stimuli.findIndex((s) => s.is_ground_truth);
-  return set.stimuli.flatMap((s, i): LaneSpec[] => {
-    const own = { gltf: gltfs[i], source: s.url };
-    if (!overlay) return [{ label: s.variant, layers: [{ ...own, look: "default" }] }];
-    if (truthIndex < 0) return [{ label: s.variant, layers: [{ ...own, look: "variant" }] }];
-    if (i === truthIndex) return [{ label: s.variant, layers: [{ ...own, look: "truth" }] }];
-    const truth = { gltf: gltfs[truthIndex], source: set.stimuli[truthIndex].url, look: "truth" as const };
-    return [{ label: s.variant, layers: [truth, { ...own, look: "variant" }] }];
+  const items = orderedStimuli(set, gltfs);
+  const truth = items.find((x) => x.stim.is_ground_truth);
+  return items.map(({ stim: s, gltf }): LaneSpec => {
+    const own = { gltf, source: s.url };
+    if (!overlay) return { label: s.variant, layers: [{ ...own, look: "default" }] };
+    if (!truth) return { label: s.variant, layers: [{ ...own, look: "variant" }] };
+    if (s.is_ground_truth) return { label: s.variant, layers: [{ ...own, look: "truth" }] };
+    return {
+      label: s.variant,
+      layers: [{ gltf: truth.gltf, source: truth.stim.url, look: "truth" }, { ...own, look: "variant" }],
+    };
   });
 }
 
@@ -103,7 +121,7 @@ export function Preview({ surveyId }: { surveyId: string }) {
         <aside className="side">
           <h2>Methods, left to right</h2>
           <ol className="methods">
-            {set?.stimuli.map((s) => (
+            {(set ? orderedStimuli(set, []).map((x) => x.stim) : []).map((s) => (
               <li key={s.stimulus_id}>
                 <strong>{s.variant}</strong>
                 {s.method !== s.variant ? ` — ${s.method}` : ""}
