@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -41,6 +42,8 @@ def run(args: argparse.Namespace) -> int:
     from processing.splits import resolve_clips
     from processing.tuning import load_result
 
+    if args.results_md and args.methods:
+        raise ValueError("--results-md writes the standard comparison; leave out --methods")
     clips = resolve_clips(args.clips, seed=args.split_seed)
     tune = None
     if not args.no_tune:
@@ -54,8 +57,6 @@ def run(args: argparse.Namespace) -> int:
     else:
         ckpts = [] if args.no_lstm else ev.checkpoints(args.models_dir)
         tables_spec = ev.suite(tune, ckpts)
-    if args.results_md and args.methods:
-        raise ValueError("--results-md writes the standard comparison; leave out --methods")
 
     cases = ev.make_cases(clips, args.noise, args.seeds, noise_params=noise_params(args.noise_param),
                           tile_seconds=args.tile_seconds)
@@ -103,9 +104,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _relabelled(row, variant):
     # Two tables may show the same computed row under their own label (e.g. the thesis's AAE parameters).
-    from dataclasses import replace
-
-    return replace(row, label=variant.label, group=variant.group)
+    return dataclasses.replace(row, label=variant.label, group=variant.group)
 
 
 def _title(name: str) -> str:
