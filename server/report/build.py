@@ -84,9 +84,23 @@ def table_csv(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
+_TEMPLATES = Path(__file__).resolve().parents[1] / "admin" / "templates"
+
+
+def standalone_html(rep: Report) -> str:
+    """The report page for reading offline: the admin page's content, figures linked from ``figures/``."""
+    from jinja2 import Environment, FileSystemLoader, select_autoescape
+
+    env = Environment(loader=FileSystemLoader(_TEMPLATES), autoescape=select_autoescape(["html"]))
+    images = {name: f"figures/{name}" for name in rep.figures if name.endswith(".svg")}
+    return env.get_template("admin/report_standalone.html").render(rep=rep, images=images, zip_url=None)
+
+
 def files(rep: Report) -> dict[str, bytes]:
-    """Every file of the report: figures/*.png|svg and tables/*.csv (responses.csv is the tidy export)."""
+    """Every file of the report: report.html, figures/*.png|svg and tables/*.csv (responses.csv: the tidy export)."""
     out = {f"figures/{name}": data for name, data in sorted(rep.figures.items())}
+    if rep.figures:
+        out["report.html"] = standalone_html(rep).encode()
     for name, rows in sorted(rep.tables.items()):
         text = to_csv(rows) if name == "responses" else table_csv(rows)
         out[f"tables/{name}.csv"] = text.encode()

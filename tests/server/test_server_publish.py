@@ -121,6 +121,8 @@ def test_cli_publish_admin_report(tmp_path, make_bundle):
     assert "6 participants" in rep.stdout
     assert (out / "figures" / "panels.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (out / "tables" / "responses.csv").read_text().count("\n") == 1 + 6 * 8 * 6
+    html = (out / "report.html").read_text()
+    assert 'src="figures/panels.svg"' in html and "Friedman" in html
     unknown = _cli("report", "nope", "--out", str(out), db_url=url, cwd=tmp_path)
     assert unknown.returncode == 2 and "no published survey 'nope'" in unknown.stderr
 

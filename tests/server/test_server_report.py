@@ -133,7 +133,8 @@ def test_report_page_and_zip(admin_client, client, published):
     names = zipfile.ZipFile(io.BytesIO(first.data)).namelist()
     for name in ("figures/panels.png", "figures/panels.svg", "figures/position_bias.svg",
                  "figures/metric_correlation.png", "tables/friedman.csv", "tables/mean_ranks.csv",
-                 "tables/posthoc_nemenyi.csv", "tables/responses.csv", "tables/metric_correlation.csv"):
+                 "tables/posthoc_nemenyi.csv", "tables/responses.csv", "tables/metric_correlation.csv",
+                 "tables/attention_checks.csv", "report.html"):
         assert f"synthetic-report/{name}" in names
 
 
