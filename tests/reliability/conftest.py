@@ -13,6 +13,7 @@ import pytest
 from sqlalchemy import create_engine, text
 
 from bench.load_test import Server, publish
+from tests.reliability.bundles import make_bundle
 
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "tests" / "server"))
@@ -28,14 +29,6 @@ def pg_cluster() -> Iterator[Cluster]:
             yield cluster
     except PostgresUnavailable as exc:
         pytest.fail(str(exc), pytrace=False)
-
-
-def make_bundle(directory: Path, survey_id: str = "reliability", sets_per_panel: int = 2) -> Path:
-    """A synthetic bundle (4 x ``sets_per_panel`` sets of 6 stimuli) written in ``directory``."""
-    from server import synthetic
-
-    manifest, key, blobs = synthetic.make_bundle(survey_id=survey_id, sets_per_panel=sets_per_panel)
-    return synthetic.write_bundle(directory, manifest, key, blobs)
 
 
 @pytest.fixture

@@ -21,7 +21,7 @@ from server import create_app
 from server.bundle import publish, read_bundle
 from server.db import get_engine, get_session
 
-EXAMPLES = 40  # per operation x mode x (real ids or not): about 1,300 requests, some seconds
+EXAMPLES = 60  # per operation x mode x (real ids or not): about 1,200 requests in all (pinned ones run once)
 TRACE = re.compile(r"Traceback|File \"/|line \d+, in |sqlalchemy\.|psycopg|sqlite3\.")
 
 

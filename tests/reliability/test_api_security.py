@@ -11,7 +11,7 @@ import pytest
 from server import create_app
 from server.bundle import publish, read_bundle
 from server.db import get_engine, get_session
-from tests.reliability.conftest import make_bundle
+from tests.reliability.bundles import make_bundle
 
 # Words of the private key.json and of server internals that no participant-facing response may contain.
 SECRET_WORDS = (
