@@ -147,80 +147,99 @@ def build_character(skeleton: Skeleton) -> CharacterMesh:
 # -- body plan -------------------------------------------------------------------------------------------------
 
 
+class _Plan:
+    """What every part needs to know about the skeleton: rest pose, body axes, names, children, size."""
+
+    def __init__(self, skeleton: Skeleton) -> None:
+        self.skeleton = skeleton
+        self.rest = rest_positions(skeleton)
+        self.left, self.up, self.forward = body_frame(skeleton)
+        self.names = [n.lower() for n in skeleton.joint_names]
+        self.children = [np.flatnonzero(skeleton.parents == j).tolist() for j in range(skeleton.n_joints)]
+        # Leg length scales every thickness, so a child-sized or giant skeleton gets the same proportions.
+        self.scale = float(np.clip((self.rest[:, 1].max() - self.rest[:, 1].min()) / 1.5, 0.3, 3.0))
+        self.parts: list[_Part] = []
+
+    def add(self, joint: int, centre: np.ndarray, axis: np.ndarray, radii: tuple[float, float, float],
+            half_length: float = 0.0, roundness: float = 1.0, color: tuple[int, ...] = SHIRT) -> None:
+        self.parts.append(_Part(joint, np.asarray(centre, float), _frame(axis, self.left, self.up),
+                                tuple(r * self.scale for r in radii), half_length, roundness, color))
+
+
 def _parts(skeleton: Skeleton) -> list[_Part]:
-    rest = rest_positions(skeleton)
-    left, up, forward = body_frame(skeleton)
-    names = [n.lower() for n in skeleton.joint_names]
-    children = [np.flatnonzero(skeleton.parents == j).tolist() for j in range(skeleton.n_joints)]
-    # Leg length scales every thickness, so a child-sized or giant skeleton gets the same proportions.
-    scale = float(np.clip((rest[:, 1].max() - rest[:, 1].min()) / 1.5, 0.3, 3.0))
-    parts: list[_Part] = []
-
-    def add(joint, centre, axis, radii, half_length=0.0, roundness=1.0, color=SHIRT):
-        frame = _frame(axis, left, up)
-        parts.append(_Part(joint, np.asarray(centre, float), frame, tuple(r * scale for r in radii),
-                           half_length, roundness, color))
-
-    for j, name in enumerate(names):
-        pos = rest[j]
+    plan = _Plan(skeleton)
+    for j, name in enumerate(plan.names):
         if _TORSO.search(name) and skeleton.parents[j] < 0:
             # Pelvis block between the hips.
-            add(j, pos - 0.02 * scale * up, up, (0.145, 0.10, 0.10), roundness=0.8, color=TROUSERS)
-        for c in children[j]:
-            child = names[c]
-            vec = rest[c] - pos
-            length = float(np.linalg.norm(vec))
-            if length < 1e-6:
-                continue
-            axis = vec / length
-            mid = pos + 0.5 * vec
-            if _TORSO.search(name):
-                if _LEG_ROOT.search(child) or _ARM_ROOT.search(child):
-                    continue  # the pelvis and chest cover hip and shoulder joints
-                has_arms = any(_ARM_ROOT.search(names[g]) for g in children[c] + children[j])
-                width = 0.16 if has_arms else 0.13
-                depth = 0.105 if has_arms else 0.095
-                add(j, mid, axis, (width, 0.5 * length / scale + 0.05, depth), roundness=0.8, color=SHIRT)
-            elif "neck" in name and "head" in child:
-                add(j, mid, axis, (0.045, 0.045, 0.045), half_length=0.5 * length, color=SKIN)
-            elif "collar" in name or "clavicle" in name:
-                add(j, mid, axis, (0.055, 0.055, 0.055), half_length=0.5 * length, color=SHIRT)
-            elif _ARM_ROOT.search(name):
-                add(j, mid, axis, (0.052, 0.052, 0.052), half_length=0.5 * length, color=SHIRT)
-            elif "elbow" in name or "forearm" in name:
-                add(j, mid, axis, (0.042, 0.042, 0.042), half_length=0.5 * length, color=SHIRT)
-            elif _LEG_ROOT.search(name):
-                add(j, mid, axis, (0.075, 0.075, 0.075), half_length=0.5 * length, color=TROUSERS)
-            elif "knee" in name or "shin" in name or "leg" in name:
-                add(j, mid, axis, (0.056, 0.056, 0.056), half_length=0.5 * length, color=TROUSERS)
-            elif "ankle" in name or "foot" in name or "toe" in name:
-                continue  # the foot is drawn once, from the ankle
-            else:
-                add(j, mid, axis, (0.04, 0.04, 0.04), half_length=0.5 * length, color=SHIRT)
-        if "ankle" in name:
-            below = pos[1] - min([pos[1]] + [rest[c][1] for c in children[j]])
-            sole = below + skeleton.ground_clearance
-            half_h = 0.5 * sole
-            centre = pos + (half_h - sole) * up + 0.055 * scale * forward
-            add(j, centre, forward, (0.052, 0.115, half_h / scale), roundness=0.55, color=SHOES)
-        if not children[j] and ("wrist" in name or "hand" in name):
-            direction = _unit(skeleton.offsets[j], up)
-            # A wrist without rotations of its own (DeepMimic's) marks the centre of a rigid hand; a jointed
-            # wrist (SMPL's) is where the hand begins.
-            reach = 0.025 if skeleton.fixed[j] else 0.075
-            add(j, pos + reach * scale * direction, direction, (0.034, 0.07, 0.048), roundness=0.8, color=SKIN)
-        if not children[j] and ("head" in name or "neck" in name):
-            direction = _unit(skeleton.offsets[j], up)
-            rise = 0.15 if "neck" in name else 0.09
-            if "neck" in name:
-                add(j, pos + 0.04 * scale * direction, direction, (0.05, 0.05, 0.05), half_length=0.04 * scale,
-                    color=SKIN)
-            centre = pos + rise * scale * direction
-            add(j, centre, direction, (0.085, 0.108, 0.098), color=SKIN)
-            # A nose shows where the head faces.
-            add(j, centre + 0.095 * scale * forward - 0.01 * scale * up, forward, (0.018, 0.025, 0.018),
-                color=FACE)
-    return parts
+            plan.add(j, plan.rest[j] - 0.02 * plan.scale * plan.up, plan.up, (0.145, 0.10, 0.10), roundness=0.8,
+                     color=TROUSERS)
+        for c in plan.children[j]:
+            _bone(plan, j, c)
+        _end_parts(plan, j)
+    return plan.parts
+
+
+def _bone(plan: _Plan, j: int, c: int) -> None:
+    """The part along the bone from joint ``j`` to its child ``c``, chosen by the joints' names."""
+    name, child = plan.names[j], plan.names[c]
+    vec = plan.rest[c] - plan.rest[j]
+    length = float(np.linalg.norm(vec))
+    if length < 1e-6:
+        return
+    axis, mid, half = vec / length, plan.rest[j] + 0.5 * vec, 0.5 * length
+    if _TORSO.search(name):
+        if _LEG_ROOT.search(child) or _ARM_ROOT.search(child):
+            return  # the pelvis and chest cover hip and shoulder joints
+        has_arms = any(_ARM_ROOT.search(plan.names[g]) for g in plan.children[c] + plan.children[j])
+        width, depth = (0.16, 0.105) if has_arms else (0.13, 0.095)
+        plan.add(j, mid, axis, (width, half / plan.scale + 0.05, depth), roundness=0.8, color=SHIRT)
+        return
+    if "ankle" in name or "foot" in name or "toe" in name:
+        return  # the foot is drawn once, from the ankle
+    for test, radius, color in _LIMBS:
+        if test(name, child):
+            plan.add(j, mid, axis, (radius, radius, radius), half_length=half, color=color)
+            return
+    plan.add(j, mid, axis, (0.04, 0.04, 0.04), half_length=half, color=SHIRT)
+
+
+# Capsule radius (metres, for a 1.5 m leg-to-head span) and colour of a limb bone, by the names of its joints.
+_LIMBS = (
+    (lambda name, child: "neck" in name and "head" in child, 0.045, SKIN),
+    (lambda name, child: "collar" in name or "clavicle" in name, 0.055, SHIRT),
+    (lambda name, child: bool(_ARM_ROOT.search(name)), 0.052, SHIRT),
+    (lambda name, child: "elbow" in name or "forearm" in name, 0.042, SHIRT),
+    (lambda name, child: bool(_LEG_ROOT.search(name)), 0.075, TROUSERS),
+    (lambda name, child: "knee" in name or "shin" in name or "leg" in name, 0.056, TROUSERS),
+)
+
+
+def _end_parts(plan: _Plan, j: int) -> None:
+    """Feet (from each ankle), hands and the head (from leaf joints)."""
+    name, pos, scale, up = plan.names[j], plan.rest[j], plan.scale, plan.up
+    skeleton, leaf = plan.skeleton, not plan.children[j]
+    if "ankle" in name:
+        below = pos[1] - min([pos[1]] + [plan.rest[c][1] for c in plan.children[j]])
+        sole = below + skeleton.ground_clearance
+        half_h = 0.5 * sole
+        centre = pos + (half_h - sole) * up + 0.055 * scale * plan.forward
+        plan.add(j, centre, plan.forward, (0.052, 0.115, half_h / scale), roundness=0.55, color=SHOES)
+    if leaf and ("wrist" in name or "hand" in name):
+        direction = _unit(skeleton.offsets[j], up)
+        # A wrist without rotations of its own (DeepMimic's) marks the centre of a rigid hand; a jointed wrist
+        # (SMPL's) is where the hand begins.
+        reach = 0.025 if skeleton.fixed[j] else 0.075
+        plan.add(j, pos + reach * scale * direction, direction, (0.034, 0.07, 0.048), roundness=0.8, color=SKIN)
+    if leaf and ("head" in name or "neck" in name):
+        direction = _unit(skeleton.offsets[j], up)
+        if "neck" in name:  # a skeleton that ends at the neck: draw the neck, then the head above it
+            plan.add(j, pos + 0.04 * scale * direction, direction, (0.05, 0.05, 0.05), half_length=0.04 * scale,
+                     color=SKIN)
+        centre = pos + (0.15 if "neck" in name else 0.09) * scale * direction
+        plan.add(j, centre, direction, (0.085, 0.108, 0.098), color=SKIN)
+        # A nose shows where the head faces.
+        plan.add(j, centre + 0.095 * scale * plan.forward - 0.01 * scale * up, plan.forward, (0.018, 0.025, 0.018),
+                 color=FACE)
 
 
 def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
