@@ -8,7 +8,7 @@ from server.db import get_session
 from server.errors import json_error
 from server.models import Researcher
 
-bp = Blueprint("admin", __name__, url_prefix="/admin", template_folder="templates")
+bp = Blueprint("admin", __name__, url_prefix="/admin")
 
 PUBLIC_ENDPOINTS = {"admin.login"}
 

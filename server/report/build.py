@@ -84,7 +84,7 @@ def table_csv(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
-_TEMPLATES = Path(__file__).resolve().parents[1] / "admin" / "templates"
+_TEMPLATES = Path(__file__).resolve().parents[1] / "templates"
 
 
 def standalone_html(rep: Report) -> str:
