@@ -53,8 +53,9 @@ def compute(survey_id: str, rows: Sequence[dict], n_boot: int = 2000, seed: int 
          "ci95_low": _fmt(r.ci_low[i]), "ci95_high": _fmt(r.ci_high[i]),
          "median_rank": _fmt(float(np.median(r.ranks[m]))), "n_judgements": len(r.ranks[m])}
         for (c, p), r in panels.items() if r is not None for i, m in enumerate(r.methods)]
-    rep.tables["posthoc_nemenyi"] = [
-        {"criterion": c, "priority": p, "method_a": a, "method_b": b, "p": _fmt(float(r.posthoc.loc[a, b]))}
+    rep.tables["posthoc"] = [
+        {"criterion": c, "priority": p, "method_a": a, "method_b": b,
+         "p_nemenyi": _fmt(float(r.posthoc.loc[a, b])), "p_wilcoxon_holm": _fmt(float(r.wilcoxon.loc[a, b]))}
         for (c, p), r in panels.items() if r is not None
         for i, a in enumerate(r.methods) for b in r.methods[i + 1:]]
     rep.tables["position_bias"] = [{"position": pos, "mean_rank": _fmt(mr)}

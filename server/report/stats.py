@@ -40,6 +40,7 @@ class PanelResult:
     friedman_p: float
     kendall_w: float
     posthoc: pd.DataFrame                 # (k, k) Nemenyi p-values, index and columns = methods
+    wilcoxon: pd.DataFrame                # (k, k) Wilcoxon signed-rank p-values, Holm-corrected
 
 
 def attention_checks(rows: Sequence[dict]) -> list[dict]:
@@ -94,6 +95,41 @@ def friedman(matrix: np.ndarray) -> tuple[float, float, float]:
     return float(chi2), float(p), float(chi2 / (n * (k - 1)))
 
 
+def holm(p: np.ndarray) -> np.ndarray:
+    """Holm-Bonferroni adjusted p-values of a family, shape (m,) -> (m,) (step-down, monotone, at most 1)."""
+    p = np.asarray(p, dtype=float)
+    if p.ndim != 1:
+        raise ValueError(f"p must be one-dimensional, got shape {p.shape}")
+    m = p.size
+    order = np.argsort(p)
+    stepped = np.maximum.accumulate((m - np.arange(m)) * p[order])
+    out = np.empty(m)
+    out[order] = np.minimum(stepped, 1.0)
+    return out
+
+
+def wilcoxon_holm(matrix: np.ndarray, methods: Sequence[str]) -> pd.DataFrame:
+    """Pairwise Wilcoxon signed-rank tests between the columns of an (n, k) matrix, Holm-corrected.
+
+    Returns a (k, k) DataFrame of adjusted p-values (1 on the diagonal). A pair whose differences are all
+    zero has p = 1: nothing distinguishes the two methods.
+    """
+    k = matrix.shape[1]
+    if len(methods) != k:
+        raise ValueError(f"methods must name the {k} columns, got {len(methods)} names")
+    pairs = [(i, j) for i in range(k) for j in range(i + 1, k)]
+    raw = np.ones(len(pairs))
+    for n, (i, j) in enumerate(pairs):
+        diff = matrix[:, i] - matrix[:, j]
+        if np.any(diff != 0):
+            raw[n] = stats.wilcoxon(matrix[:, i], matrix[:, j]).pvalue
+    adjusted = holm(raw) if pairs else raw
+    out = pd.DataFrame(np.ones((k, k)), index=list(methods), columns=list(methods))
+    for (i, j), p in zip(pairs, adjusted, strict=True):
+        out.iloc[i, j] = out.iloc[j, i] = p
+    return out
+
+
 def bootstrap_mean_ci(matrix: np.ndarray, n_boot: int, seed: int, level: float = 0.95
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Column means with percentile bootstrap confidence intervals, resampling rows (participants).
@@ -145,11 +181,13 @@ def panel(df: pd.DataFrame, criterion: str, priority: str, n_boot: int, seed: in
     if matrix.shape[0] >= 2 and len(methods) >= 3:
         posthoc = sp.posthoc_nemenyi_friedman(wide.reset_index(drop=True))
         posthoc = posthoc.loc[methods, methods]
+        wilcoxon = wilcoxon_holm(matrix, methods)
     else:
         posthoc = pd.DataFrame(np.nan, index=methods, columns=methods)
+        wilcoxon = posthoc.copy()
     ranks = {m: sub.loc[sub["variant"] == m, "rank"].to_numpy(dtype=float) for m in methods}
     return PanelResult(criterion, priority, methods, matrix.shape[0], int(sub["set_id"].nunique()), ranks,
-                       mean, low, high, chi2, p, w, posthoc)
+                       mean, low, high, chi2, p, w, posthoc, wilcoxon)
 
 
 def position_bias(df: pd.DataFrame) -> dict:

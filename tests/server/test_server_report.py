@@ -47,6 +47,7 @@ def test_method_always_ranked_first_comes_out_first(app, client, published):
         assert result.ci_low[i] == result.ci_high[i] == 1.0
         others = [m for m in result.methods if m != "bspline"]
         assert all(result.posthoc.loc["bspline", m] < 0.05 for m in others)
+        assert all(result.wilcoxon.loc["bspline", m] < 0.05 for m in others)
         assert np.all(result.ranks["bspline"] == 1)
     assert rep.position["p"] > 0.001
 
@@ -133,7 +134,7 @@ def test_report_page_and_zip(admin_client, client, published):
     names = zipfile.ZipFile(io.BytesIO(first.data)).namelist()
     for name in ("figures/panels.png", "figures/panels.svg", "figures/position_bias.svg",
                  "figures/metric_correlation.png", "tables/friedman.csv", "tables/mean_ranks.csv",
-                 "tables/posthoc_nemenyi.csv", "tables/responses.csv", "tables/metric_correlation.csv",
+                 "tables/posthoc.csv", "tables/responses.csv", "tables/metric_correlation.csv",
                  "tables/attention_checks.csv", "report.html"):
         assert f"synthetic-report/{name}" in names
 
@@ -184,3 +185,10 @@ def test_attention_checks_are_counted_and_kept_out_of_the_statistics(app, client
     assert passed == sum(careful_checks) and 0 < passed < 10
     jitter_mpjpe = rep.panels[("jitter", "mpjpe")]
     assert jitter_mpjpe.n_sets == 2 and "broken" not in jitter_mpjpe.methods
+
+
+def test_holm_matches_its_definition():
+    p = np.array([0.01, 0.04, 0.03, 0.005])
+    # Sorted: 0.005*4, 0.01*3, 0.03*2, 0.04*1 -> 0.02, 0.03, 0.06, max(0.06, 0.04) = 0.06
+    np.testing.assert_allclose(stats.holm(p), [0.03, 0.06, 0.06, 0.02])
+    assert stats.holm(np.array([0.9, 0.8])).max() == 1.0
