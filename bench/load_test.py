@@ -113,9 +113,10 @@ class Server:
         self._signal_group(signal.SIGKILL)
         if self.proc is not None:
             self.proc.wait(timeout=30)
-        # Workers are in the same group; wait until none holds the port any more.
+        # Workers are in the same group; wait (a while: a zombie never goes) until none holds the port.
+        end = time.monotonic() + 10
         with contextlib.suppress(ProcessLookupError, PermissionError):
-            while self.proc is not None:
+            while self.proc is not None and time.monotonic() < end:
                 os.killpg(self.proc.pid, 0)
                 time.sleep(0.05)
 

@@ -1,9 +1,11 @@
-"""The database's file system fills up or turns read-only: 503 with a JSON error, then recovery.
+"""The database's file system fills up or turns read-only, or the database server goes away: 503 with a JSON
+error, then recovery.
 
 The SQLite file lives on a small tmpfs mounted for the test (we run as root; root ignores file permissions, so a
 ``chmod`` could not make anything read-only). Disk full is real: a filler file takes the last free byte and SQLite
 gets ENOSPC. Read-only is a real ``mount -o remount,ro``; Linux refuses that while files are open for writing, so
-the app's connection pool is emptied first (what a server restart or a pool recycle does).
+the app's connection pool is emptied first (what a server restart or a pool recycle does). The PostgreSQL outage
+stops a throwaway cluster's server and starts it again on the same data.
 """
 
 from __future__ import annotations
@@ -125,3 +127,42 @@ def test_read_only_file_system_gives_503_then_recovers(small_fs: Path, bundle: P
     answered = client.get(f"/api/v1/participants/{pid}", headers=auth).get_json()["answered"]
     assert answered == {sets[0]: body["ranking"], sets[1]: body["ranking"]}
     get_engine(app).dispose()
+
+
+def _pg_ctl(cluster, action: str) -> None:  # type: ignore[no-untyped-def]
+    """Stop or start the cluster's server process, keeping its data (a database restart or outage)."""
+    opts = f"-k {cluster.base} -p {cluster.port} -c listen_addresses='' -c fsync=off"
+    cmd = [*cluster.prefix, str(cluster.bin / "pg_ctl"), "-D", str(cluster.data), "-w", "-t", "60"]
+    cmd += ["-m", "fast", "stop"] if action == "stop" else ["-l", str(cluster.base / "server.log"), "-o", opts, "start"]
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=90)
+    assert result.returncode == 0, result.stderr
+
+
+def test_postgres_outage_gives_503_then_recovers(bundle: Path):
+    from pg_cluster import Cluster
+
+    with Cluster(dbname="outage") as cluster:
+        app = create_app({"TESTING": True, "DATABASE_URL": cluster.url, "SECRET_KEY": "test-secret"})
+        with app.app_context():
+            session = get_session()
+            published = read_bundle(bundle)
+            publish_bundle(session, published)
+            session.commit()
+        client = app.test_client()
+        start = client.post(f"/api/v1/surveys/{published.survey_id}/participants", json={}).get_json()
+        pid, sets = start["participant_id"], _sets(start["assignment"])
+        auth = {"Authorization": f"Bearer {start['token']}"}
+        body = {"ranking": ["B", "A", "D", "C", "F", "E"]}
+        assert client.put(f"/api/v1/participants/{pid}/rankings/{sets[0]}", json=body, headers=auth).status_code == 200
+        _pg_ctl(cluster, "stop")
+        try:
+            assert_503(client.put(f"/api/v1/participants/{pid}/rankings/{sets[1]}", json=body, headers=auth))
+            assert_503(client.get(f"/api/v1/participants/{pid}", headers=auth))
+        finally:
+            _pg_ctl(cluster, "start")
+        # pooled connections died with the server; pool_pre_ping replaces them on the next checkout
+        resp = client.put(f"/api/v1/participants/{pid}/rankings/{sets[1]}", json=body, headers=auth)
+        assert resp.status_code == 200 and resp.get_json()["stored"] is True, resp.get_data(as_text=True)
+        answered = client.get(f"/api/v1/participants/{pid}", headers=auth).get_json()["answered"]
+        assert answered == {sets[0]: body["ranking"], sets[1]: body["ranking"]}
+        get_engine(app).dispose()
