@@ -38,7 +38,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, module in _command_modules():
-        cmd = sub.add_parser(name, help=module.HELP, description=module.HELP)
+        # argparse %-formats help strings; a HELP that speaks of "% of noise" must not break --help
+        cmd = sub.add_parser(name, help=module.HELP.replace("%", "%%"), description=module.HELP)
         module.add_arguments(cmd)
         cmd.set_defaults(_run=module.run)
     return parser
