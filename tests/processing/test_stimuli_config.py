@@ -215,11 +215,13 @@ def test_tune_result_supplies_parameters_per_priority(tmp_path):
     text = _edit("    params: {alpha: 0.6, beta: 0.07}",
                  f"    tune: {{file: {tune}, weight: {{mpjpe: 0.75, aae: 0.25}}}}")
     jitter = _parse(text).sections[0][1]
-    des = [{v.name: v for v in s.variants}["des"].params for s in jitter]
+    # (the method's other parameters keep their defaults)
+    des = [{k: {v.name: v for v in s.variants}["des"].params[k] for k in ("alpha", "beta")} for s in jitter]
     assert des == [{"alpha": 0.7, "beta": 0.05}, {"alpha": 0.5, "beta": 0.1}]
     grid = _edit("    params: {alpha: 0.6, beta: 0.07}",
                  f"    tune: {{file: {tune}, weight: 0.75, strategy: adaptive_grid}}")
-    assert {v.name: v for v in _parse(grid).sections[0][1][0].variants}["des"].params == {"alpha": 0.66, "beta": 0.07}
+    chosen = {v.name: v for v in _parse(grid).sections[0][1][0].variants}["des"].params
+    assert (chosen["alpha"], chosen["beta"]) == (0.66, 0.07)
     missing = _edit("    params: {alpha: 0.6, beta: 0.07}", f"    tune: {{file: {tune}, weight: 0.5}}")
     assert "demo.yaml: variants[4].tune: the tune result has no weight 0.5 for des (it has 0.75, 0.25)" in _error(
         missing)
