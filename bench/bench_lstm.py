@@ -16,7 +16,7 @@ import torch
 
 import processing
 from processing.smoothing.lstm.config import default_model, thesis_model
-from processing.smoothing.lstm.infer import denoise, predict
+from processing.smoothing.lstm.infer import denoise, kept_joints, predict
 from processing.smoothing.lstm.model import build_model
 
 
@@ -39,7 +39,7 @@ def bench(name: str, config, seconds: float, threads: int, clip: processing.Moti
     batch = 64 if config.window == "causal" else 32
     x = torch.randn(batch, config.seq_len, n_joints * config.feature_width * config.input_copies)
     y = torch.randn(batch, config.seq_len, n_joints * config.feature_width)
-    fixed = torch.tensor(clip.skeleton.fixed)
+    fixed = kept_joints(clip.skeleton, config)
 
     def step() -> None:
         loss = torch.mean((predict(net, x, fixed) - y) ** 2)

@@ -36,7 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "for MPJPE at --out and the best for AAE at --out-aae")
     parser.add_argument("--seq-lens", type=int, nargs="+", metavar="N", help="grid values of seq_len (default 5 10 20)")
     parser.add_argument("--acc-weights", type=float, nargs="+", metavar="W",
-                        help="grid values of acc_weight (default 0 0.25 0.75)")
+                        help="grid values of acc_weight (default 0.25 0.75)")
     parser.add_argument("--out-aae", type=Path, help="with --grid: where the best model for AAE goes "
                                                      "(default: --out with _aae before .pt)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -99,8 +99,12 @@ def _summary(path: Path, result: Any) -> str:
     from processing.smoothing.lstm.train import describe
 
     info = describe(result)
-    return (f"wrote {path}: {info['epochs']} epochs (best {info['best_epoch']}) in {info['seconds']} s; validation "
-            f"MPJPE {info['mpjpe_left_pct']}% and AAE {info['aae_left_pct']}% of the noise left (network only)")
+    line = (f"wrote {path}: {info['epochs']} epochs (best {info['best_epoch']}) in {info['seconds']} s; validation "
+            f"MPJPE {info['mpjpe_left_pct']}% and AAE {info['aae_left_pct']}% of the noise left")
+    m = result.metrics
+    if "hybrid_mpjpe_left_pct" in m:
+        line += f"; with the post filter {m['hybrid_mpjpe_left_pct']:.2f}% and {m['hybrid_aae_left_pct']:.2f}%"
+    return line
 
 
 def _run_grid(args: argparse.Namespace, model: Any, train_cfg: Any, post: Any) -> int:
@@ -152,7 +156,8 @@ def run(args: argparse.Namespace) -> int:
     bar = _bar(args, train_cfg.epochs, "train-lstm")
 
     def progress(r: Any) -> None:
-        bar.set_postfix_str(f"train {r.train_loss:.3g} val {r.validation_loss:.3g} best {r.best_validation_loss:.3g}")
+        bar.set_postfix_str(f"train {r.train_loss:.3g} val {r.validation_loss:.3g} "
+                            f"criterion {r.criterion:.4g} best {r.best_criterion:.4g}")
         bar.update(1)
 
     try:

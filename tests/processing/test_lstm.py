@@ -33,6 +33,18 @@ def test_tiny_training_lowers_the_validation_loss(tiny):
     assert len(result.history) == 3
 
 
+def test_metric_selection_never_keeps_worse_than_the_untrained_network():
+    result = train(TINY_CENTRED, TINY_TRAIN.replace(epochs=2, select="metrics"))
+    history = [h["mpjpe_left_pct"] + h["aae_left_pct"] for h in result.history]
+    assert result.metrics["best_criterion"] == min([result.metrics["initial_criterion"], *history])
+    kept = result.history[result.best_epoch - 1] if result.best_epoch else None
+    if kept is not None:
+        assert kept["mpjpe_left_pct"] + kept["aae_left_pct"] == result.metrics["best_criterion"]
+    # The recorded metrics are those of the weights kept.
+    assert result.metrics["mpjpe_left_pct"] + result.metrics["aae_left_pct"] == pytest.approx(
+        result.metrics["best_criterion"])
+
+
 def test_thesis_model_training_lowers_the_validation_loss():
     model = ModelConfig(hidden_size=32, seq_len=5)  # the thesis's causal axis-angle LSTM, smaller
     result = train(model, TrainConfig(train_clips=["deepmimic/walk"], validation_clips=["deepmimic/run"],

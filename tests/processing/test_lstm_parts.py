@@ -104,3 +104,40 @@ def test_configs_round_trip_through_plain_dicts():
         model, train, _ = preset(name)
         assert ModelConfig.from_dict(model.to_dict()) == model
         assert TrainConfig.from_dict(train.to_dict()) == train
+
+
+def test_blend_output_is_a_convex_mix_of_its_input_blocks():
+    from processing.smoothing.lstm.model import build_model
+
+    config = ModelConfig(representation="rot6d", hidden_size=8, num_layers=1, bidirectional=True,
+                         window="centred", seq_len=8, blend=True,
+                         filters=[{"method": "gaussian", "params": {"sigma": 1.0}}])
+    torch.manual_seed(0)
+    net = build_model(config, n_joints=15)
+    torch.nn.init.normal_(net.head.weight)  # arbitrary weights, not the near-identity start
+    block = torch.randn(3, 8, 90)
+    same = net(torch.cat([block, block], dim=-1))
+    torch.testing.assert_close(same, block)  # weights sum to one: identical candidates come back unchanged
+    lo, hi = torch.zeros_like(block), torch.ones_like(block)
+    mixed = net(torch.cat([lo, hi], dim=-1))
+    assert bool(((mixed >= 0) & (mixed <= 1)).all())
+    with pytest.raises(ValueError, match="blend"):
+        ModelConfig(blend=True)
+
+
+def test_loss_terms_measure_what_they_say(walk):
+    from processing.smoothing.lstm.loss import LossSpec, window_loss
+
+    feats = torch.from_numpy(encode(walk.rotations[:16], "rot6d"))[None]
+    spec = dict(causal=False, representation="rot6d", parents=[int(p) for p in walk.skeleton.parents],
+                offsets=torch.tensor(walk.skeleton.offsets, dtype=torch.float32))
+    assert float(window_loss(feats, feats, LossSpec(rotation_weight=1, position_weight=1, acc_weight=1, **spec))) == 0
+    # A constant offset of every feature is an error of the values but not of their accelerations.
+    shifted = feats + 0.1
+    rot_only = LossSpec(rotation_weight=1, position_weight=0, acc_weight=5, **spec)
+    assert float(window_loss(shifted, feats, rot_only)) == pytest.approx(0.01, rel=1e-4)
+    # Euclidean position error of the root-relative joints: zero for the root, positive for the others.
+    euclid = LossSpec(rotation_weight=0, position_weight=1, acc_weight=0, euclidean=True, **spec)
+    squared = LossSpec(rotation_weight=0, position_weight=1, acc_weight=0, **spec)
+    e, s = float(window_loss(shifted, feats, euclid)), float(window_loss(shifted, feats, squared))
+    assert e > 0 and s > 0 and s < e  # errors well under a metre: squares are smaller than lengths

@@ -91,6 +91,7 @@ def save(path: str | Path, result: Any, post_filter: dict[str, Any] | None = Non
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(buffer.getvalue())
+        os.chmod(tmp, 0o644)  # mkstemp makes it private; a checkpoint is meant to be shared and committed
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

@@ -56,13 +56,22 @@ class ModelConfig:
     representation : "axis_angle" (thesis) or "rot6d" (continuous 6-D).
     hidden_size, num_layers : LSTM size (thesis: 330 and 2).
     bidirectional : read the window both ways (needs ``window="centred"``).
-    residual : predict a correction to the noisy input.
+    residual : predict a correction to the last input block (the noisy pose, or the last filter's output).
+    blend : predict, per frame and joint, softmax weights over the input blocks and output their weighted
+        mean: a learned, locally adaptive choice between the noisy pose and its filtered versions, which can
+        never leave the span of its inputs (so it cannot invent poses on motions unlike its training data).
     window : "causal" or "centred", see ``WINDOWS``.
     seq_len : frames per window.
     dropout : between LSTM layers, training only.
-    prefilter : null, or {"method": name, "params": {...}}: a smoothing method whose output is fed to the network
-        beside the noisy input and is the base of the residual, so an untrained residual network is that
-        filter and training learns what the filter gets wrong.
+    detail_only : the LSTM reads only the noisy pose minus the last filter's output (the detail the filter
+        removed), not the pose itself, so it cannot memorise the few training clips' poses and must learn the
+        noise's structure instead. Needs a filter.
+    correct_root : let the network change the root's rotation. Off, the root comes from the last input block
+        unchanged: a root error moves every joint, and on clips unlike the training data a learned root
+        correction cost more MPJPE than it saved (models/README.md).
+    filters : [{"method": name, "params": {...}}, ...]: smoothing methods whose outputs are fed to the network
+        as further input blocks after the noisy pose. An untrained residual network is then the last filter,
+        an untrained blending one mostly the first, and training learns what the filters get wrong.
     """
 
     representation: str = "axis_angle"
@@ -70,18 +79,25 @@ class ModelConfig:
     num_layers: int = 2
     bidirectional: bool = False
     residual: bool = False
+    blend: bool = False
+    correct_root: bool = True
+    detail_only: bool = False
     window: str = "causal"
     seq_len: int = 5
     dropout: float = 0.0
-    prefilter: dict[str, Any] | None = None
+    filters: list[dict[str, Any]] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         width(self.representation)
-        if self.prefilter is not None and not (
-            isinstance(self.prefilter, dict) and isinstance(self.prefilter.get("method"), str)
-            and isinstance(self.prefilter.get("params", {}), dict)
+        if not isinstance(self.filters, list) or not all(
+            isinstance(f, dict) and isinstance(f.get("method"), str) and isinstance(f.get("params", {}), dict)
+            for f in self.filters
         ):
-            raise ValueError(f"prefilter must be null or {{'method': name, 'params': {{...}}}}, got {self.prefilter!r}")
+            raise ValueError(f"filters must be a list of {{'method': name, 'params': {{...}}}}, got {self.filters!r}")
+        if self.detail_only and not self.filters:
+            raise ValueError("detail_only=True needs at least one filter (the detail is noisy minus filtered)")
+        if self.blend and (self.residual or not self.filters):
+            raise ValueError("blend=True needs at least one filter and excludes residual=True")
         _check_int("hidden_size", self.hidden_size, 1)
         _check_int("num_layers", self.num_layers, 1)
         _check_int("seq_len", self.seq_len, 1)
@@ -99,8 +115,8 @@ class ModelConfig:
 
     @property
     def input_copies(self) -> int:
-        """Feature blocks per frame in the network's input: the noisy pose, and the prefiltered one if any."""
-        return 2 if self.prefilter else 1
+        """Feature blocks per frame in the network's input: the noisy pose, then one per filter."""
+        return 1 + len(self.filters)
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -121,13 +137,20 @@ class TrainConfig:
     noise : {"model": name, "params": {...}} for ``processing.noise.apply``.
     fresh_noise : draw new noise every epoch (else one fixed draw per clip).
     noise_copies : noisy versions of each clip per epoch.
+    validation_copies : noisy versions of each validation clip (fixed for the whole run): more make the
+        validation criterion less dependent on one noise draw.
     mirror, yaw : augmentations (left-right mirroring; random rotation about the vertical axis).
     speed : (low, high) time-resampling factor range, or None for no resampling.
     tile_seconds : looping clips are tiled to this duration before windowing (0: no tiling).
     acc_weight : weight of the acceleration term (thesis: rotational acceleration over the last 3 frames).
     position_weight : weight of the joint-position MSE through forward kinematics, in metres^2 (0 in the thesis).
     rotation_weight : weight of the MSE of the rotation features (1 in the thesis).
-    epochs : the most epochs; patience : stop after this many epochs without a better validation loss.
+    position_loss : "squared" (MSE, m^2) or "euclidean" (mean joint distance and acceleration-error length,
+        in m: the quantities MPJPE and AAE average).
+    epochs : the most epochs; patience : stop after this many epochs without a better validation criterion.
+    select : the validation criterion for early stopping and for the epoch kept: "loss" (the thesis) or
+        "metrics", the sum of the MPJPE and AAE % of noise left through forward kinematics (the loss is
+        mostly squared error and can fall while MPJPE rises).
     stride : frames between the starts of training windows (centred windows; a causal model uses every frame).
     threads : torch CPU threads. 1 by default: on a shared 2-core machine two threads that each wait for the
         other run several times slower than one (measured by bench/bench_lstm.py).
@@ -138,6 +161,7 @@ class TrainConfig:
     noise: dict[str, Any] = field(default_factory=lambda: {"model": "final", "params": {}})
     fresh_noise: bool = False
     noise_copies: int = 1
+    validation_copies: int = 1
     mirror: bool = False
     yaw: bool = False
     speed: list[float] | None = None
@@ -145,8 +169,10 @@ class TrainConfig:
     acc_weight: float = 0.25
     position_weight: float = 0.0
     rotation_weight: float = 1.0
+    position_loss: str = "squared"
     epochs: int = 100
     patience: int = 3
+    select: str = "loss"
     batch_size: int = 64
     lr: float = 1e-3
     stride: int = 8
@@ -173,7 +199,12 @@ class TrainConfig:
         if self.position_weight == 0 and self.rotation_weight == 0:
             raise ValueError("position_weight and rotation_weight are both 0: the loss would not see the pose")
         _check_float("lr", self.lr, 1e-7, 1.0)
-        for name, low in (("noise_copies", 1), ("epochs", 1), ("patience", 1), ("batch_size", 1),
+        if self.position_loss not in ("squared", "euclidean"):
+            raise ValueError(f"position_loss must be 'squared' or 'euclidean', got {self.position_loss!r}")
+        if self.select not in ("loss", "metrics"):
+            raise ValueError(f"select must be 'loss' or 'metrics', got {self.select!r}")
+        for name, low in (("noise_copies", 1), ("validation_copies", 1), ("epochs", 1), ("patience", 1),
+                          ("batch_size", 1),
                           ("stride", 1), ("seed", 0), ("threads", 1)):
             _check_int(name, getattr(self, name), low)
 
@@ -196,19 +227,31 @@ def thesis_model(seq_len: int = 5) -> ModelConfig:
 
 
 def default_model() -> ModelConfig:
-    """jitterlab's default: bidirectional, 6-D rotations, residual, centred 48-frame windows.
+    """jitterlab's default: a bidirectional LSTM on 6-D rotations correcting a Gaussian-filtered copy of its input.
 
-    Chosen by the comparison in models/README.md.
+    The LSTM reads the detail the Gaussian filter (sigma 2 frames) removed, noisy minus filtered, and outputs a
+    correction added to the filtered pose (the root excepted). Centred 32-frame windows, 2 x 64 hidden units
+    each way (about 200 000 weights, under 1 MB). The choice and what each part is worth are in
+    models/README.md.
     """
-    return ModelConfig(representation="rot6d", hidden_size=128, num_layers=2, bidirectional=True,
-                       residual=True, window="centred", seq_len=48)
+    return ModelConfig(representation="rot6d", hidden_size=64, num_layers=2, bidirectional=True,
+                       residual=True, window="centred", seq_len=32, correct_root=False, detail_only=True,
+                       filters=[{"method": "gaussian", "params": {"sigma": 2.0}}])
 
 
 def default_train(seed: int = 0) -> TrainConfig:
-    """Training for :func:`default_model`: fresh noise, every augmentation, loss on joint positions."""
-    return TrainConfig(fresh_noise=True, noise_copies=2, mirror=True, yaw=True, speed=[0.8, 1.25],
-                       tile_seconds=8.0, acc_weight=1.0, position_weight=1.0, rotation_weight=1.0,
-                       epochs=60, patience=10, batch_size=32, lr=2e-3, stride=12, seed=seed)
+    """Training for :func:`default_model`: fresh noise, every augmentation, a loss on joint positions.
+
+    The position terms are the mean joint distance and acceleration-error length (what MPJPE and AAE measure),
+    with ``acc_weight`` 1.5 because the noise's AAE is about 1.5 times smaller than its MPJPE in mm, so both
+    "% of noise left" count alike. The kept epoch is the one best on MPJPE % + AAE % over 5 validation draws.
+
+    The epoch cap keeps it within about 5 minutes on one busy core (about 1 minute on an idle one).
+    """
+    return TrainConfig(fresh_noise=True, noise_copies=2, validation_copies=5, mirror=True, yaw=True, speed=[0.5, 2.5],
+                       tile_seconds=8.0, acc_weight=1.5, position_weight=1.0, rotation_weight=0.01,
+                       position_loss="euclidean",
+                       epochs=30, patience=8, select="metrics", batch_size=32, lr=1e-3, stride=8, seed=seed)
 
 
 def preset(name: str) -> tuple[ModelConfig, TrainConfig, dict[str, Any] | None]:

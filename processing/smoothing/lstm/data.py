@@ -56,12 +56,13 @@ def load_clips(names: list[str]) -> list[Motion]:
 
 def noisy_pairs(clips: list[Motion], train: TrainConfig, rng: np.random.Generator,
                 augmented: bool) -> list[tuple[Motion, Motion]]:
-    """(noisy, clean) motions: ``train.noise_copies`` per clip, augmented first when ``augmented``."""
+    """(noisy, clean) motions: ``train.noise_copies`` per clip, augmented first, when ``augmented``; else
+    ``train.validation_copies`` per clip as they are."""
     from processing import noise
 
     pairs = []
     for clip in clips:
-        for _ in range(train.noise_copies if augmented else 1):
+        for _ in range(train.noise_copies if augmented else train.validation_copies):
             clean = clip
             if augmented:
                 clean = augment(clip, rng, mirror_p=0.5 if train.mirror else 0.0, yaw=train.yaw,
@@ -76,16 +77,14 @@ def noisy_pairs(clips: list[Motion], train: TrainConfig, rng: np.random.Generato
 def network_input(motion: Motion, model: ModelConfig) -> np.ndarray:
     """The network's input for a (noisy) motion, shape (T, C * F) float32.
 
-    Features of the time-unrolled rotations; with a ``prefilter``, the features of the prefiltered motion
-    follow as a second block (the block a residual network corrects).
+    Features of the time-unrolled rotations, then those of each of ``model.filters``' outputs, one block each.
     """
-    feats = encode(rot.unroll(motion.rotations, axis=0), model.representation)
-    if not model.prefilter:
-        return feats
-    from processing.smoothing import smooth
+    blocks = [motion]
+    if model.filters:
+        from processing.smoothing import smooth
 
-    filtered = smooth(motion, model.prefilter["method"], **model.prefilter.get("params", {}))
-    return np.concatenate([feats, encode(rot.unroll(filtered.rotations, axis=0), model.representation)], axis=1)
+        blocks += [smooth(motion, f["method"], **f.get("params", {})) for f in model.filters]
+    return np.concatenate([encode(rot.unroll(m.rotations, axis=0), model.representation) for m in blocks], axis=1)
 
 
 def make_windows(pairs: list[tuple[Motion, Motion]], model: ModelConfig, stride: int) -> Windows:

@@ -15,9 +15,9 @@ from processing.smoothing.lstm.train import EpochReport, TrainResult, train
 
 __all__ = ["GridResult", "DEFAULT_SEQ_LENS", "DEFAULT_ACC_WEIGHTS", "search"]
 
-# Small enough for 2 CPU cores (9 models, a few minutes), and holding the thesis's two winners.
+# Small enough for 2 CPU cores (6 models, a few minutes each at most), holding the thesis's two winners.
 DEFAULT_SEQ_LENS = (5, 10, 20)
-DEFAULT_ACC_WEIGHTS = (0.0, 0.25, 0.75)
+DEFAULT_ACC_WEIGHTS = (0.25, 0.75)
 
 
 @dataclass

@@ -7,23 +7,34 @@ import torch
 
 from processing import rotations as rot
 from processing.motion import Motion
+from processing.skeletons import Skeleton
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.data import network_input
 from processing.smoothing.lstm.features import decode_matrices, matrices_to_quat
 from processing.smoothing.lstm.model import SmootherNet
 from processing.smoothing.lstm.windows import cut, stitch
 
-__all__ = ["denoise", "predict", "BATCH_WINDOWS"]
+__all__ = ["denoise", "predict", "kept_joints", "BATCH_WINDOWS"]
 
 # Windows per forward pass: bounds memory on long clips (a causal window per frame) without a per-frame loop.
 BATCH_WINDOWS = 4096
 
 
-def predict(net: SmootherNet, x: torch.Tensor, fixed: torch.Tensor) -> torch.Tensor:
-    """``net(x)`` (B, L, F) with the joints marked in ``fixed`` (J,) bool taken unchanged from the input.
+def kept_joints(skeleton: Skeleton, config: ModelConfig) -> torch.Tensor:
+    """(J,) bool: joints whose output is the input's last block unchanged.
 
-    Fixed joints (DeepMimic's wrists) carry no data of their own; the network must not invent motion for them.
+    Fixed joints (DeepMimic's wrists) carry no data of their own, so the network must not invent motion for them;
+    the root too unless ``config.correct_root``.
     """
+    keep = torch.tensor(skeleton.fixed, dtype=torch.bool)
+    if not config.correct_root:
+        keep[0] = True
+    return keep
+
+
+def predict(net: SmootherNet, x: torch.Tensor, fixed: torch.Tensor) -> torch.Tensor:
+    """``net(x)`` (B, L, F) with the joints marked in ``fixed`` (J,) bool (:func:`kept_joints`) taken from
+    the input's last block unchanged."""
     out = net(x)
     if not bool(fixed.any()):
         return out
@@ -48,7 +59,7 @@ def denoise(net: SmootherNet, config: ModelConfig, motion: Motion) -> np.ndarray
     feats = network_input(motion, config)
     stride = 1 if config.window == "causal" else 0
     windows = torch.from_numpy(np.array(cut(feats, config.seq_len, config.window, stride=stride)))
-    fixed = torch.tensor(motion.skeleton.fixed, dtype=torch.bool)
+    fixed = kept_joints(motion.skeleton, config)
     with torch.inference_mode():
         outs = [
             predict(net, chunk, fixed)

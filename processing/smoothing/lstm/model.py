@@ -6,6 +6,9 @@
 ``residual``
     The head predicts a correction added to the noisy input instead of the whole pose, and starts at zero, so
     an untrained network is the identity and training only has to learn the noise.
+``blend``
+    The head predicts softmax weights over the input blocks (the noisy pose and filtered copies of it) per frame
+    and joint; the output is their weighted mean, a filter whose strength the network sets locally.
 """
 
 from __future__ import annotations
@@ -21,24 +24,43 @@ __all__ = ["SmootherNet", "build_model"]
 class SmootherNet(nn.Module):
     """Sequence to sequence: (B, L, C * F) input features to (B, L, F) smoothed features.
 
-    The input holds ``C`` blocks of ``F`` features per frame; with ``residual`` the correction is added to the
-    last block (the noisy pose, or its prefiltered copy when there are two).
+    The input holds ``C`` blocks of ``F = J * D`` features per frame; with ``residual`` the correction is added
+    to the last block, with ``blend`` the output mixes the ``C`` blocks joint by joint.
     """
 
+    # Initial logit of the first filtered block when blending: softmax weight e / (e + C - 1), 0.48 of 4 blocks.
+    BLEND_START = 1.0
+
     def __init__(self, n_features: int, hidden_size: int, num_layers: int, bidirectional: bool,
-                 residual: bool, dropout: float = 0.0, input_copies: int = 1) -> None:
+                 residual: bool, dropout: float = 0.0, input_copies: int = 1, blend: bool = False,
+                 n_joints: int = 1, detail_only: bool = False) -> None:
         super().__init__()
         self.residual = residual
+        self.blend = blend
+        self.copies = input_copies
+        self.n_joints = n_joints
         self.n_features = n_features
-        self.lstm = nn.LSTM(n_features * input_copies, hidden_size, num_layers, batch_first=True,
-                            bidirectional=bidirectional, dropout=dropout if num_layers > 1 else 0.0)
-        self.head = nn.Linear(hidden_size * (2 if bidirectional else 1), n_features)
-        if residual:
+        self.detail_only = detail_only
+        self.lstm = nn.LSTM(n_features * (1 if detail_only else input_copies), hidden_size, num_layers,
+                            batch_first=True, bidirectional=bidirectional,
+                            dropout=dropout if num_layers > 1 else 0.0)
+        width = n_joints * input_copies if blend else n_features
+        self.head = nn.Linear(hidden_size * (2 if bidirectional else 1), width)
+        if residual or blend:
             nn.init.zeros_(self.head.weight)
             nn.init.zeros_(self.head.bias)
+        if blend:
+            with torch.no_grad():
+                self.head.bias.view(n_joints, input_copies)[:, 1] = self.BLEND_START
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        out = self.head(self.lstm(x)[0])
+        seen = x[..., :self.n_features] - self.base(x) if self.detail_only else x
+        out = self.head(self.lstm(seen)[0])
+        if self.blend:
+            lead = x.shape[:-1]
+            weights = torch.softmax(out.reshape(*lead, self.n_joints, self.copies), dim=-1)
+            blocks = x.reshape(*lead, self.copies, self.n_joints, -1)  # (B, L, C, J, D)
+            return torch.einsum("bljc,blcjd->bljd", weights, blocks).reshape(*lead, self.n_features)
         return self.base(x) + out if self.residual else out
 
     def base(self, x: torch.Tensor) -> torch.Tensor:
@@ -49,4 +71,5 @@ class SmootherNet(nn.Module):
 def build_model(config: ModelConfig, n_joints: int) -> SmootherNet:
     """The network that ``config`` describes for a skeleton of ``n_joints`` joints."""
     return SmootherNet(n_joints * config.feature_width, config.hidden_size, config.num_layers,
-                       config.bidirectional, config.residual, config.dropout, config.input_copies)
+                       config.bidirectional, config.residual, config.dropout, config.input_copies,
+                       config.blend, n_joints, config.detail_only)

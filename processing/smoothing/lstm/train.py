@@ -16,7 +16,7 @@ from processing.skeletons import Skeleton
 from processing.smoothing.lstm.config import ModelConfig, TrainConfig
 from processing.smoothing.lstm.data import Windows, load_clips, make_windows, noisy_pairs
 from processing.smoothing.lstm.evaluation import percent_left
-from processing.smoothing.lstm.infer import denoise, predict
+from processing.smoothing.lstm.infer import denoise, kept_joints, predict
 from processing.smoothing.lstm.loss import LossSpec, window_loss
 from processing.smoothing.lstm.model import SmootherNet, build_model
 
@@ -34,7 +34,8 @@ class EpochReport:
     epochs: int
     train_loss: float
     validation_loss: float
-    best_validation_loss: float
+    criterion: float
+    best_criterion: float
     seconds: float
     samples: int
 
@@ -77,7 +78,7 @@ def _loss_spec(model: ModelConfig, train: TrainConfig, skeleton: Skeleton) -> Lo
         causal=model.window == "causal", representation=model.representation,
         rotation_weight=train.rotation_weight, position_weight=train.position_weight,
         acc_weight=train.acc_weight, parents=[int(p) for p in skeleton.parents],
-        offsets=torch.tensor(skeleton.offsets, dtype=torch.float32),
+        offsets=torch.tensor(skeleton.offsets, dtype=torch.float32), euclidean=train.position_loss == "euclidean",
     )
 
 
@@ -112,9 +113,10 @@ def train(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[EpochR
     """Train ``model`` as ``train_cfg`` says.
 
     Each epoch draws its (augmented, noisy) training windows, takes Adam steps over them in a seeded random
-    order, and measures the loss on the validation clips (one fixed noise draw, no augmentation). Training stops
-    after ``patience`` epochs without a better validation loss, or after ``epochs``; the weights of the best
-    epoch are kept. The same configs give the same weights on the same machine and thread count.
+    order, and measures the validation criterion (``train_cfg.select``) on the validation clips (one fixed noise
+    draw, no augmentation). Training stops after ``patience`` epochs without a better criterion, or after
+    ``epochs``; the weights of the best epoch are kept. The same configs give the same weights on the same
+    machine and thread count.
 
     Returns
     -------
@@ -138,13 +140,23 @@ def train(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[EpochR
     net = build_model(model, skeleton.n_joints)
     optimiser = torch.optim.Adam(net.parameters(), lr=train_cfg.lr)
     spec = _loss_spec(model, train_cfg, skeleton)
-    fixed = torch.tensor(skeleton.fixed, dtype=torch.bool)
+    fixed = kept_joints(skeleton, model)
     order = torch.Generator().manual_seed(train_cfg.seed)
 
     result = TrainResult(net, model, train_cfg, skeleton, split)
     net.eval()
     initial = _mean_loss(net, validation, spec, fixed, batch=256)
-    best, best_state, stale = float("inf"), copy.deepcopy(net.state_dict()), 0
+
+    def criterion_of(loss: float) -> tuple[float, dict[str, float]]:
+        if train_cfg.select == "loss":
+            return loss, {}
+        s = score(net, model, validation_pairs)
+        return s["mpjpe_left_pct"] + s["aae_left_pct"], {k: s[k] for k in ("mpjpe_left_pct", "aae_left_pct")}
+
+    # The untrained network is a candidate too ("epoch 0"): a residual network then equals its filter, so
+    # training can only be kept where it beats that on the validation clips.
+    initial_criterion = criterion_of(initial)[0]
+    best, best_state, stale = initial_criterion, copy.deepcopy(net.state_dict()), 0
     start = time.perf_counter()
     for epoch in range(1, train_cfg.epochs + 1):
         pairs = fixed_pairs if fixed_pairs is not None else noisy_pairs(train_clips, train_cfg, rng, augmented=True)
@@ -161,21 +173,24 @@ def train(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[EpochR
             total += float(loss.detach()) * len(idx)
         net.eval()
         val = _mean_loss(net, validation, spec, fixed, batch=256)
-        if val < best:
-            best, best_state, stale, result.best_epoch = val, copy.deepcopy(net.state_dict()), 0, epoch
+        criterion, extra = criterion_of(val)
+        row = {"epoch": epoch, "train_loss": total / len(windows), "validation_loss": val, **extra}
+        if criterion < best:
+            best, best_state, stale, result.best_epoch = criterion, copy.deepcopy(net.state_dict()), 0, epoch
         else:
             stale += 1
-        row = {"epoch": epoch, "train_loss": total / len(windows), "validation_loss": val}
         result.history.append(row)
         if progress is not None:
-            progress(EpochReport(epoch, train_cfg.epochs, row["train_loss"], val, best,
+            progress(EpochReport(epoch, train_cfg.epochs, row["train_loss"], val, criterion, best,
                                  time.perf_counter() - start, len(windows)))
         if stale >= train_cfg.patience:
             break
     net.load_state_dict(best_state)
     net.eval()
     result.seconds = time.perf_counter() - start
-    result.metrics = {"initial_validation_loss": initial, "validation_loss": best,
+    kept_loss = result.history[result.best_epoch - 1]["validation_loss"] if result.best_epoch else initial
+    result.metrics = {"initial_validation_loss": initial, "validation_loss": kept_loss,
+                      "initial_criterion": initial_criterion, "best_criterion": best,
                       **score(net, model, validation_pairs)}
     if post_filter:
         hybrid = score(net, model, validation_pairs, post_filter)
