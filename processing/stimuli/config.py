@@ -330,6 +330,8 @@ class _Resolver:
         self._unique([v.name for v in variants], path, "variant name")
         known = set(names()) | set(SPECIAL_METHODS)
         for i, v in enumerate(variants):
+            if v.name == "broken" or v.method_name == "broken":
+                raise self.fail(f"{path}[{i}]", "'broken' is reserved for the attention check's variant")
             if v.method_name not in known:
                 key = "method" if v.method else "name"
                 raise self.fail(f"{path}[{i}].{key}", f"unknown method {v.method_name!r} (known: "

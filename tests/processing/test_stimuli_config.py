@@ -187,6 +187,8 @@ def test_thesis_config_without_the_data_names_the_missing_file():
          "demo.yaml: attention_check.broken.replaces: no variant 'nosy' (variants: ground_truth, noisy, "),
         ("  - {id: comments, text: \"Anything else?\"}", "  - {id: difficulty, text: \"Again?\"}",
          "demo.yaml: feedback[1]: question id 'difficulty' is used twice (also feedback[0])"),
+        ("  - name: smooth_more\n    method: gaussian", "  - name: broken\n    method: gaussian",
+         "demo.yaml: variants[5]: 'broken' is reserved for the attention check's variant"),
         ("kind: scale, min: 1, max: 5", "kind: scale, min: 5, max: 1",
          "demo.yaml: feedback[0]: a scale question needs integers min < max"),
         ("  - {clip: deepmimic/run, duration_s: 1.5, noise: {model: final, seed: 4}, priority: aae}",
