@@ -15,7 +15,7 @@ import processing
 from processing.skeletons import DEEPMIMIC_HUMANOID, SMPL_BODY
 from processing.stimuli import build_bundle, load_config
 from processing.stimuli.character import SHOES, build_character, rest_positions
-from processing.stimuli.gltf import motion_to_glb
+from processing.stimuli.gltf import motion_to_glb, stamp
 from processing.stimuli.readback import read_glb
 from processing.stimuli.variants import ground_truth, noisy, variant_motion
 
@@ -257,3 +257,30 @@ def test_smpl_character_from_a_bedlam_file_validates(tmp_path, bedlam_path):
     assert report["errors"] == 0 and report["warnings"] == 0, report
     glb = read_glb(path)
     np.testing.assert_array_equal(glb.rotations, motion.rotations.astype(np.float32))
+
+
+def test_stamp_sets_the_id_and_refuses_bad_input():
+    motion = processing.load("deepmimic/walk").slice(0, 5)
+    data = motion_to_glb(motion, build_character(motion.skeleton))
+    stamped = stamp(data, "0123456789abcdef")
+    assert len(stamped) == len(data)
+    assert read_glb(stamped).document.asset.extras == {"stimulus": "0123456789abcdef"}
+    with pytest.raises(ValueError, match="stimulus_id must be 16 lowercase hex digits"):
+        stamp(data, "XYZ")
+    with pytest.raises(ValueError, match="no stimulus stamp"):
+        stamp(stamped, "0123456789abcdef")
+
+
+def test_preview_draws_the_set_from_its_files(built, tmp_path):
+    from matplotlib.image import imread
+
+    from processing.stimuli.preview import render_set
+
+    _, out, _ = built
+    png = render_set(out, "jitter-1", tmp_path / "set.png", time_s=0.5, dpi=40)
+    image = imread(png)
+    assert image.shape[1] > 2 * image.shape[0], "six characters side by side"
+    # Not blank: the characters' dark trousers and blue shirts are there.
+    assert (image[..., :3].mean(axis=-1) < 0.3).mean() > 0.005
+    with pytest.raises(ValueError, match="set_id: no set 'jitter-9'"):
+        render_set(out, "jitter-9", tmp_path / "x.png")
