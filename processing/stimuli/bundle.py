@@ -94,6 +94,12 @@ def build_bundle(plan: SurveyPlan, out: str | Path, *, progress: bool = False, c
     for stale in stimuli_dir.glob("*.glb"):
         if stale.name not in wanted:
             stale.unlink()
+    if cache:
+        # The cache holds what this config needs, so that it does not grow with every edit of the config.
+        used = {_cache_key(s, v) for s in sets for v in s.variants}
+        for entry in cache_dir.iterdir():
+            if entry.suffix in (".glb", ".json") and entry.stem not in used:
+                entry.unlink()
     manifest = _manifest(plan, listed)
     key = {"format": KEY_FORMAT, "survey_id": cfg.survey_id, "config_sha256": plan.config_sha256,
            "seed": cfg.seed, "sets": key_sets, "stimuli": key_stimuli}

@@ -167,6 +167,14 @@ def test_cache_reuses_unchanged_sets_and_never_changes_the_output(tmp_path):
     fresh = tmp_path / "fresh"
     build_bundle(changed, fresh, cache=False)
     assert after == _tree(fresh), "a build from the cache equals a build from scratch, byte for byte"
+    # The cache holds exactly this config's distinct stimuli (a .glb and its .json each): the entries made with
+    # the old noise seed are gone.
+    from processing.stimuli.bundle import _cache_key
+
+    expected = {_cache_key(s, v) for s in changed.all_sets() for v in s.variants}
+    cache_files = {p.name for p in (out / ".cache").iterdir()}
+    assert cache_files == {f"{k}.glb" for k in expected} | {f"{k}.json" for k in expected}
+    assert len(expected) < 36, "identical stimuli (the ground truth in both sections) share one entry"
 
 
 def test_a_failed_build_leaves_no_manifest(tmp_path, monkeypatch):
