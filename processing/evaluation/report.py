@@ -143,9 +143,13 @@ def results_markdown(
         lines += ["", f"## {title} (thesis tables {thesis_tables} form; tuned at w = {w})", "",
                   table_markdown(tables[priority])]
     if tune is not None:
-        lines += ["", "## Tuned parameters, training and validation (`jitterlab tune`)", "", *_tuned_table(tune), "",
-                  "B-spline's `s` bounds each channel's sum of squared residuals over the whole clip, so it depends on "
-                  "the clip's length and channel scale: the thesis's values (0.0019 to 0.019) were tuned for its own "
-                  "clips, and the best `s` on our quaternion channels differs (above)."]
+        lines += ["", "## Tuned parameters, training and validation (`jitterlab tune`)", "", *_tuned_table(tune)]
+        spline = tune["results"].get("bspline", {})
+        found = ", ".join(f"{e['mean_error']['params']['s']:g} at w = {w}" for w, e in spline.items())
+        if found:
+            lines += ["", "B-spline's `s` bounds each channel's sum of squared residuals over the whole clip, so it "
+                      "depends on the clip's length and on the channels' scale: the thesis's values (0.0041 to "
+                      f"0.0068 in tables 4.2 to 4.9) were tuned for its own clips; on our quaternion channels the "
+                      f"mean-error search finds s = {found}."]
     lines += ["", *_closing(tables, bench, undistorted), ""]
     return "\n".join(lines)
