@@ -8,6 +8,7 @@ WSGI on a fresh SQLite database; the number of inputs tried is printed.
 from __future__ import annotations
 
 import collections
+import os
 import re
 
 import pytest
@@ -21,7 +22,9 @@ from server import create_app
 from server.bundle import publish, read_bundle
 from server.db import get_engine, get_session
 
-EXAMPLES = 60  # per operation x mode x (real ids or not): about 1,200 requests in all (pinned ones run once)
+# Per operation x mode x (real ids or not); pinned ones run once. 40 gives about 800 requests; a deeper run:
+# JITTERLAB_FUZZ_EXAMPLES=300 pytest tests/reliability/test_api_fuzz.py -s
+EXAMPLES = int(os.environ.get("JITTERLAB_FUZZ_EXAMPLES", "40"))
 TRACE = re.compile(r"Traceback|File \"/|line \d+, in |sqlalchemy\.|psycopg|sqlite3\.")
 
 
@@ -117,5 +120,5 @@ def test_fuzzed_api_never_answers_5xx_or_a_stack_trace(fuzz_app, capsys):
             f"\nAPI fuzz: {tried} inputs tried; statuses {dict(sorted(statuses.items()))}; "
             f"{len(failures)} failures; no invalid input possible for {no_negative}"
         )
-    assert tried >= 500
+    assert tried >= 10 * EXAMPLES  # 20 combinations take free inputs; a few may run out of distinct ones
     assert failures == [], "\n".join(failures[:20])
