@@ -19,8 +19,9 @@ DEFAULT_BENCH = "bench/bench_smoothing.json"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_case_arguments(parser, clips="test", seeds=[0, 1, 2, 3, 4])
     parser.add_argument("--methods", nargs="+", default=None, metavar="SPEC",
-                        help="variants to compare, e.g. savgol or 'savgol:window_length=0.5s,polyorder=3' "
-                             "(default: the thesis's methods and parameters, the tuned ones and the LSTM)")
+                        help="variants to compare, e.g. savgol, 'savgol:window_length=0.5s,polyorder=3' or "
+                             "'savgol:tune=0.75' (parameters from the tune result; default: the thesis's methods "
+                             "and parameters, the tuned ones and the LSTM)")
     parser.add_argument("--tune", default=None, metavar="FILE",
                         help=f"tune result for the tuned rows (default: {DEFAULT_TUNE} if it exists)")
     parser.add_argument("--no-tune", action="store_true", help="no tuned rows")
@@ -52,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
         elif Path(DEFAULT_TUNE).is_file():
             tune = load_result(DEFAULT_TUNE)
     if args.methods:
-        variants = [ev.parse_variant(s) for s in args.methods]
+        variants = [ev.from_tune(ev.parse_variant(s), tune) for s in args.methods]
         tables_spec = {"methods": variants}
     else:
         ckpts = [] if args.no_lstm else ev.checkpoints(args.models_dir)

@@ -12,7 +12,7 @@ from processing.smoothing import get, names
 from processing.tuning.run import tuned_params, weight_key
 from processing.tuning.thesis import THESIS_PARAMS
 
-__all__ = ["PRIORITY_WEIGHTS", "Variant", "checkpoints", "parse_variant", "suite"]
+__all__ = ["PRIORITY_WEIGHTS", "Variant", "checkpoints", "from_tune", "parse_variant", "suite"]
 
 # The weight of MPJPE that stands for each of the thesis's two priorities (its w = 0.75 and 0.25 extremes).
 PRIORITY_WEIGHTS = {"mpjpe": 0.75, "aae": 0.25}
@@ -50,7 +50,8 @@ def _value(text: str) -> Any:
 def parse_variant(spec: str) -> Variant:
     """``"savgol"`` or ``"savgol:window_length=21,polyorder=3"`` (seconds as ``window_length=0.7s``).
 
-    ``translation=true`` also smooths the root translation (see :func:`processing.smoothing.smooth`).
+    ``translation=true`` also smooths the root translation (see :func:`processing.smoothing.smooth`);
+    ``tune=0.75`` takes the parameters from a tune result (see :func:`from_tune`).
 
     The method must be registered; its parameters are checked against each clip when it is applied.
     """
@@ -66,9 +67,30 @@ def parse_variant(spec: str) -> Variant:
             raise ValueError(f"method spec {spec!r}: parameter {key.strip()!r} is given twice")
         params[key.strip()] = _value(value.strip())
     for key in params:
-        if key != "translation":  # smooth()'s own switch, common to all channel filters
+        if key not in ("translation", "tune", "strategy"):  # smooth()'s own switch; see from_tune
             get(method).param(key)  # unknown parameter -> ValueError listing the method's parameters
     return Variant(label=spec.strip(), method=method, params=params, group="explicit")
+
+
+def from_tune(variant: Variant, tune_result: Mapping[str, Any] | None) -> Variant:
+    """Resolve ``method:tune=W[,strategy=S]`` to the tune result's parameters (others pass through).
+
+    ``W`` is the weight of MPJPE, ``S`` one of ``mean_error`` (default), ``standard_grid``, ``adaptive_grid``.
+    """
+    params = dict(variant.params)
+    if "tune" not in params:
+        if "strategy" in params:
+            raise ValueError(f"method spec {variant.label!r}: strategy= needs tune=WEIGHT")
+        return variant
+    if tune_result is None:
+        raise ValueError(f"method spec {variant.label!r} asks for tuned parameters but no tune result was given "
+                         "(--tune FILE, or run `jitterlab tune`)")
+    weight, strategy = params.pop("tune"), params.pop("strategy", "mean_error")
+    if not isinstance(weight, int | float) or isinstance(weight, bool):
+        raise ValueError(f"method spec {variant.label!r}: tune= must be a weight such as 0.75, got {weight!r}")
+    tuned = tuned_params(tune_result, variant.method, weight, str(strategy))
+    return Variant(label=f"{variant.label} ({_describe(tuned)})", method=variant.method, params={**tuned, **params},
+                   group="tuned")
 
 
 def _describe(params: Mapping[str, Any]) -> str:

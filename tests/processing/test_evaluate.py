@@ -91,6 +91,18 @@ def test_tune_then_results_document(tmp_path, capsys) -> None:
     assert "savgol thesis (window_length=21, polyorder=4)" in text
     assert "gaussian tuned w=0.75" in text and "savgol thesis standard grid w=0.25" in text
     assert "## Closing note" in text and "**3.0x**" in text and "savgol 20.0x" in text
+    # A variant can take its parameters from the tune result.
+    assert main(["evaluate", "--clips", "deepmimic/kick", "--seeds", "0", "--tune", str(tune_json), "--no-progress",
+                 "--out", str(tmp_path / "ev2"), "--methods", "gaussian:tune=0.25",
+                 "savgol:tune=0.75,strategy=adaptive_grid"]) == 0
+    doc = json.loads((tmp_path / "ev2" / "evaluate.json").read_text())
+    tuned = json.loads(tune_json.read_text())["results"]
+    rows = doc["tables"]["methods"]
+    assert rows[1]["params"] == tuned["gaussian"]["0.25"]["mean_error"]["params"]
+    assert rows[2]["params"] == tuned["savgol"]["0.75"]["adaptive_grid"]["params"]
+    assert main(["evaluate", "--clips", "deepmimic/kick", "--seeds", "0", "--tune", str(tune_json), "--no-progress",
+                 "--out", str(tmp_path / "ev2"), "--methods", "gaussian:tune=0.5"]) == 2
+    assert "no weight 0.5 for gaussian" in capsys.readouterr().err
 
 
 def test_an_unreadable_checkpoint_is_left_out_with_a_warning_not_a_lost_run(tmp_path, capsys) -> None:
