@@ -72,4 +72,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # Run through the importable module so that `jitterlab.cli.UserError` raised by a command is this class.
+    from jitterlab.cli import main as _main
+
+    sys.exit(_main())
