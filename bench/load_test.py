@@ -8,25 +8,20 @@ acknowledged with a 2xx must be stored (lost = 0) and no (participant, set) may 
 
 Run:  .venv/bin/python bench/load_test.py                       (200 participants, SQLite then PostgreSQL)
       .venv/bin/python bench/load_test.py --participants 50 --db sqlite --workers 2
-The pieces (Server, publish, run_load, verify) are reused by the fault tests in tests/reliability/.
+      .venv/bin/python bench/load_test.py --kill-at 0.3             (a crash and restart in the middle)
+The server side is in bench/load_harness.py; both are reused by the fault tests in tests/reliability/.
 """
 
 from __future__ import annotations
 
 import argparse
 import collections
-import contextlib
 import json
-import os
 import random
-import signal
-import socket
-import subprocess
 import sys
 import tempfile
 import threading
 import time
-from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,128 +29,13 @@ from pathlib import Path
 import numpy as np
 import requests
 
-REPO = Path(__file__).resolve().parents[1]
+if __package__ in (None, ""):  # run as a script: make the repository importable
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from bench.load_harness import Server, count_sets, database, find_bundle, publish
+
+__all__ = ["Server", "Stats", "publish", "run_load", "run_load_with_crash", "verify"]
+
 RETRY_STATUS = (502, 503, 504)
-
-
-def free_port() -> int:
-    """A free TCP port from the kernel's ephemeral range (never 5000)."""
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _env(database_url: str) -> dict[str, str]:
-    return {
-        **os.environ,
-        "DATABASE_URL": database_url,
-        "JITTERLAB_SECRET_KEY": "load-test-secret",
-        "PYTHONPATH": str(REPO),
-    }
-
-
-class Server:
-    """The production server command in its own process group, so that a crash can be simulated by SIGKILL."""
-
-    def __init__(self, database_url: str, workdir: Path, workers: int = 4, port: int | None = None) -> None:
-        self.database_url, self.workdir, self.workers = database_url, Path(workdir), workers
-        self.port = port or free_port()
-        self.base = f"http://127.0.0.1:{self.port}"
-        self.log = self.workdir / "gunicorn.log"
-        self.proc: subprocess.Popen | None = None
-
-    def start(self, timeout: float = 60.0) -> Server:
-        self.workdir.mkdir(parents=True, exist_ok=True)
-        cmd = [
-            sys.executable,
-            "-m",
-            "gunicorn",
-            "--workers",
-            str(self.workers),
-            "--bind",
-            f"127.0.0.1:{self.port}",
-            "--timeout",
-            "60",
-            "--graceful-timeout",
-            "5",
-            "server:create_app()",
-        ]
-        with self.log.open("ab") as log:
-            self.proc = subprocess.Popen(
-                cmd,
-                cwd=self.workdir,
-                env=_env(self.database_url),
-                stdout=log,
-                stderr=subprocess.STDOUT,
-                start_new_session=True,
-            )
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            if self.proc.poll() is not None:
-                raise RuntimeError(f"gunicorn exited with {self.proc.returncode}:\n{self.log_tail()}")
-            with contextlib.suppress(requests.RequestException):
-                if requests.get(self.base + "/api/v1/openapi.json", timeout=2).status_code == 200:
-                    return self
-            time.sleep(0.1)
-        self.stop()
-        raise RuntimeError(f"gunicorn did not answer within {timeout} s:\n{self.log_tail()}")
-
-    def log_tail(self, chars: int = 3000) -> str:
-        return self.log.read_text(errors="replace")[-chars:] if self.log.exists() else ""
-
-    def _signal_group(self, sig: int) -> None:
-        if self.proc is not None and self.proc.poll() is None:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(self.proc.pid, sig)
-
-    def kill(self) -> None:
-        """SIGKILL the master and every worker at once: a crash, no shutdown code runs."""
-        self._signal_group(signal.SIGKILL)
-        if self.proc is not None:
-            self.proc.wait(timeout=30)
-        # Workers are in the same group; wait (a while: a zombie never goes) until none holds the port.
-        end = time.monotonic() + 10
-        with contextlib.suppress(ProcessLookupError, PermissionError):
-            while self.proc is not None and time.monotonic() < end:
-                os.killpg(self.proc.pid, 0)
-                time.sleep(0.05)
-
-    def stop(self) -> None:
-        self._signal_group(signal.SIGTERM)
-        if self.proc is not None:
-            try:
-                self.proc.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                self.kill()
-        self._signal_group(signal.SIGKILL)  # stray workers, if any
-
-    def __enter__(self) -> Server:
-        return self.start()
-
-    def __exit__(self, *exc: object) -> None:
-        self.stop()
-
-
-def publish(bundle: Path, database_url: str, workdir: Path) -> str:
-    """``jitterlab publish BUNDLE`` into ``database_url``; returns the survey id."""
-    cmd = [sys.executable, "-m", "jitterlab.cli", "publish", str(bundle)]
-    result = subprocess.run(cmd, cwd=workdir, env=_env(database_url), capture_output=True, text=True, timeout=300)
-    if result.returncode != 0:
-        raise RuntimeError(f"publish failed ({result.returncode}): {result.stderr.strip()}")
-    return json.loads((bundle / "manifest.json").read_text())["survey_id"]
-
-
-def find_bundle(workdir: Path, bundle: Path | None = None) -> Path:
-    """The given bundle, else the demo bundle build/demo when it was built, else a synthetic one in workdir."""
-    if bundle is not None:
-        return Path(bundle)
-    demo = REPO / "build" / "demo"
-    if (demo / "manifest.json").is_file():
-        return demo
-    from server import synthetic
-
-    manifest, key, blobs = synthetic.make_bundle(survey_id="load", sets_per_panel=2)
-    return synthetic.write_bundle(Path(workdir) / "bundle", manifest, key, blobs)
 
 
 @dataclass
@@ -270,6 +150,42 @@ def run_load(
     return stats, time.perf_counter() - start
 
 
+def run_load_with_crash(
+    server: Server,
+    survey_id: str,
+    participants: int,
+    n_sets: int,
+    kill_at: float,
+    seed: int = 0,
+    timeout: float = 600.0,
+    stimuli: bool = True,
+) -> tuple[Stats, float, int]:
+    """:func:`run_load`, with the server SIGKILLed (master and workers) once a fraction ``kill_at`` of all
+    rankings is acknowledged, and started again. Returns the stats, the wall time and the rankings acknowledged
+    before the kill."""
+    stats = Stats()
+    out: dict[str, tuple[Stats, float]] = {}
+    load = threading.Thread(
+        target=lambda: out.update(
+            result=run_load(
+                server.base, survey_id, participants, seed=seed, timeout=timeout, stimuli=stimuli, stats=stats
+            )
+        ),
+        daemon=True,
+    )
+    load.start()
+    target, end = int(kill_at * participants * n_sets), time.monotonic() + timeout
+    while len(stats.acked) < target and load.is_alive() and time.monotonic() < end:
+        time.sleep(0.01)
+    before = len(stats.acked)
+    server.kill()
+    server.start()
+    load.join(timeout + 60)
+    if load.is_alive():
+        raise RuntimeError("clients did not finish after the restart")
+    return (*out["result"], before)
+
+
 def verify(database_url: str, survey_id: str, stats: Stats) -> dict[str, int]:
     """Compare what clients were acknowledged with what the database holds."""
     from sqlalchemy import create_engine, text
@@ -325,30 +241,29 @@ def report(label: str, stats: Stats, wall: float, db: dict[str, int]) -> str:
     return "\n".join(lines)
 
 
-@contextlib.contextmanager
-def database(kind: str, workdir: Path) -> Iterator[str]:
-    """A fresh database URL: a SQLite file in workdir, or a new PostgreSQL cluster (tests/server/pg_cluster.py)."""
-    if kind == "sqlite":
-        yield f"sqlite:///{workdir / 'load.sqlite3'}"
-        return
-    sys.path.insert(0, str(REPO / "tests" / "server"))
-    from pg_cluster import Cluster
-
-    with Cluster() as cluster:
-        yield cluster.url
-
-
 def bench(kind: str, args: argparse.Namespace) -> bool:
     with tempfile.TemporaryDirectory(prefix=f"jl-load-{kind}-") as tmp, database(kind, Path(tmp)) as url:
         workdir = Path(tmp)
         bundle = find_bundle(workdir, args.bundle)
         survey_id = publish(bundle, url, workdir)
-        with Server(url, workdir / "server", workers=args.workers) as server:
-            stats, wall = run_load(
-                server.base, survey_id, args.participants, seed=args.seed, stimuli=not args.no_stimuli
-            )
-        db = verify(url, survey_id, stats)
         label = f"{kind}: {args.participants} participants, gunicorn --workers {args.workers}, bundle {bundle}"
+        with Server(url, workdir / "server", workers=args.workers) as server:
+            if args.kill_at is None:
+                stats, wall = run_load(
+                    server.base, survey_id, args.participants, seed=args.seed, stimuli=not args.no_stimuli
+                )
+            else:
+                stats, wall, before = run_load_with_crash(
+                    server,
+                    survey_id,
+                    args.participants,
+                    count_sets(bundle),
+                    args.kill_at,
+                    seed=args.seed,
+                    stimuli=not args.no_stimuli,
+                )
+                label += f"; SIGKILL + restart after {before} acknowledged rankings"
+        db = verify(url, survey_id, stats)
         print(report(label, stats, wall, db), flush=True)
         ok = db["lost"] == 0 and db["duplicates"] == 0 and db["sessions_completed"] == args.participants
         print("result:", "OK" if ok else "FAILED", flush=True)
@@ -363,6 +278,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--bundle", type=Path, default=None, help="bundle dir (default build/demo, else synthetic)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the participants' rankings and backoff")
     parser.add_argument("--no-stimuli", action="store_true", help="skip fetching the .glb files")
+    parser.add_argument(
+        "--kill-at",
+        type=float,
+        default=None,
+        metavar="FRACTION",
+        help="SIGKILL the server once this fraction of the rankings is acknowledged, then restart it",
+    )
     args = parser.parse_args(argv)
     kinds = [k.strip() for k in args.db.split(",") if k.strip()]
     unknown = sorted(set(kinds) - {"sqlite", "postgres"})
@@ -370,6 +292,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--db: unknown database kind {unknown}; use sqlite, postgres")
     if args.participants < 1 or args.workers < 1:
         parser.error("--participants and --workers must be at least 1")
+    if args.kill_at is not None and not 0 < args.kill_at < 1:
+        parser.error(f"--kill-at must be a fraction between 0 and 1, got {args.kill_at}")
     return 0 if all([bench(kind, args) for kind in kinds]) else 1
 
 

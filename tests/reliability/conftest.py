@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from sqlalchemy import create_engine, text
 
-from bench.load_test import Server, publish
+from bench.load_harness import Server, publish
 from tests.reliability.bundles import make_bundle
 
 REPO = Path(__file__).resolve().parents[2]

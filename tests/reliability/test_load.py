@@ -6,10 +6,7 @@ every ranking acknowledged with a 2xx is stored with the acknowledged value, not
 
 from __future__ import annotations
 
-import threading
-import time
-
-from bench.load_test import Stats, run_load, verify
+from bench.load_test import run_load, run_load_with_crash, verify
 
 N = 20
 SETS = 8  # the synthetic survey: 2 sections x 2 priorities x 2 sets
@@ -33,25 +30,8 @@ def test_twenty_participants_at_once_lose_nothing(served):
 
 def test_sigkill_mid_load_loses_no_acknowledged_ranking(served):
     survey_id = served.new_survey("kill")
-    stats = Stats()
-    result: dict = {}
-    load = threading.Thread(
-        target=lambda: result.update(
-            out=run_load(served.server.base, survey_id, N, seed=2, timeout=120, stimuli=True, stats=stats)
-        ),
-        daemon=True,
-    )
-    load.start()
-    deadline = time.monotonic() + 60
-    while len(stats.acked) < N * SETS // 3 and time.monotonic() < deadline and load.is_alive():
-        time.sleep(0.01)
-    acked_before_kill = len(stats.acked)
-    assert 0 < acked_before_kill < N * SETS, "the kill must land in the middle of the load"
-    served.server.kill()
-    time.sleep(1.0)  # clients meet a dead port and back off
-    served.server.start()
-    load.join(timeout=150)
-    assert not load.is_alive(), "clients did not finish after the restart"
+    stats, _, before = run_load_with_crash(served.server, survey_id, N, SETS, kill_at=1 / 3, seed=2, timeout=120)
+    assert 0 < before < N * SETS, "the kill must land in the middle of the load"
     db = verify(served.database_url, survey_id, stats)
     failed_while_down = sum(n for reason, n in stats.retries.items() if "Error" in reason)
     assert failed_while_down > 0, "no client noticed the crash, so the test proved nothing"

@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 import requests
 
-from bench.load_test import Server, publish
+from bench.load_harness import Server, publish
 from server import create_app
 from server.bundle import publish as publish_bundle
 from server.bundle import read_bundle

@@ -1,0 +1,159 @@
+"""The server side of the load benchmark and the reliability tests: a fresh database (SQLite file or throwaway
+PostgreSQL cluster), ``jitterlab publish``, and the production server command (gunicorn) in its own process group,
+so that a crash can be simulated with SIGKILL.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import requests
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def free_port() -> int:
+    """A free TCP port from the kernel's ephemeral range (never 5000)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _env(database_url: str) -> dict[str, str]:
+    return {
+        **os.environ,
+        "DATABASE_URL": database_url,
+        "JITTERLAB_SECRET_KEY": "load-test-secret",
+        "PYTHONPATH": str(REPO),
+    }
+
+
+class Server:
+    """The production server command in its own process group, so that a crash can be simulated by SIGKILL."""
+
+    def __init__(self, database_url: str, workdir: Path, workers: int = 4, port: int | None = None) -> None:
+        self.database_url, self.workdir, self.workers = database_url, Path(workdir), workers
+        self.port = port or free_port()
+        self.base = f"http://127.0.0.1:{self.port}"
+        self.log = self.workdir / "gunicorn.log"
+        self.proc: subprocess.Popen | None = None
+
+    def start(self, timeout: float = 60.0) -> Server:
+        self.workdir.mkdir(parents=True, exist_ok=True)
+        cmd = [
+            sys.executable,
+            "-m",
+            "gunicorn",
+            "--workers",
+            str(self.workers),
+            "--bind",
+            f"127.0.0.1:{self.port}",
+            "--timeout",
+            "60",
+            "--graceful-timeout",
+            "5",
+            "server:create_app()",
+        ]
+        with self.log.open("ab") as log:
+            self.proc = subprocess.Popen(
+                cmd,
+                cwd=self.workdir,
+                env=_env(self.database_url),
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"gunicorn exited with {self.proc.returncode}:\n{self.log_tail()}")
+            with contextlib.suppress(requests.RequestException):
+                if requests.get(self.base + "/api/v1/openapi.json", timeout=2).status_code == 200:
+                    return self
+            time.sleep(0.1)
+        self.stop()
+        raise RuntimeError(f"gunicorn did not answer within {timeout} s:\n{self.log_tail()}")
+
+    def log_tail(self, chars: int = 3000) -> str:
+        return self.log.read_text(errors="replace")[-chars:] if self.log.exists() else ""
+
+    def _signal_group(self, sig: int) -> None:
+        if self.proc is not None and self.proc.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(self.proc.pid, sig)
+
+    def kill(self) -> None:
+        """SIGKILL the master and every worker at once: a crash, no shutdown code runs."""
+        self._signal_group(signal.SIGKILL)
+        if self.proc is not None:
+            self.proc.wait(timeout=30)
+        # Workers are in the same group; wait (a while: a zombie never goes) until none holds the port.
+        end = time.monotonic() + 10
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            while self.proc is not None and time.monotonic() < end:
+                os.killpg(self.proc.pid, 0)
+                time.sleep(0.05)
+
+    def stop(self) -> None:
+        self._signal_group(signal.SIGTERM)
+        if self.proc is not None:
+            try:
+                self.proc.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                self.kill()
+        self._signal_group(signal.SIGKILL)  # stray workers, if any
+
+    def __enter__(self) -> Server:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+
+def publish(bundle: Path, database_url: str, workdir: Path) -> str:
+    """``jitterlab publish BUNDLE`` into ``database_url``; returns the survey id."""
+    cmd = [sys.executable, "-m", "jitterlab.cli", "publish", str(bundle)]
+    result = subprocess.run(cmd, cwd=workdir, env=_env(database_url), capture_output=True, text=True, timeout=300)
+    if result.returncode != 0:
+        raise RuntimeError(f"publish failed ({result.returncode}): {result.stderr.strip()}")
+    return json.loads((bundle / "manifest.json").read_text())["survey_id"]
+
+
+def find_bundle(workdir: Path, bundle: Path | None = None) -> Path:
+    """The given bundle, else the demo bundle build/demo when it was built, else a synthetic one in workdir."""
+    if bundle is not None:
+        return Path(bundle)
+    demo = REPO / "build" / "demo"
+    if (demo / "manifest.json").is_file():
+        return demo
+    from server import synthetic
+
+    manifest, key, blobs = synthetic.make_bundle(survey_id="load", sets_per_panel=2)
+    return synthetic.write_bundle(Path(workdir) / "bundle", manifest, key, blobs)
+
+
+def count_sets(bundle: Path) -> int:
+    manifest = json.loads((Path(bundle) / "manifest.json").read_text())
+    return sum(len(section["sets"]) for section in manifest["sections"])
+
+
+@contextlib.contextmanager
+def database(kind: str, workdir: Path) -> Iterator[str]:
+    """A fresh database URL: a SQLite file in workdir, or a new PostgreSQL cluster (tests/server/pg_cluster.py)."""
+    if kind == "sqlite":
+        yield f"sqlite:///{workdir / 'load.sqlite3'}"
+        return
+    sys.path.insert(0, str(REPO / "tests" / "server"))
+    from pg_cluster import Cluster
+
+    with Cluster() as cluster:
+        yield cluster.url
