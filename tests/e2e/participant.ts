@@ -32,11 +32,21 @@ export async function rankByMouse(page: Page, order: string[]): Promise<string[]
   return [order[1], order[2], order[0], ...order.slice(3)];
 }
 
-/** Press Tab until the element matching `selector` has focus. */
+/** Press Tab (or Shift+Tab, whichever way the target lies) until `selector` has focus. */
 export async function tabTo(page: Page, selector: string, maxTabs = 60): Promise<void> {
   for (let i = 0; i < maxTabs; i++) {
-    if (await page.locator(selector).first().evaluate((el) => el === document.activeElement).catch(() => false)) return;
-    await page.keyboard.press("Tab");
+    const where = await page
+      .locator(selector)
+      .first()
+      .evaluate((el) => {
+        const active = document.activeElement;
+        if (el === active) return "here";
+        if (!active || active === document.body) return "after";
+        return active.compareDocumentPosition(el) & Node.DOCUMENT_POSITION_PRECEDING ? "before" : "after";
+      })
+      .catch(() => "after");
+    if (where === "here") return;
+    await page.keyboard.press(where === "before" ? "Shift+Tab" : "Tab");
   }
   throw new Error(`Tab never reached ${selector}`);
 }

@@ -24,7 +24,7 @@ import {
   verticalListSortingStrategy,
 } from "@dnd-kit/sortable";
 import { CSS } from "@dnd-kit/utilities";
-import { useState, type PointerEventHandler } from "react";
+import { useCallback, useEffect, useRef, useState, type PointerEventHandler } from "react";
 import { moveTo, place, unplace, type RankingState } from "../lib/ranking";
 import { texts } from "../texts";
 
@@ -159,12 +159,39 @@ function RankedItem({ label, rank, total, onRemove }: { label: string; rank: num
 
 function Pool({ state, onChange, disabled }: Props & { disabled: boolean }) {
   const { setNodeRef, isOver } = useDroppable({ id: POOL, disabled });
+  // A placed label leaves the pool; keep keyboard users where they were (the next label, or the
+  // ranking once the pool is empty) instead of dropping focus to the top of the page.
+  const focusIndex = useRef<number | null>(null);
+  const chips = useRef(new Map<string, HTMLButtonElement>());
+  const register = useCallback((label: string, el: HTMLButtonElement | null) => {
+    if (el) chips.current.set(label, el);
+    else chips.current.delete(label);
+  }, []);
+  useEffect(() => {
+    const i = focusIndex.current;
+    if (i === null) return;
+    focusIndex.current = null;
+    const label = state.unranked[Math.min(i, state.unranked.length - 1)];
+    const target = label
+      ? chips.current.get(label)
+      : document.querySelector<HTMLElement>(`[data-testid="ranked-${state.ranked[state.ranked.length - 1]}"]`);
+    target?.focus();
+  }, [state]);
   return (
     <section className="pool" aria-labelledby="pool-heading">
       <h3 id="pool-heading">{texts.unrankedHeading}</h3>
       <ul ref={setNodeRef} className={`pool-list${isOver ? " over" : ""}`} data-testid="pool">
-        {state.unranked.map((label) => (
-          <PoolItem key={label} label={label} nextRank={state.ranked.length + 1} onPlace={() => onChange(place(state, label))} />
+        {state.unranked.map((label, i) => (
+          <PoolItem
+            key={label}
+            label={label}
+            nextRank={state.ranked.length + 1}
+            register={register}
+            onPlace={() => {
+              focusIndex.current = i;
+              onChange(place(state, label));
+            }}
+          />
         ))}
         {state.unranked.length === 0 ? <li className="muted">{texts.unrankedEmpty}</li> : null}
       </ul>
@@ -172,13 +199,23 @@ function Pool({ state, onChange, disabled }: Props & { disabled: boolean }) {
   );
 }
 
-function PoolItem({ label, nextRank, onPlace }: { label: string; nextRank: number; onPlace: () => void }) {
+interface PoolItemProps {
+  label: string;
+  nextRank: number;
+  onPlace: () => void;
+  register: (label: string, el: HTMLButtonElement | null) => void;
+}
+
+function PoolItem({ label, nextRank, onPlace, register }: PoolItemProps) {
   const { setNodeRef, listeners, transform, isDragging } = useDraggable({ id: label });
   return (
     <li>
       <button
         type="button"
-        ref={setNodeRef}
+        ref={(el) => {
+          setNodeRef(el);
+          register(label, el);
+        }}
         className={`chip${isDragging ? " dragging" : ""}`}
         style={{ transform: CSS.Translate.toString(transform) }}
         // Only the pointer starts a drag here; Enter and Space click the button, which places

@@ -32,14 +32,15 @@ describe("lane layout", () => {
     expect(L.box.maxX - L.box.minX).toBeGreaterThan(5 * L.spacing);
   });
 
-  it("spaces lanes by the sideways travel so neighbours never overlap", () => {
+  it("frames the sideways sway once: the six move in step, so the spacing stays fixed", () => {
     const t = times(17, 5);
     // 3 m forward (along z) with 1.4 m of sideways drift.
     const path = { t, x: t.map((s) => (1.4 * s) / 5), z: t.map((s) => (-3 * s) / 5) };
     const L = computeLayout(path, 6);
     const pts = path.x.map((x, i) => rotate(L.yaw, x, path.z[i]).x);
-    const width = Math.max(...pts) - Math.min(...pts);
-    expect(L.spacing).toBeGreaterThanOrEqual(width + 0.79);
+    const sway = Math.max(...pts) - Math.min(...pts);
+    expect(L.spacing).toBe(MIN_SPACING_M);
+    expect(L.box.maxX - L.box.minX).toBeCloseTo(5 * MIN_SPACING_M + sway + 0.8, 5);
     expect(L.follow).toBeNull(); // 3.3 m of travel is below the follow threshold
     expect(FOLLOW_THRESHOLD_M).toBeGreaterThan(3.3);
   });

@@ -1,8 +1,9 @@
 // Where the six lanes go. DeepMimic clips travel (a run covers 16 m along x), so lanes side by
 // side along the travel direction would run into each other. Each lane is turned so the clip
-// travels toward the camera, lanes are spaced by the clip's sideways sway, and a long run is
-// followed by the camera at the clip's average speed (never by a jittery root, which would make
-// every character look jittery).
+// travels toward the camera, and a long run is followed by the camera at the clip's average speed
+// (never by a jittery root, which would make every character look jittery). The six versions
+// share one root path and one clock, so they sway in step: a fixed spacing never lets
+// neighbours collide, and the frame only has to cover the sway once.
 
 export interface RootPath {
   /** Sample times, seconds, increasing. */
@@ -24,7 +25,7 @@ export interface Layout {
   follow: { a: number; b: number } | null;
 }
 
-export const MIN_SPACING_M = 1.2;
+export const MIN_SPACING_M = 1.1;
 export const BODY_WIDTH_M = 0.8;
 /** Travel shorter than this stays in a fixed frame; longer runs are followed. */
 export const FOLLOW_THRESHOLD_M = 5;
@@ -47,7 +48,7 @@ export function computeLayout(path: RootPath, nLanes: number): Layout {
   const zr = path.x.map((x, i) => -x * s + path.z[i] * c);
   const [x0, x1] = [Math.min(...xr), Math.max(...xr)];
   const [z0, z1] = [Math.min(...zr), Math.max(...zr)];
-  const spacing = Math.max(MIN_SPACING_M, x1 - x0 + BODY_WIDTH_M);
+  const spacing = MIN_SPACING_M;
   const cx = (x0 + x1) / 2;
   const cz = (z0 + z1) / 2;
   const lanes = Array.from({ length: nLanes }, (_, i) => ({ x: (i - (nLanes - 1) / 2) * spacing - cx, z: -cz }));
