@@ -68,7 +68,8 @@ export function buildEnvironment(scene: THREE.Scene, renderer: THREE.WebGLRender
   scene.add(sun, sun.target);
 
   const groundTex = gridTexture();
-  const groundMat = new THREE.MeshStandardMaterial({ map: groundTex, roughness: 0.95, metalness: 0 });
+  // A matte floor needs no image-based lighting; Lambert shading is cheaper on every pixel it fills.
+  const groundMat = new THREE.MeshLambertMaterial({ map: groundTex });
   const ground = new THREE.Mesh(new THREE.PlaneGeometry(GROUND_SIZE_M, GROUND_SIZE_M), groundMat);
   ground.rotation.x = -Math.PI / 2;
   ground.receiveShadow = true;

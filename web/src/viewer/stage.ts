@@ -28,6 +28,19 @@ export interface StageEvents {
 
 const PATH_SAMPLES = 33;
 
+let software: boolean | null = null;
+
+/** True when WebGL runs on the CPU (SwiftShader, llvmpipe): judged once from a throwaway context. */
+export function softwareRenderer(): boolean {
+  if (software !== null) return software;
+  const gl = document.createElement("canvas").getContext("webgl");
+  const ext = gl?.getExtension("WEBGL_debug_renderer_info");
+  const name = gl && ext ? String(gl.getParameter(ext.UNMASKED_RENDERER_WEBGL)) : "";
+  gl?.getExtension("WEBGL_lose_context")?.loseContext();
+  software = /swiftshader|llvmpipe|software/i.test(name);
+  return software;
+}
+
 export class Stage {
   readonly renderer: THREE.WebGLRenderer;
   readonly scene = new THREE.Scene();
@@ -60,7 +73,8 @@ export class Stage {
     private readonly canvas: HTMLCanvasElement,
     private readonly events: StageEvents = {},
   ) {
-    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: true, powerPreference: "high-performance" });
+    // Multisampling is nearly free on a GPU but costs a software renderer a quarter of its frames.
+    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: !softwareRenderer(), powerPreference: "high-performance" });
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
     this.renderer.shadowMap.enabled = true;
     this.renderer.shadowMap.type = THREE.PCFShadowMap;
