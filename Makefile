@@ -61,7 +61,8 @@ test-e2e: web bundle
 	npm run e2e --workspace web
 
 bench: python-deps
-	for b in bench/*.py; do $(BIN)/python $$b || exit 1; done
+	for b in bench/bench_*.py bench/load_test.py; do $(BIN)/python $$b || exit 1; done
+	npm run bench --workspace web
 
 results: python-deps
 	$(BIN)/jitterlab evaluate --results-md docs/results.md
