@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from flask import Flask
+from sqlalchemy.exc import SQLAlchemyError
 
 
 def create_app(test_config: dict | None = None) -> Flask:
@@ -33,5 +34,10 @@ def create_app(test_config: dict | None = None) -> Flask:
     app.register_blueprint(admin_bp)
     app.register_blueprint(web_bp)
     if app.config["AUTO_MIGRATE"]:
-        db.upgrade(db.get_engine(app))
+        try:
+            db.upgrade(db.get_engine(app))
+        except (OSError, SQLAlchemyError) as exc:
+            # A read-only or full disk, or a database server that is down, must not keep the server from starting:
+            # it answers 503 until the cause goes away, and the next start or publish migrates.
+            app.logger.error("database not migrated at start (requests answer 503 until it is back): %s", exc)
     return app

@@ -166,3 +166,18 @@ def test_postgres_outage_gives_503_then_recovers(bundle: Path):
         answered = client.get(f"/api/v1/participants/{pid}", headers=auth).get_json()["answered"]
         assert answered == {sets[0]: body["ranking"], sets[1]: body["ranking"]}
         get_engine(app).dispose()
+
+
+def test_server_started_on_read_only_file_system_answers_503_then_recovers(small_fs: Path, bundle: Path,
+                                                                             tmp_path: Path):
+    url = f"sqlite:///{small_fs / 'survey.sqlite3'}"
+    survey_id = publish(bundle, url, tmp_path)
+    _mount("-o", "remount,ro", str(small_fs))
+    try:
+        with Server(url, tmp_path / "server", workers=2) as server:
+            assert_503(requests.post(f"{server.base}/api/v1/surveys/{survey_id}/participants", json={}, timeout=30))
+            _mount("-o", "remount,rw", str(small_fs))
+            resp = requests.post(f"{server.base}/api/v1/surveys/{survey_id}/participants", json={}, timeout=30)
+            assert resp.status_code == 201, resp.text
+    finally:
+        subprocess.run(["mount", "-o", "remount,rw", str(small_fs)], capture_output=True, timeout=30)
