@@ -3,8 +3,9 @@
     python -m processing.smoothing.lstm.ablation [--epochs 12]
 
 Every variant trains for the same number of epochs (early stopping on), on the default split's training clips,
-and is scored on the validation clips (one noise draw, as in training); the table is Markdown for
-models/README.md. It takes a few minutes per variant on one core.
+and is scored on the validation clips (the default's 5 noise draws); the table is Markdown for
+models/README.md. "kept epoch" 0 means no epoch beat the untrained network (for a residual one: its filter).
+It takes a few minutes per variant on one core.
 """
 
 from __future__ import annotations
@@ -62,11 +63,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:
         print(f"ablation: error: {exc}", file=sys.stderr)
         return 2
-    print("| variant | MPJPE % of noise | AAE % of noise | epochs | seconds |\n|---|---:|---:|---:|---:|")
+    print("| variant | MPJPE % of noise | AAE % of noise | epochs | kept epoch | seconds |\n"
+          "|---|---:|---:|---:|---:|---:|")
     for name, model, train_cfg in configs:
         r = train(model, train_cfg)
         print(f"| {name} | {r.metrics['mpjpe_left_pct']:.2f} | {r.metrics['aae_left_pct']:.2f} | "
-              f"{len(r.history)} | {r.seconds:.0f} |", flush=True)
+              f"{len(r.history)} | {r.best_epoch} | {r.seconds:.0f} |", flush=True)
     return 0
 
 
