@@ -23,12 +23,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--validation-clips", nargs="+", metavar="CLIP", help="clips for early stopping and metrics")
     parser.add_argument("--seed", type=int, help="random seed (default 0)")
     parser.add_argument("--epochs", type=int, help="most epochs")
-    parser.add_argument("--patience", type=int, help="stop after this many epochs without a better validation loss")
+    parser.add_argument("--patience", type=int,
+                        help="stop after this many epochs without a better validation criterion")
     parser.add_argument("--seq-len", type=int, help="frames per window")
     parser.add_argument("--acc-weight", type=float, help="weight of the acceleration term of the loss")
     parser.add_argument("--hidden-size", type=int, help="LSTM hidden size")
     parser.add_argument("--noise", help="noise model for training pairs (initial, final, dropout)")
-    parser.add_argument("--threads", type=int, help="torch CPU threads (default 2)")
+    parser.add_argument("--threads", type=int,
+                        help="torch CPU threads (default 1: faster than 2 on a shared 2-core machine)")
     parser.add_argument("--post-filter", metavar="METHOD",
                         help="a smoothing method run after the network (the hybrid), e.g. gaussian; 'none' for none")
     parser.add_argument("--grid", action="store_true",

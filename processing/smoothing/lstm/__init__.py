@@ -4,10 +4,12 @@ Importing this package loads torch and registers the smoothing method ``"lstm"``
 
     processing.smooth(motion, "lstm", checkpoint="models/deepmimic_lstm.pt")
 
-Modules, in the order the data flows: :mod:`config` (what a model is), :mod:`features` (rotation
+Modules, in the order the data flows: :mod:`config` (what a model is, the presets), :mod:`features` (rotation
 representations, forward kinematics in torch), :mod:`augment` and :mod:`data` (training windows),
 :mod:`windows` (cutting and stitching, padding), :mod:`model`, :mod:`loss`, :mod:`train`, :mod:`checkpoint`,
-:mod:`infer`, :mod:`grid` (the thesis's hyperparameter search) and :mod:`compare` (the results table).
+:mod:`infer`, :mod:`method` (the registered method), :mod:`evaluation` (% of noise left), :mod:`grid` (the
+thesis's hyperparameter search), :mod:`compare` (the results table) and :mod:`ablation` (what each design
+choice is worth). models/README.md gives the results.
 """
 
 from __future__ import annotations

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 import torch
+from scipy.spatial.transform import Rotation
 
 from processing import rotations
 
@@ -93,8 +94,6 @@ def decode_matrices(feats: torch.Tensor, representation: str) -> torch.Tensor:
 
 def matrices_to_quat(m: np.ndarray) -> np.ndarray:
     """Rotation matrices (..., 3, 3) to unit quaternions (..., 4), scalar-last."""
-    from scipy.spatial.transform import Rotation
-
     m = np.asarray(m, dtype=np.float64)
     return Rotation.from_matrix(m.reshape(-1, 3, 3)).as_quat().reshape(*m.shape[:-2], 4)
 

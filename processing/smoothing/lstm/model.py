@@ -1,11 +1,15 @@
-"""The network: ``torch.nn.LSTM`` layers and a linear head, as in the thesis (3.4.1), with two optional changes.
+"""The network: ``torch.nn.LSTM`` layers and a linear head, as in the thesis (3.4.1), with optional changes.
 
 ``bidirectional``
     The thesis's model only sees the past (causal); its discussion (5.2.3, 6) blames that for losing to the
     filters, which see both sides. A bidirectional LSTM reads the window forwards and backwards.
 ``residual``
-    The head predicts a correction added to the noisy input instead of the whole pose, and starts at zero, so
-    an untrained network is the identity and training only has to learn the noise.
+    The head predicts a correction added to the last input block (the noisy pose, or its filtered copy) instead
+    of the whole pose, and starts at zero, so an untrained network is that block and training only has to
+    learn what is left of the noise.
+``detail_only``
+    With a filtered copy in the input, the LSTM reads only the noisy pose minus the filtered one, so it cannot
+    learn the poses of the few training clips by heart, only the noise's structure.
 ``blend``
     The head predicts softmax weights over the input blocks (the noisy pose and filtered copies of it) per frame
     and joint; the output is their weighted mean, a filter whose strength the network sets locally.
