@@ -144,11 +144,12 @@ def _run_grid(args: argparse.Namespace, model: Any, train_cfg: Any, post: Any) -
 
 def run(args: argparse.Namespace) -> int:
     from processing.smoothing.lstm import checkpoint
-    from processing.smoothing.lstm.train import train
+    from processing.smoothing.lstm.train import resolve_split, train
 
     if args.out.suffix != ".pt":
         raise ValueError(f"--out must end in .pt, got {str(args.out)!r}")
     model, train_cfg, post = resolve_configs(args)
+    resolve_split(train_cfg)  # a half-given split fails before the progress bar starts
     if post is not None:
         from processing.smoothing import get
 
