@@ -5,10 +5,9 @@ Run: .venv/bin/python bench/bench_core.py
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 from scipy.spatial.transform import Rotation
+from timing import best_of  # bench/timing.py
 
 import processing
 
@@ -28,15 +27,6 @@ def loop_fk(motion: processing.Motion) -> np.ndarray:
                 world[j] = world[parent] * local
                 out[t, j] = out[t, parent] + world[parent].apply(skel.offsets[j].copy())
     return out
-
-
-def best_of(fn, repeat: int = 5) -> float:
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def main() -> None:

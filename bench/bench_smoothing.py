@@ -14,11 +14,11 @@ import argparse
 import json
 import os
 import platform
-import time
 from pathlib import Path
 
 import numpy as np
 import scipy
+from timing import best_of  # bench/timing.py
 
 import processing
 from processing import rotations
@@ -31,15 +31,6 @@ from processing.smoothing.reference import bspline_loop, des_loop, savgol_loop
 THESIS = {"bspline": {"s": 0.0041}, "savgol": {"window_length": 21, "polyorder": 4},
           "des": {"alpha": 0.7, "beta": 0.05}}
 LOOPS = {"bspline": bspline_loop, "savgol": savgol_loop, "des": des_loop}
-
-
-def best_of(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def main() -> None:

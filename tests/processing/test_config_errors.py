@@ -10,8 +10,6 @@ from __future__ import annotations
 import contextlib
 import copy
 import math
-import signal
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -20,6 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from processing.stimuli.config import ConfigError, SurveyPlan, parse_config
+from tests.timeouts import no_hang as _no_hang
 
 REPO = Path(__file__).resolve().parents[2]
 VALID = (REPO / "tests" / "stimuli" / "small.yaml").read_bytes()
@@ -31,18 +30,8 @@ FUZZ = settings(max_examples=80, deadline=None, derandomize=True, suppress_healt
 FREE_FORM = ("params", "by_priority")  # mappings whose keys are parameter names, not schema fields
 
 
-@contextlib.contextmanager
-def no_hang(seconds: float = 60.0) -> Iterator[None]:
-    def _alarm(signum: int, frame: object) -> None:
-        raise TimeoutError(f"parse_config still running after {seconds} s")
-
-    old = signal.signal(signal.SIGALRM, _alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
+def no_hang(seconds: float = 60.0) -> contextlib.AbstractContextManager[None]:
+    return _no_hang(seconds, "parse_config")
 
 
 def outcome(raw: bytes) -> SurveyPlan | ConfigError:

@@ -13,7 +13,6 @@ import json
 import math
 import os
 import pickle
-import signal
 import tempfile
 import zipfile
 from collections.abc import Iterator
@@ -28,6 +27,7 @@ import processing
 from processing.datasets import embedded, npz
 from processing.datasets.native import save_native
 from processing.motion import Motion
+from tests.timeouts import no_hang as _no_hang
 
 HANG_SECONDS = 10
 FUZZ = settings(
@@ -38,18 +38,8 @@ FUZZ = settings(
 )
 
 
-@contextlib.contextmanager
-def no_hang(seconds: float = HANG_SECONDS) -> Iterator[None]:
-    def _alarm(signum: int, frame: object) -> None:
-        raise TimeoutError(f"loader still running after {seconds} s")
-
-    old = signal.signal(signal.SIGALRM, _alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
+def no_hang(seconds: float = HANG_SECONDS) -> contextlib.AbstractContextManager[None]:
+    return _no_hang(seconds, "loader")
 
 
 def load_outcome(path: Path) -> Motion | ValueError:
