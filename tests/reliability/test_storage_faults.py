@@ -74,6 +74,19 @@ def _sets(assignment: dict) -> list[str]:
     return [s["set_id"] for section in assignment["sections"] for s in section["sets"]]
 
 
+def _publish_and_start(app, bundle: Path):  # type: ignore[no-untyped-def]
+    """Publish ``bundle`` into the app's database and start one participant: (client, pid, set ids, auth header)."""
+    with app.app_context():
+        session = get_session()
+        published = read_bundle(bundle)
+        publish_bundle(session, published)
+        session.commit()
+    client = app.test_client()
+    start = client.post(f"/api/v1/surveys/{published.survey_id}/participants", json={}).get_json()
+    auth = {"Authorization": f"Bearer {start['token']}"}
+    return client, start["participant_id"], _sets(start["assignment"]), auth
+
+
 def test_disk_full_gives_503_then_recovers(small_fs: Path, bundle: Path, tmp_path: Path):
     url = f"sqlite:///{small_fs / 'survey.sqlite3'}"
     survey_id = publish(bundle, url, tmp_path)
@@ -104,15 +117,7 @@ def test_read_only_file_system_gives_503_then_recovers(small_fs: Path, bundle: P
     app = create_app(
         {"TESTING": True, "DATABASE_URL": f"sqlite:///{small_fs / 'survey.sqlite3'}", "SECRET_KEY": "test-secret"}
     )
-    with app.app_context():
-        session = get_session()
-        published = read_bundle(bundle)
-        publish_bundle(session, published)
-        session.commit()
-    client = app.test_client()
-    start = client.post(f"/api/v1/surveys/{published.survey_id}/participants", json={}).get_json()
-    pid, sets = start["participant_id"], _sets(start["assignment"])
-    auth = {"Authorization": f"Bearer {start['token']}"}
+    client, pid, sets, auth = _publish_and_start(app, bundle)
     body = {"ranking": ["A", "C", "E", "B", "D", "F"]}
     assert client.put(f"/api/v1/participants/{pid}/rankings/{sets[0]}", json=body, headers=auth).status_code == 200
     get_engine(app).dispose()  # no file open for writing, so that the remount is allowed
@@ -143,15 +148,7 @@ def test_postgres_outage_gives_503_then_recovers(bundle: Path):
 
     with Cluster(dbname="outage") as cluster:
         app = create_app({"TESTING": True, "DATABASE_URL": cluster.url, "SECRET_KEY": "test-secret"})
-        with app.app_context():
-            session = get_session()
-            published = read_bundle(bundle)
-            publish_bundle(session, published)
-            session.commit()
-        client = app.test_client()
-        start = client.post(f"/api/v1/surveys/{published.survey_id}/participants", json={}).get_json()
-        pid, sets = start["participant_id"], _sets(start["assignment"])
-        auth = {"Authorization": f"Bearer {start['token']}"}
+        client, pid, sets, auth = _publish_and_start(app, bundle)
         body = {"ranking": ["B", "A", "D", "C", "F", "E"]}
         assert client.put(f"/api/v1/participants/{pid}/rankings/{sets[0]}", json=body, headers=auth).status_code == 200
         _pg_ctl(cluster, "stop")
