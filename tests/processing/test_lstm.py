@@ -131,7 +131,7 @@ def test_train_lstm_command_writes_a_checkpoint(tmp_path, capsys):
     config = tmp_path / "tiny.yaml"
     config.write_text(
         "model: {representation: rot6d, hidden_size: 8, num_layers: 1, bidirectional: true, residual: true,\n"
-        "        window: centred, seq_len: 8}\n"
+        "        window: centred, seq_len: 8, per_joint: false}\n"
         "train: {epochs: 1, stride: 8, noise_copies: 1, tile_seconds: 0, speed: null}\n"
     )
     out = tmp_path / "m.pt"

@@ -19,10 +19,10 @@ def walk() -> processing.Motion:
     return processing.load("deepmimic/walk")
 
 
-@pytest.mark.parametrize("representation", ["axis_angle", "rot6d"])
+@pytest.mark.parametrize("representation", ["axis_angle", "rotvec", "rot6d"])
 def test_encode_decode_round_trip(walk, representation):
     feats = encode(walk.rotations, representation)
-    assert feats.shape == (walk.n_frames, walk.n_joints * (3 if representation == "axis_angle" else 6))
+    assert feats.shape == (walk.n_frames, walk.n_joints * (6 if representation == "rot6d" else 3))
     m = decode_matrices(torch.from_numpy(feats).double(), representation).numpy()
     np.testing.assert_allclose(m, rot.quat_to_matrix(walk.rotations), atol=1e-5)
 

@@ -1,4 +1,5 @@
-"""What each change to the thesis's design is worth: the default model with one change undone at a time.
+"""What each change to the thesis's design is worth: the residual model (the previous default), one change undone
+at a time.
 
     python -m processing.smoothing.lstm.ablation [--epochs 12]
 
@@ -15,7 +16,7 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from processing.smoothing.lstm.config import ModelConfig, TrainConfig, default_model, default_train
+from processing.smoothing.lstm.config import ModelConfig, TrainConfig, residual_model, residual_train
 
 __all__ = ["VARIANTS", "variants", "main"]
 
@@ -40,7 +41,7 @@ VARIANTS: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {
 
 def variants(names: Sequence[str], epochs: int) -> list[tuple[str, ModelConfig, TrainConfig]]:
     """The configs of the named variants of the default, each capped at ``epochs``."""
-    base_model, base_train = default_model(), default_train()
+    base_model, base_train = residual_model(), residual_train()
     out = []
     for name in names:
         if name not in VARIANTS:

@@ -30,7 +30,7 @@ import torch
 
 from processing.skeletons import Skeleton
 from processing.smoothing.lstm.config import ModelConfig, TrainConfig
-from processing.smoothing.lstm.model import SmootherNet, build_model
+from processing.smoothing.lstm.model import Net, build_model
 
 __all__ = ["FORMAT", "Checkpoint", "save", "load", "load_cached"]
 
@@ -43,7 +43,7 @@ class Checkpoint:
     """A loaded checkpoint: the network in eval mode and its recorded metadata."""
 
     path: str
-    net: SmootherNet
+    net: Net
     model: ModelConfig
     train: TrainConfig
     skeleton: dict[str, Any]

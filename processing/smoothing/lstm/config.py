@@ -14,15 +14,16 @@ from processing.smoothing.lstm.features import width
 
 __all__ = [
     "ModelConfig", "TrainConfig", "WINDOWS", "DEFAULT_POST_FILTER", "thesis_model", "default_model", "default_train",
-    "preset",
+    "residual_model", "residual_train", "preset",
 ]
 
 # "causal": the window ends at the predicted frame and only its last frame is used (the thesis, 3.4.2).
 # "centred": every frame of the window is predicted; inference keeps the middle half of overlapping windows.
 WINDOWS = ("causal", "centred")
 
-# The hybrid (thesis 5.2.6): the default network's output goes through this filter; see models/README.md.
-DEFAULT_POST_FILTER: dict[str, Any] | None = None
+# The hybrid (thesis 5.2.6): the default network's output goes through this filter, chosen on the validation
+# split's MPJPE % + AAE % among Butterworth cutoffs 3.8, 4.5, 5 and 6 Hz; see models/README.md.
+DEFAULT_POST_FILTER: dict[str, Any] | None = {"method": "butterworth", "params": {"cutoff": 4.5}}
 
 
 def _from_dict(cls, data: Any, where: str):
@@ -72,6 +73,10 @@ class ModelConfig:
     filters : [{"method": name, "params": {...}}, ...]: smoothing methods whose outputs are fed to the network
         as further input blocks after the noisy pose. An untrained residual network is then the last filter,
         an untrained blending one mostly the first, and training learns what the filters get wrong.
+    per_joint : one bidirectional LSTM with weights shared by all joints, reading each joint's own axis-angle
+        channels and correcting the last filter's output by a scale and an offset
+        (:mod:`processing.smoothing.lstm.perjoint`). Needs "axis_angle" or "rotvec", a filter, a centred window and
+        ``bidirectional``; ``residual``, ``blend`` and ``detail_only`` do not apply.
     """
 
     representation: str = "axis_angle"
@@ -86,9 +91,14 @@ class ModelConfig:
     seq_len: int = 5
     dropout: float = 0.0
     filters: list[dict[str, Any]] = field(default_factory=list)
+    per_joint: bool = False
 
     def __post_init__(self) -> None:
         width(self.representation)
+        if self.per_joint and (self.representation == "rot6d" or not self.filters or self.window != "centred"
+                               or not self.bidirectional or self.residual or self.blend or self.detail_only):
+            raise ValueError("per_joint=True needs representation 'axis_angle' or 'rotvec', at least one filter, "
+                             "window='centred' and bidirectional=True, and excludes residual, blend and detail_only")
         if not isinstance(self.filters, list) or not all(
             isinstance(f, dict) and isinstance(f.get("method"), str) and isinstance(f.get("params", {}), dict)
             for f in self.filters
@@ -226,32 +236,51 @@ def thesis_model(seq_len: int = 5) -> ModelConfig:
     return ModelConfig(seq_len=seq_len)
 
 
-def default_model() -> ModelConfig:
-    """jitterlab's default: a bidirectional LSTM on 6-D rotations correcting a Gaussian-filtered copy of its input.
+def residual_model() -> ModelConfig:
+    """The previous default: a bidirectional LSTM on 6-D rotations correcting a Gaussian-filtered copy of its input.
 
     The LSTM reads the detail the Gaussian filter (sigma 2 frames) removed, noisy minus filtered, and outputs a
     correction added to the filtered pose (the root excepted). Centred 32-frame windows, 2 x 64 hidden units
-    each way (about 200 000 weights, under 1 MB). The choice and what each part is worth are in
-    models/README.md.
+    each way (about 200 000 weights, under 1 MB). Kept for :mod:`processing.smoothing.lstm.ablation`.
     """
     return ModelConfig(representation="rot6d", hidden_size=64, num_layers=2, bidirectional=True,
                        residual=True, window="centred", seq_len=32, correct_root=False, detail_only=True,
                        filters=[{"method": "gaussian", "params": {"sigma": 2.0}}])
 
 
-def default_train(seed: int = 0) -> TrainConfig:
-    """Training for :func:`default_model`: fresh noise, every augmentation, a loss on joint positions.
+def residual_train(seed: int = 0) -> TrainConfig:
+    """Training for :func:`residual_model`: fresh noise, every augmentation, a loss on joint positions.
 
     The position terms are the mean joint distance and acceleration-error length (what MPJPE and AAE measure),
     with ``acc_weight`` 1.5 because the noise's AAE is about 1.5 times smaller than its MPJPE in mm, so both
     "% of noise left" count alike. The kept epoch is the one best on MPJPE % + AAE % over 5 validation draws.
-
-    The epoch cap keeps it within about 5 minutes on one busy core (about 1 minute on an idle one).
     """
     return TrainConfig(fresh_noise=True, noise_copies=2, validation_copies=5, mirror=True, yaw=True, speed=[0.5, 2.5],
                        tile_seconds=8.0, acc_weight=1.5, position_weight=1.0, rotation_weight=0.01,
                        position_loss="euclidean",
                        epochs=30, patience=8, select="metrics", batch_size=32, lr=1e-3, stride=8, seed=seed)
+
+
+def default_model() -> ModelConfig:
+    """jitterlab's default: the per-joint network (:mod:`processing.smoothing.lstm.perjoint`).
+
+    One bidirectional 2 x 32 LSTM, shared by all joints, reads each joint's unwrapped rotation vector (the
+    ``"rotvec"`` representation) and the detail a Gaussian filter (sigma 2 frames) removed, over centred
+    64-frame windows, and corrects the filtered rotation by a scale and an offset; the root is the filter's.
+    About 38 000 weights. The choice and its figures are in models/README.md.
+    """
+    return ModelConfig(representation="rotvec", hidden_size=32, num_layers=2, bidirectional=True,
+                       window="centred", seq_len=64, correct_root=False, per_joint=True,
+                       filters=[{"method": "gaussian", "params": {"sigma": 2.0}}])
+
+
+def default_train(seed: int = 0) -> TrainConfig:
+    """Training for :func:`default_model`: :func:`residual_train` with smaller batches, denser windows, 10 epochs.
+
+    Windows every 4 frames in batches of 16 give the shared network more Adam steps per epoch; 10 epochs keep
+    it within about 2.5 minutes on an idle 2-core machine.
+    """
+    return residual_train(seed).replace(epochs=10, batch_size=16, stride=4)
 
 
 def preset(name: str) -> tuple[ModelConfig, TrainConfig, dict[str, Any] | None]:

@@ -4,6 +4,10 @@ Two representations of a joint's local rotation:
 
 ``axis_angle``
     The thesis's input (3.4.2): the rotation vector, 3 numbers per joint. Discontinuous at an angle of pi.
+``rotvec``
+    The rotation vector unwrapped in time: from quaternions unrolled along time (no sign flips), the angle
+    2 atan2(|v|, w) runs on past pi instead of jumping to the opposite axis, so a rotation vector scaled by a
+    factor (the ``final`` noise's limb distortion) stays the scaled vector. Read by the per-joint network.
 ``rot6d``
     The first two columns of the rotation matrix, 6 numbers per joint (Zhou et al. 2019, "On the continuity of
     rotation representations"): continuous, so a small change of rotation is a small change of input; decoded
@@ -23,7 +27,7 @@ from processing import rotations
 
 __all__ = ["REPRESENTATIONS", "width", "encode", "decode_matrices", "matrices_to_quat", "forward_kinematics"]
 
-REPRESENTATIONS = {"axis_angle": 3, "rot6d": 6}
+REPRESENTATIONS = {"axis_angle": 3, "rotvec": 3, "rot6d": 6}
 
 
 def width(representation: str) -> int:
@@ -43,7 +47,8 @@ def encode(q: np.ndarray, representation: str) -> np.ndarray:
     ----------
     q : ndarray, shape (..., J, 4)
         Unit quaternions, scalar-last.
-    representation : {"axis_angle", "rot6d"}
+    representation : {"axis_angle", "rotvec", "rot6d"}
+        For "rotvec", ``q`` must be unrolled along axis 0 (``processing.rotations.unroll``).
 
     Returns
     -------
@@ -55,10 +60,22 @@ def encode(q: np.ndarray, representation: str) -> np.ndarray:
         raise ValueError(f"q must have shape (..., J, 4), got {q.shape}")
     if representation == "axis_angle":
         feats = rotations.quat_to_rotvec(q)
+    elif representation == "rotvec":
+        feats = _unwrapped_rotvec(q)
     else:
         # Columns 0 and 1 of R, concatenated: (..., J, 3, 2) -> (..., J, 6) ordered (col0, col1).
         feats = np.swapaxes(rotations.quat_to_matrix(q)[..., :, :2], -1, -2).reshape(*q.shape[:-1], 6)
     return feats.reshape(*q.shape[:-2], q.shape[-2] * d).astype(np.float32)
+
+
+def _unwrapped_rotvec(q: np.ndarray) -> np.ndarray:
+    """Rotation vectors (..., 3), angle in [0, 2 pi), of quaternions (..., 4) taken as they are (w may be < 0)."""
+    v, w = q[..., :3], q[..., 3:]
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    angle = 2.0 * np.arctan2(norm, w)
+    # angle / sin(angle / 2) -> 2 as the angle -> 0; |v| = sin(angle / 2).
+    gain = np.where(norm > 1e-8, angle / np.maximum(norm, 1e-12), 2.0 * np.sign(w + (w == 0)))
+    return v * gain
 
 
 def _rodrigues(r: torch.Tensor) -> torch.Tensor:
@@ -89,7 +106,7 @@ def decode_matrices(feats: torch.Tensor, representation: str) -> torch.Tensor:
     """Network features (..., J * D) to local rotation matrices (..., J, 3, 3)."""
     d = width(representation)
     per_joint = feats.reshape(*feats.shape[:-1], feats.shape[-1] // d, d)
-    return _rodrigues(per_joint) if representation == "axis_angle" else _gram_schmidt(per_joint)
+    return _gram_schmidt(per_joint) if representation == "rot6d" else _rodrigues(per_joint)
 
 
 def matrices_to_quat(m: np.ndarray) -> np.ndarray:

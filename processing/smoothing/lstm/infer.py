@@ -11,7 +11,7 @@ from processing.skeletons import Skeleton
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.data import network_input
 from processing.smoothing.lstm.features import decode_matrices, matrices_to_quat
-from processing.smoothing.lstm.model import SmootherNet
+from processing.smoothing.lstm.model import Net
 from processing.smoothing.lstm.windows import cut, stitch
 
 __all__ = ["denoise", "predict", "kept_joints", "BATCH_WINDOWS"]
@@ -32,7 +32,7 @@ def kept_joints(skeleton: Skeleton, config: ModelConfig) -> torch.Tensor:
     return keep
 
 
-def predict(net: SmootherNet, x: torch.Tensor, fixed: torch.Tensor) -> torch.Tensor:
+def predict(net: Net, x: torch.Tensor, fixed: torch.Tensor) -> torch.Tensor:
     """``net(x)`` (B, L, F) with the joints marked in ``fixed`` (J,) bool (:func:`kept_joints`) taken from
     the input's last block unchanged."""
     out = net(x)
@@ -42,7 +42,7 @@ def predict(net: SmootherNet, x: torch.Tensor, fixed: torch.Tensor) -> torch.Ten
     return torch.where(mask, net.base(x), out)
 
 
-def denoise(net: SmootherNet, config: ModelConfig, motion: Motion) -> np.ndarray:
+def denoise(net: Net, config: ModelConfig, motion: Motion) -> np.ndarray:
     """Smoothed local rotations of ``motion``.
 
     Parameters

@@ -21,8 +21,9 @@ import torch
 from torch import nn
 
 from processing.smoothing.lstm.config import ModelConfig
+from processing.smoothing.lstm.perjoint import PerJointNet
 
-__all__ = ["SmootherNet", "build_model"]
+__all__ = ["SmootherNet", "Net", "build_model"]
 
 
 class SmootherNet(nn.Module):
@@ -72,8 +73,14 @@ class SmootherNet(nn.Module):
         return x[..., -self.n_features:]
 
 
-def build_model(config: ModelConfig, n_joints: int) -> SmootherNet:
+# Either network: both map (B, L, C * F) to (B, L, F) and expose n_features and base().
+Net = SmootherNet | PerJointNet
+
+
+def build_model(config: ModelConfig, n_joints: int) -> Net:
     """The network that ``config`` describes for a skeleton of ``n_joints`` joints."""
+    if config.per_joint:
+        return PerJointNet(n_joints, config.hidden_size, config.num_layers, config.input_copies, config.dropout)
     return SmootherNet(n_joints * config.feature_width, config.hidden_size, config.num_layers,
                        config.bidirectional, config.residual, config.dropout, config.input_copies,
                        config.blend, n_joints, config.detail_only)

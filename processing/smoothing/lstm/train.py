@@ -18,7 +18,7 @@ from processing.smoothing.lstm.data import Windows, load_clips, make_windows, no
 from processing.smoothing.lstm.evaluation import percent_left
 from processing.smoothing.lstm.infer import denoise, kept_joints, predict
 from processing.smoothing.lstm.loss import LossSpec, window_loss
-from processing.smoothing.lstm.model import SmootherNet, build_model
+from processing.smoothing.lstm.model import Net, build_model
 
 __all__ = ["EpochReport", "TrainResult", "train", "score", "resolve_split", "describe"]
 
@@ -44,7 +44,7 @@ class EpochReport:
 class TrainResult:
     """A trained network and everything a checkpoint records about it."""
 
-    net: SmootherNet
+    net: Net
     model: ModelConfig
     train: TrainConfig
     skeleton: Skeleton
@@ -82,7 +82,7 @@ def _loss_spec(model: ModelConfig, train: TrainConfig, skeleton: Skeleton) -> Lo
     )
 
 
-def _mean_loss(net: SmootherNet, w: Windows, spec: LossSpec, fixed: torch.Tensor, batch: int) -> float:
+def _mean_loss(net: Net, w: Windows, spec: LossSpec, fixed: torch.Tensor, batch: int) -> float:
     total, n = 0.0, 0
     with torch.inference_mode():
         for x, y in zip(torch.split(torch.from_numpy(w.noisy), batch),
@@ -92,7 +92,7 @@ def _mean_loss(net: SmootherNet, w: Windows, spec: LossSpec, fixed: torch.Tensor
     return total / max(n, 1)
 
 
-def score(net: SmootherNet, model: ModelConfig, pairs: list[tuple[Motion, Motion]],
+def score(net: Net, model: ModelConfig, pairs: list[tuple[Motion, Motion]],
           post_filter: dict[str, Any] | None = None) -> dict[str, float]:
     """:func:`percent_left` of the network (then ``post_filter``, if given) on ``pairs`` (noisy, clean)."""
     net.eval()

@@ -1,0 +1,74 @@
+"""A per-joint smoother: one small bidirectional LSTM, its weights shared by every joint.
+
+Why per joint. The ``final`` noise (``processing.noise``, thesis eq. 3.5-3.8) is jitter on each rotation-vector
+component plus runs of about 25 frames in which one joint's rotation vector is multiplied by one factor
+beta ~ N(1, 0.3). A filter cannot undo a scale held for 25 frames, but each run begins and ends with a step
+of (beta - 1) r in that joint's rotation vector, which a network can see in the joint's own channels. Reading
+one joint at a time, in its local frame, with weights shared across joints, the network has joints x frames x
+clips samples and cannot learn the training clips' whole poses by heart (the full-pose models overfit the 9
+training clips, models/README.md).
+
+Input and output. The input holds, per frame, ``C`` blocks of ``J * 3`` axis-angle features (the noisy pose,
+then each filter's output, :func:`processing.smoothing.lstm.data.network_input`). For joint ``j`` the LSTM reads
+its noisy rotation vector, the detail the last filter removed (noisy minus filtered) and a learned embedding of
+``j``; the head gives a log-scale ``s`` and an additive correction ``d`` per frame, and the output is
+``filtered * exp(s) + d``. The head starts at zero, so an untrained network is its filter.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+__all__ = ["PerJointNet", "EMBEDDING"]
+
+# Width of the learned joint embedding: a joint's typical range of motion (a knee bends one way) in a few numbers.
+EMBEDDING = 4
+# Input gains: the detail (about 0.01 rad of jitter) and the frame-to-frame step (a run's edge, 0.05 to 0.3 rad)
+# brought to the order of one, where an LSTM's gates are sensitive.
+DETAIL_GAIN, STEP_GAIN, LOG_STEP_GAIN = 20.0, 10.0, 3.0
+# Radians added before the log of a rotation vector's length: jitter (0.01 rad) makes shorter lengths meaningless.
+LOG_FLOOR = 0.05
+INPUTS = 11
+
+
+class PerJointNet(nn.Module):
+    """(B, L, C * J * 3) input features to (B, L, J * 3) smoothed axis-angle features, joint by joint."""
+
+    def __init__(self, n_joints: int, hidden_size: int, num_layers: int, input_copies: int,
+                 dropout: float = 0.0) -> None:
+        super().__init__()
+        if input_copies < 2:
+            raise ValueError(f"input_copies must be >= 2 (the noisy pose and a filtered copy), got {input_copies}")
+        self.n_joints = n_joints
+        self.n_features = n_joints * 3
+        self.copies = input_copies
+        self.embedding = nn.Embedding(n_joints, EMBEDDING)
+        self.lstm = nn.LSTM(INPUTS + EMBEDDING, hidden_size, num_layers, batch_first=True, bidirectional=True,
+                            dropout=dropout if num_layers > 1 else 0.0)
+        self.head = nn.Linear(2 * hidden_size, 4)
+        nn.init.zeros_(self.head.weight)
+        nn.init.zeros_(self.head.bias)
+
+    def base(self, x: torch.Tensor) -> torch.Tensor:
+        """The last input block, which the correction applies to, (B, L, J * 3)."""
+        return x[..., -self.n_features:]
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        b, length = x.shape[:2]
+        j = self.n_joints
+        noisy = x[..., :self.n_features].reshape(b, length, j, 3)
+        filtered = self.base(x).reshape(b, length, j, 3)
+        emb = self.embedding.weight[None, None].expand(b, length, j, EMBEDDING)
+        step = torch.diff(noisy, dim=1, prepend=noisy[:, :1])
+        # A distortion run multiplies the rotation vector's length by beta: a step of log(beta) in the log-length,
+        # the same whatever the pose, which is the easiest trace of a run's start and end to read.
+        log_len = torch.log(torch.linalg.vector_norm(noisy, dim=-1, keepdim=True) + LOG_FLOOR)
+        log_step = torch.diff(log_len, dim=1, prepend=log_len[:, :1])
+        seen = torch.cat([noisy, DETAIL_GAIN * (noisy - filtered), STEP_GAIN * step, log_len,
+                          LOG_STEP_GAIN * log_step, emb], dim=-1)  # (B, L, J, INPUTS + E)
+        # Every joint is its own sequence: (B * J, L, 6 + E), one LSTM pass for all.
+        seq = seen.permute(0, 2, 1, 3).reshape(b * j, length, -1)
+        out = self.head(self.lstm(seq)[0]).reshape(b, j, length, 4).permute(0, 2, 1, 3)
+        smoothed = filtered * torch.exp(out[..., :1]) + out[..., 1:]
+        return smoothed.reshape(b, length, self.n_features)
