@@ -15,16 +15,22 @@ from server import create_app
 from server.assignment import set_ids_in_order
 
 
-def test_locked_sqlite_gives_503_then_recovers(tmp_path, make_bundle):
-    url = f"sqlite:///{tmp_path / 'db.sqlite3'}"
-    app = create_app({"TESTING": True, "DATABASE_URL": url, "SECRET_KEY": "x", "SQLITE_BUSY_TIMEOUT_MS": 200})
+def _published_app(tmp_path, make_bundle):  # type: ignore[no-untyped-def]
+    """An app on a SQLite file with a short busy timeout and a published bundle: (url, app, client, key)."""
     from server.bundle import publish, read_bundle
     from server.db import get_session
-    path, _, _ = make_bundle()
+
+    url = f"sqlite:///{tmp_path / 'db.sqlite3'}"
+    app = create_app({"TESTING": True, "DATABASE_URL": url, "SECRET_KEY": "x", "SQLITE_BUSY_TIMEOUT_MS": 200})
+    path, _, key = make_bundle()
     with app.app_context():
         publish(get_session(), read_bundle(path))
         get_session().commit()
-    client = app.test_client()
+    return url, app, app.test_client(), key
+
+
+def test_locked_sqlite_gives_503_then_recovers(tmp_path, make_bundle):
+    url, app, client, key = _published_app(tmp_path, make_bundle)
     body, headers = start(client)
     set_id = set_ids_in_order(body["assignment"])[0]
     put_url = f"/api/v1/participants/{body['participant_id']}/rankings/{set_id}"
@@ -58,15 +64,7 @@ def test_sqlite_runs_in_wal_mode(tmp_path):
 
 def test_reads_go_on_while_another_process_holds_the_write_lock(tmp_path, make_bundle):
     """GET requests read a WAL snapshot: a writer holding the lock does not block participants' downloads."""
-    url = f"sqlite:///{tmp_path / 'db.sqlite3'}"
-    app = create_app({"TESTING": True, "DATABASE_URL": url, "SECRET_KEY": "x", "SQLITE_BUSY_TIMEOUT_MS": 200})
-    from server.bundle import publish, read_bundle
-    from server.db import get_session
-    path, _, key = make_bundle()
-    with app.app_context():
-        publish(get_session(), read_bundle(path))
-        get_session().commit()
-    client = app.test_client()
+    url, app, client, key = _published_app(tmp_path, make_bundle)
     body, headers = start(client)
     blocker = sqlite3.connect(make_url(url).database, isolation_level=None)
     blocker.execute("BEGIN IMMEDIATE")
