@@ -14,7 +14,7 @@ install: system-deps python-deps node-deps
 python-deps: $(VENV)/.installed
 $(VENV)/.installed: pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install -q --disable-pip-version-check -e '.[dev]'
+	$(BIN)/pip install -q --disable-pip-version-check -e '.[all,dev]'
 	touch $@
 
 node-deps: node_modules/.installed
