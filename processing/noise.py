@@ -1,7 +1,18 @@
 """Noise models that make motion capture look like a pose estimator's output (thesis section 3.2).
 
 Every model acts on the rotation vectors of every joint (the root orientation included, the skeleton's fixed
-joints excluded); the root translation stays unless ``translation_sigma`` is given. All randomness comes from
+joints excluded); the root translation stays unless ``translation_sigma`` is given.
+
+The root orientation is taken relative to the clip's heading (``root="heading"``, the default): with
+``psi_t = 2 atan2(q_y, q_w)`` the yaw of the root quaternion about the vertical axis (y, the twist of its
+swing-twist decomposition) and ``psi`` the circular mean of ``psi_t`` over the clip (:func:`clip_heading`), the
+noise acts on the rotation vector of ``H^-1 q_root`` where ``H`` is the rotation by ``psi`` about y, and the
+result is turned back by ``H``. Turning a clip by any angle about the vertical turns every ``psi_t`` and ``psi``
+by that angle, so ``H^-1 q_root`` and the noise drawn on it are unchanged, and the noisy clip is the noisy
+original turned the same way: MPJPE and acceleration error do not depend on the direction a clip faces or where
+on the floor it is. ``root="thesis"`` is the thesis's literal model (eq. 3.1 and 3.5 on the root's world rotation
+vector): a limb distortion then scales the clip's world heading, so the same motion turned by 180 degrees gets
+several times the error. All randomness comes from
 ``numpy.random.Generator(PCG64(seed))`` drawn in a fixed order, so a seed gives the same noise on every machine.
 
 Defaults are the thesis's parameters (3.2.3): mu_B = 0.01, theta_B = 0.01 (jitter sigma, drawn once per clip),
@@ -18,7 +29,12 @@ import numpy as np
 from processing import rotations as rot
 from processing.motion import Motion
 
-__all__ = ["apply", "apply_with_mask", "markov_runs", "MODELS", "NoiseParams"]
+__all__ = ["apply", "apply_with_mask", "markov_runs", "clip_heading", "MODELS", "ROOT_FRAMES", "NoiseParams"]
+
+# How the root orientation is noised: relative to the clip's mean heading, or in the world (the thesis).
+ROOT_FRAMES = ("heading", "thesis")
+# The vertical axis of every built-in skeleton (y-up, formats.md).
+_UP = 1
 
 
 @dataclass(frozen=True)
@@ -38,6 +54,7 @@ class NoiseParams:
     dropout_p_after: float = 0.8
     dropout_base: str = "final"  # the noise under the dropouts: "final", "initial" or "none"
     translation_sigma: float = 0.0  # metres of Gaussian jitter on the root translation
+    root: str = "heading"  # "heading": root noised relative to the clip's mean yaw; "thesis": in the world frame
 
     def validate(self) -> None:
         for name in ("corrupt_p", "corrupt_p_after", "distort_p", "distort_p_after", "dropout_p", "dropout_p_after"):
@@ -50,8 +67,38 @@ class NoiseParams:
         for name in ("jitter_mean", "corrupt_mean"):
             if not np.isfinite(getattr(self, name)):
                 raise ValueError(f"{name} must be finite")
+        if self.root not in ROOT_FRAMES:
+            raise ValueError(f"root must be one of {', '.join(ROOT_FRAMES)}, got {self.root!r}")
         if self.dropout_base not in ("final", "initial", "none"):
             raise ValueError(f"dropout_base must be 'final', 'initial' or 'none', got {self.dropout_base!r}")
+
+
+def clip_heading(root: np.ndarray, up: int = _UP) -> np.ndarray:
+    """The clip's mean heading: the rotation about the vertical by the circular mean of the root's yaw.
+
+    Parameters
+    ----------
+    root : ndarray, shape (T, 4)
+        Root quaternions (either sign).
+    up : int
+        Index of the vertical axis.
+
+    Returns
+    -------
+    ndarray, shape (4,): unit quaternion of the rotation by ``atan2(sum sin psi_t, sum cos psi_t)`` about ``up``,
+    ``psi_t = 2 atan2(q_up, q_w)``. Turning every ``q_t`` by ``a`` about ``up`` adds ``a`` to every ``psi_t``
+    (the up and w components of ``Y_a q`` are those of ``q`` rotated by ``a / 2``), so the heading turns by ``a``
+    too. A clip whose yaws cancel (a whole number of spins) has no mean; it gets the first frame's heading.
+    """
+    root = np.asarray(root, dtype=np.float64)
+    if root.ndim != 2 or root.shape[1] != 4 or root.shape[0] < 1:
+        raise ValueError(f"root must have shape (T, 4) with T >= 1, got {root.shape}")
+    psi = 2.0 * np.arctan2(root[:, up], root[:, 3])
+    s, c = np.sin(psi).sum(), np.cos(psi).sum()
+    mean = np.arctan2(s, c) if np.hypot(s, c) > 1e-6 * len(psi) else psi[0]
+    q = np.zeros(4)
+    q[up], q[3] = np.sin(mean / 2), np.cos(mean / 2)
+    return q
 
 
 def markov_runs(rng: np.random.Generator, n_frames: int, n_chains: int, p: float, p_after: float) -> np.ndarray:
@@ -146,12 +193,16 @@ def apply_with_mask(motion: Motion, model: str, seed: int, **params: float | str
     p.validate()
     rng = np.random.Generator(np.random.PCG64(int(seed)))
     moving = ~np.array(motion.skeleton.fixed)
-    r = motion.rotvecs()
+    heading = clip_heading(motion.rotations[:, 0]) if p.root == "heading" else rot.IDENTITY
+    local = motion.rotations.copy()
+    local[:, 0] = rot.quat_multiply(rot.quat_conjugate(heading), local[:, 0])
+    r = rot.quat_to_rotvec(local)
     base = p.dropout_base if model == "dropout" else model
     noisy_r = r.copy()
     if base != "none":
         noisy_r[:, moving] = _MODELS[base](rng, r[:, moving], p)
     rotations = rot.rotvec_to_quat(noisy_r)
+    rotations[:, 0] = rot.quat_multiply(heading, rotations[:, 0])
     rotations[:, ~moving] = motion.rotations[:, ~moving]
     translation = motion.translation.copy()
     if p.translation_sigma > 0:

@@ -128,6 +128,7 @@ def test_translation_noise_opt_in(walk):
         ({"distort_p": 1.5}, "distort_p must be a probability"),
         ({"jitter_sd": -1.0}, "jitter_sd must be >= 0"),
         ({"sigma": 1.0}, "unknown noise parameter"),
+        ({"root": "world"}, "root must be one of heading, thesis"),
     ],
 )
 def test_validation(walk, kwargs, message):
@@ -135,3 +136,57 @@ def test_validation(walk, kwargs, message):
     model, seed = args.pop("model"), args.pop("seed")
     with pytest.raises(ValueError, match=message):
         apply(walk, model, seed, **args)
+
+
+def _turned(motion, angle, shift=(0.0, 0.0)):
+    """The clip turned by ``angle`` about the vertical (y) through the origin, then moved on the floor."""
+    yaw = np.array([0.0, np.sin(angle / 2), 0.0, np.cos(angle / 2)])
+    q = motion.rotations.copy()
+    q[:, 0] = processing.rotations.quat_multiply(yaw, q[:, 0])
+    t = motion.translation @ processing.rotations.quat_to_matrix(yaw).T + np.array([shift[0], 0.0, shift[1]])
+    return motion.replace(rotations=processing.rotations.normalise(q), translation=t)
+
+
+@pytest.mark.parametrize("model", ["final", "initial", "dropout"])
+def test_noise_metrics_do_not_depend_on_heading_or_floor_position(model):
+    from processing import metrics
+
+    clip = processing.load("deepmimic/walk").tile(6.0)
+    reference = None
+    for angle, shift in [(0.0, (0, 0)), (0.7, (1.5, -2.0)), (np.pi / 2, (0, 0)), (np.pi, (-3.0, 0.5)),
+                         (-2.3, (0, 4.0))]:
+        turned = _turned(clip, angle, shift)
+        noisy = apply(turned, model, seed=8)
+        figures = (metrics.mpjpe(noisy, turned), metrics.acceleration_error(noisy, turned))
+        if reference is None:
+            reference = figures
+        np.testing.assert_allclose(figures, reference, rtol=1e-9)
+        # the noisy clip is the noisy original turned and moved the same way
+        np.testing.assert_allclose(noisy.positions(), _turned(apply(clip, model, seed=8), angle, shift).positions(),
+                                   atol=1e-9)
+
+
+def test_thesis_root_noise_depends_on_heading():
+    # The thesis's literal model scales the root's world rotation vector, which holds the heading: the walk turned
+    # by 180 degrees gets about three times the error (20 mm against 60 mm over seeds 0-4 when this was written).
+    from processing import metrics
+
+    clip = processing.load("deepmimic/walk").tile(5.0)
+
+    def mean_error(c, **params):
+        return np.mean([metrics.mpjpe(apply(c, "final", seed=s, **params), c) for s in range(5)])
+
+    facing, turned = mean_error(clip, root="thesis"), mean_error(_turned(clip, np.pi), root="thesis")
+    assert turned > 2 * facing
+    assert mean_error(clip) == pytest.approx(mean_error(_turned(clip, np.pi)), rel=1e-9)
+
+
+def test_clip_heading_is_the_mean_yaw():
+    from processing.noise import clip_heading
+
+    yaws = np.array([0.2, 0.4, 0.6])
+    q = np.stack([np.zeros(3), np.sin(yaws / 2), np.zeros(3), np.cos(yaws / 2)], axis=1)
+    h = clip_heading(-q)  # either quaternion sign
+    assert 2 * np.arctan2(h[1], h[3]) == pytest.approx(0.4)
+    with pytest.raises(ValueError, match="root must have shape"):
+        clip_heading(np.zeros((3, 3)))
