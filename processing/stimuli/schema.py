@@ -11,8 +11,8 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 __all__ = [
-    "AttentionCheckSpec", "BrokenSpec", "CompletionSpec", "CounterbalanceSpec", "FeedbackQuestion", "NoiseSpec",
-    "SectionSpec", "SetSpec", "SurveyConfig", "TextsSpec", "TuneSpec", "VariantSpec", "PRIORITIES",
+    "AnalysisSpec", "AttentionCheckSpec", "BrokenSpec", "CompletionSpec", "CounterbalanceSpec", "FeedbackQuestion",
+    "NoiseSpec", "SectionSpec", "SetSpec", "SurveyConfig", "TextsSpec", "TuneSpec", "VariantSpec", "PRIORITIES",
     "SPECIAL_METHODS", "THESIS_VARIANTS",
 ]
 
@@ -34,7 +34,21 @@ class _Strict(BaseModel):
 class NoiseSpec(_Strict):
     model: Literal["initial", "final", "dropout"] = "final"
     seed: Annotated[int, Field(ge=0)] = 0
+    preset: str | None = None  # fitted to a real estimator's error (processing.noise_presets); params override it
     params: dict[str, float | str] = Field(default_factory=dict)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _expand_preset(cls, value: Any) -> Any:
+        # The preset's fitted parameters become ordinary params, so the plan, the cache key and the study record
+        # all hold the numbers actually used.
+        if isinstance(value, dict) and value.get("preset") is not None:
+            from processing.noise_presets import preset_params
+
+            params = value.get("params") or {}
+            value = {**value, "params": {**preset_params(value["preset"], value.get("model", "final")),
+                                         **(params if isinstance(params, dict) else {})}}
+        return value
 
 
 class TuneSpec(_Strict):
@@ -108,6 +122,9 @@ class SectionSpec(_Strict):
     id: Identifier
     title: str = Field(min_length=1)
     criterion: str = Field(min_length=1)
+    # What the section asks, as a short id ("jitter", "naturalness"): the report groups sections by it. Default:
+    # the section's id.
+    criterion_id: Identifier | None = None
     sets: list[SetSpec] | None = None
     sets_from: Identifier | None = None  # the same clips as another section (priorities swapped by the rule)
 
@@ -153,6 +170,16 @@ class CounterbalanceSpec(_Strict):
     sets: Literal["fixed", "random", "latin_square"] = "random"
 
 
+class AnalysisSpec(_Strict):
+    """The planned analysis, fixed before any answer comes in: the report checks what it ran against it."""
+
+    alpha: Annotated[float, Field(gt=0.0, lt=1.0)] = 0.05
+    power: Annotated[float, Field(gt=0.0, lt=1.0)] = 0.8  # the target of `jitterlab plan`
+    effect: Annotated[float, Field(gt=0.0)] = 0.5  # difference in mean rank between two methods to detect
+    min_fps: Annotated[float, Field(ge=0.0, le=1000.0)] = 0.0  # sets played slower than this are excluded
+    exclude_flagged: bool = False  # leave out participants who failed an attention check
+
+
 class SurveyConfig(_Strict):
     survey_id: Identifier
     title: str = Field(min_length=1)
@@ -167,3 +194,4 @@ class SurveyConfig(_Strict):
     sections: list[SectionSpec] = Field(min_length=1)
     training: SetSpec | None = None
     attention_check: AttentionCheckSpec | None = None
+    analysis: AnalysisSpec = Field(default_factory=AnalysisSpec)
