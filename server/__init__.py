@@ -15,7 +15,7 @@ def create_app(test_config: dict | None = None) -> Flask:
     from server.api import bp as api_bp
     from server.webapp import bp as web_bp
 
-    app = Flask(__name__, instance_path=str(Path.cwd() / "instance"), instance_relative_config=True)
+    app = Flask(__name__, instance_path=str(config.instance_dir()), instance_relative_config=True)
     app.config.from_mapping(config.defaults())
     if test_config:
         app.config.from_mapping(test_config)

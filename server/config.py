@@ -12,8 +12,34 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 MAX_CONTENT_LENGTH = 64 * 1024
 
 
+def _in_checkout() -> bool:
+    # An editable install or a clone: the package sits in the project folder next to pyproject.toml.
+    return (REPO_ROOT / "pyproject.toml").is_file()
+
+
+def instance_dir() -> Path:
+    """Where the server keeps its state (SQLite database, session key), whatever folder a command runs in.
+
+    ``JITTERLAB_INSTANCE`` wins; else ``instance/`` in the project folder when running from a checkout, else
+    ``$XDG_DATA_HOME/jitterlab`` (``~/.local/share/jitterlab``) for an installed package.
+    """
+    env = os.environ.get("JITTERLAB_INSTANCE")
+    if env:
+        return Path(env).expanduser().resolve()
+    if _in_checkout():
+        return REPO_ROOT / "instance"
+    data_home = os.environ.get("XDG_DATA_HOME") or str(Path.home() / ".local" / "share")
+    return Path(data_home) / "jitterlab"
+
+
+def web_dist() -> Path:
+    """The built participant app: ``JITTERLAB_WEB_DIST``, else ``web/dist`` of the project (``make web``)."""
+    env = os.environ.get("JITTERLAB_WEB_DIST")
+    return Path(env).expanduser().resolve() if env else REPO_ROOT / "web" / "dist"
+
+
 def default_database_url() -> str:
-    """``DATABASE_URL`` from the environment, else a SQLite file ``instance/jitterlab.sqlite3`` in the current dir."""
+    """``DATABASE_URL`` from the environment, else the SQLite file ``jitterlab.sqlite3`` in :func:`instance_dir`."""
     url = os.environ.get("DATABASE_URL")
     if url:
         # Heroku-style URLs name the driver-less scheme; SQLAlchemy needs the psycopg 3 driver spelled out.
@@ -22,7 +48,7 @@ def default_database_url() -> str:
         elif url.startswith("postgresql://"):
             url = "postgresql+psycopg://" + url[len("postgresql://"):]
         return url
-    return f"sqlite:///{Path.cwd() / 'instance' / 'jitterlab.sqlite3'}"
+    return f"sqlite:///{instance_dir() / 'jitterlab.sqlite3'}"
 
 
 def load_secret_key(instance_dir: Path) -> str:
@@ -53,7 +79,7 @@ def defaults() -> dict:
     return {
         "DATABASE_URL": default_database_url(),
         "MAX_CONTENT_LENGTH": MAX_CONTENT_LENGTH,
-        "WEB_DIST": str(REPO_ROOT / "web" / "dist"),
+        "WEB_DIST": str(web_dist()),
         "AUTO_MIGRATE": True,
         "SESSION_COOKIE_HTTPONLY": True,
         "SESSION_COOKIE_SAMESITE": "Lax",

@@ -8,7 +8,7 @@ from collections.abc import Iterator
 
 @contextlib.contextmanager
 def migrated_session() -> Iterator[object]:
-    """A SQLAlchemy session on ``DATABASE_URL`` (default instance/jitterlab.sqlite3), schema at head."""
+    """A SQLAlchemy session on ``DATABASE_URL`` (default: the instance folder's jitterlab.sqlite3), schema at head."""
     from sqlalchemy.exc import OperationalError
     from sqlalchemy.orm import Session
 
@@ -17,12 +17,15 @@ def migrated_session() -> Iterator[object]:
 
     url = default_database_url()
     engine = make_engine(url)
+    safe = engine.url.render_as_string(hide_password=True)
     try:
         upgrade(engine)
         with Session(engine, expire_on_commit=False) as session:
             yield session
     except OperationalError as exc:
-        safe = engine.url.render_as_string(hide_password=True)
         raise ValueError(f"DATABASE_URL={safe}: cannot use the database ({exc.orig})") from None
+    except ValueError as exc:
+        # "no published survey 'demo'" must say where it looked: the default database depends on settings.
+        raise ValueError(f"{exc} (database {safe})") from None
     finally:
         engine.dispose()

@@ -127,13 +127,21 @@ def test_cli_publish_admin_report(tmp_path, make_bundle):
     assert unknown.returncode == 2 and "no published survey 'nope'" in unknown.stderr
 
 
-def test_default_database_is_instance_sqlite_in_cwd(tmp_path, make_bundle):
+def test_default_database_is_in_the_instance_folder_whatever_the_current_folder(tmp_path, make_bundle):
     path, _, _ = make_bundle()
-    env = {k: v for k, v in os.environ.items() if k != "DATABASE_URL"}
+    instance, elsewhere = tmp_path / "inst", tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    env = {k: v for k, v in os.environ.items() if k != "DATABASE_URL"} | {"JITTERLAB_INSTANCE": str(instance)}
     result = subprocess.run([sys.executable, "-m", "jitterlab.cli", "publish", str(path)], capture_output=True,
-                            text=True, env=env, cwd=tmp_path, timeout=120)
+                            text=True, env=env, cwd=elsewhere, timeout=120)
     assert result.returncode == 0, result.stderr
-    assert (tmp_path / "instance" / "jitterlab.sqlite3").is_file()
+    assert (instance / "jitterlab.sqlite3").is_file()
+    assert not (elsewhere / "instance").exists()
+    # An unknown survey names the database it was looked for in (the default depends on the settings).
+    report = subprocess.run([sys.executable, "-m", "jitterlab.cli", "report", "nope", "--out", str(tmp_path / "r")],
+                            capture_output=True, text=True, env=env, cwd=elsewhere, timeout=120)
+    assert report.returncode == 2
+    assert "no published survey 'nope'" in report.stderr and str(instance / "jitterlab.sqlite3") in report.stderr
 
 
 def test_serve_help_does_not_import_torch_or_numpy():
