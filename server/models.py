@@ -6,6 +6,7 @@ from __future__ import annotations
 import datetime as dt
 
 from sqlalchemy import (
+    Boolean,
     DateTime,
     Float,
     ForeignKey,
@@ -79,8 +80,27 @@ class Ranking(Base):
     ranking_json: Mapped[str] = mapped_column(Text)
     seconds_on_set: Mapped[float | None] = mapped_column(Float, nullable=True)
     loops_watched: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    # What the browser played during the set (the ranking's optional "playback" record).
+    playback_fps: Mapped[float | None] = mapped_column(Float, nullable=True)
+    playback_hidden: Mapped[bool | None] = mapped_column(Boolean, nullable=True)
+    playback_frames: Mapped[int | None] = mapped_column(Integer, nullable=True)
     created_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
     updated_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+
+class Screenout(Base):
+    """Someone who stopped before consent, and why (no WebGL, too slow, too small a screen, declined)."""
+
+    __tablename__ = "screenouts"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    survey_id: Mapped[str] = mapped_column(ForeignKey("surveys.survey_id", ondelete="CASCADE"), index=True)
+    reason: Mapped[str] = mapped_column(String(32))
+    fps: Mapped[float | None] = mapped_column(Float, nullable=True)
+    screen_width: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    screen_height: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    prolific_pid: Mapped[str | None] = mapped_column(String(200), nullable=True)
+    created_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
 
 
 class Researcher(Base):

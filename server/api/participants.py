@@ -7,18 +7,27 @@ import hashlib
 import hmac
 import json
 
-from flask import jsonify, request
+from flask import request
 from sqlalchemy import select
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Session
 
 from server import assignment
 from server import surveys as survey_store
-from server.api import bp
-from server.api.body import json_object, optional_number
+from server.api.body import parse_body
+from server.api.reply import reply
+from server.api.schemas import (
+    Completion,
+    FeedbackBody,
+    FeedbackStored,
+    ParticipantState,
+    RankingBody,
+    RankingStored,
+)
+from server.api.spec import route
 from server.db import get_session
 from server.errors import ApiError
-from server.models import Participant, Ranking, Survey
+from server.models import Participant, Ranking
 
 
 def _authenticate(session: Session, participant_id: str, lock: bool = False) -> Participant:
@@ -44,22 +53,26 @@ def _answers(session: Session, participant: Participant) -> dict[str, list[str]]
     return {r.set_id: json.loads(r.ranking_json) for r in rows}
 
 
-def _state(session: Session, participant: Participant) -> dict:
-    return {"participant_id": participant.participant_id, "survey_id": participant.survey_id,
-            "assignment": assignment.public_assignment(json.loads(participant.assignment_json)),
-            "answered": _answers(session, participant), "completed": participant.completed_at is not None,
-            "feedback": json.loads(participant.feedback_json) if participant.feedback_json else None}
+def _docs(session: Session, participant: Participant) -> survey_store.SurveyDocs:
+    found = survey_store.docs(session, participant.survey_id)
+    if found is None:  # the survey row is gone (cascade deletes the participant too): only in a race
+        raise ApiError(404, "unknown_survey", f"no published survey {participant.survey_id!r}")
+    return found
 
 
-@bp.get("/participants/<participant_id>")
+@route("GET", "/participants/<participant_id>", operation_id="getParticipant",
+       summary="Resume: the assignment and the answers stored so far", ok=ParticipantState, auth=True)
 def get_participant(participant_id: str):  # type: ignore[no-untyped-def]
     session = get_session()
-    return jsonify(_state(session, _authenticate(session, participant_id)))
+    p = _authenticate(session, participant_id)
+    return reply(ParticipantState(
+        participant_id=p.participant_id, survey_id=p.survey_id,
+        assignment=assignment.public_assignment(json.loads(p.assignment_json)),
+        answered=_answers(session, p), completed=p.completed_at is not None,
+        feedback=json.loads(p.feedback_json) if p.feedback_json else None))
 
 
-def _check_ranking(value: object, labels: list[str]) -> list[str]:
-    if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
-        raise ApiError(400, "invalid_field", "'ranking' must be a list of labels (strings), best first")
+def _check_ranking(value: list[str], labels: list[str]) -> list[str]:
     if sorted(value) != sorted(labels):
         missing = sorted(set(labels) - set(value))
         extra = sorted(set(value) - set(labels))
@@ -81,44 +94,45 @@ def _insert_ignore(session: Session, values: dict) -> bool:
     return session.execute(stmt).first() is not None
 
 
-@bp.put("/participants/<participant_id>/rankings/<set_id>")
+@route("PUT", "/participants/<participant_id>/rankings/<set_id>", operation_id="putRanking",
+       summary="Store one set's ranking (idempotent per participant and set)", ok=RankingStored, body=RankingBody,
+       auth=True, errors=(409, 422))
 def put_ranking(participant_id: str, set_id: str):  # type: ignore[no-untyped-def]
+    # Parsed before the first query: on SQLite that query takes the write lock, which no parsing may hold.
+    body = parse_body(RankingBody)
     session = get_session()
     participant = _authenticate(session, participant_id, lock=True)
     doc = json.loads(participant.assignment_json)
     if set_id not in assignment.set_ids_in_order(doc):
         raise ApiError(404, "set_not_assigned", f"set {set_id!r} is not in this participant's assignment")
-    body = json_object({"ranking", "seconds_on_set", "loops_watched"})
-    if "ranking" not in body:
-        raise ApiError(400, "missing_field", "'ranking' is required")
-    labels = survey_store.docs_for(session.get(Survey, participant.survey_id)).labels
-    ranking = _check_ranking(body["ranking"], labels)
-    seconds = optional_number(body, "seconds_on_set", 0, 86400)
-    loops = optional_number(body, "loops_watched", 0, 100000, integer=True)
+    ranking = _check_ranking(body.ranking, _docs(session, participant).labels)
     ranking_json = json.dumps(ranking, separators=(",", ":"))
+    play = body.playback
+    values = {"seconds_on_set": body.seconds_on_set, "loops_watched": body.loops_watched,
+              "playback_fps": play.fps if play else None, "playback_hidden": play.hidden if play else None,
+              "playback_frames": play.frames if play else None}
     now = dt.datetime.now(dt.UTC)
     stored = participant.completed_at is None and _insert_ignore(session, {
         "participant_pk": participant.id, "set_id": set_id, "ranking_json": ranking_json,
-        "seconds_on_set": seconds, "loops_watched": loops, "created_at": now, "updated_at": now})
+        "created_at": now, "updated_at": now, **values})
     if not stored:
         existing = session.scalars(select(Ranking).where(Ranking.participant_pk == participant.id,
                                                          Ranking.set_id == set_id)).first()
         if existing is not None and existing.ranking_json == ranking_json:
             session.rollback()
-            return jsonify({"set_id": set_id, "ranking": ranking, "stored": False})
+            return reply(RankingStored(set_id=set_id, ranking=ranking, stored=False))
         if participant.completed_at is not None:
             raise ApiError(409, "already_completed",
                            "this participant has completed the survey; answers can no longer change")
         # Before completion a participant may revise a set (for example after going back in the survey).
         existing.ranking_json, existing.updated_at = ranking_json, now
-        existing.seconds_on_set, existing.loops_watched = seconds, loops
+        for name, value in values.items():
+            setattr(existing, name, value)
     session.commit()
-    return jsonify({"set_id": set_id, "ranking": ranking, "stored": True})
+    return reply(RankingStored(set_id=set_id, ranking=ranking, stored=True))
 
 
-def _check_feedback(answers: object, questions: list[dict]) -> dict:
-    if not isinstance(answers, dict):
-        raise ApiError(400, "invalid_field", "'answers' must be an object of question id -> answer")
+def _check_feedback(answers: dict, questions: list[dict]) -> dict:
     by_id = {q["id"]: q for q in questions}
     for qid, value in answers.items():
         q = by_id.get(qid)
@@ -133,27 +147,29 @@ def _check_feedback(answers: object, questions: list[dict]) -> dict:
     return answers
 
 
-@bp.put("/participants/<participant_id>/feedback")
+@route("PUT", "/participants/<participant_id>/feedback", operation_id="putFeedback",
+       summary="Store the feedback answers (idempotent)", ok=FeedbackStored, body=FeedbackBody, auth=True,
+       errors=(409, 422))
 def put_feedback(participant_id: str):  # type: ignore[no-untyped-def]
+    body = parse_body(FeedbackBody)
     session = get_session()
     participant = _authenticate(session, participant_id, lock=True)
-    body = json_object({"answers"})
-    if "answers" not in body:
-        raise ApiError(400, "missing_field", "'answers' is required")
-    questions = survey_store.docs_for(session.get(Survey, participant.survey_id)).manifest.get("feedback") or []
-    answers = _check_feedback(body["answers"], questions)
+    questions = _docs(session, participant).manifest.get("feedback") or []
+    answers = _check_feedback(body.answers, questions)
     new = json.dumps(answers, sort_keys=True, separators=(",", ":"))
     if participant.feedback_json == new:
         session.rollback()
-        return jsonify({"answers": answers, "stored": False})
+        return reply(FeedbackStored(answers=answers, stored=False))
     if participant.completed_at is not None:
         raise ApiError(409, "already_completed", "this participant has completed the survey")
     participant.feedback_json = new
     session.commit()
-    return jsonify({"answers": answers, "stored": True})
+    return reply(FeedbackStored(answers=answers, stored=True))
 
 
-@bp.post("/participants/<participant_id>/complete")
+@route("POST", "/participants/<participant_id>/complete", operation_id="complete",
+       summary="Finish: the completion code, or 409 with the sets still missing", ok=Completion, auth=True,
+       errors=(409,))
 def complete(participant_id: str):  # type: ignore[no-untyped-def]
     session = get_session()
     participant = _authenticate(session, participant_id, lock=True)
@@ -162,8 +178,8 @@ def complete(participant_id: str):  # type: ignore[no-untyped-def]
                if s not in answered]
     if missing:
         raise ApiError(409, "sets_missing", f"{len(missing)} sets are not answered yet", missing_sets=missing)
+    completion = _docs(session, participant).manifest.get("completion") or {}
     if participant.completed_at is None:
         participant.completed_at = dt.datetime.now(dt.UTC)
     session.commit()
-    completion = survey_store.docs_for(session.get(Survey, participant.survey_id)).manifest.get("completion") or {}
-    return jsonify({"completion_code": completion.get("code"), "redirect_url": completion.get("redirect_url")})
+    return reply(Completion(completion_code=completion.get("code"), redirect_url=completion.get("redirect_url")))

@@ -7,7 +7,7 @@ import re
 from flask import Response, request
 from sqlalchemy import select
 
-from server.api import bp
+from server.api.spec import route
 from server.db import get_session
 from server.errors import ApiError
 from server.models import Stimulus
@@ -15,9 +15,10 @@ from server.models import Stimulus
 _NAME = re.compile(r"^([0-9a-f]{16})\.glb$")
 
 
-@bp.get("/stimuli/<path:name>")
-def stimulus(name: str):  # type: ignore[no-untyped-def]
-    match = _NAME.match(name)
+@route("GET", "/stimuli/<path:stimulus_file>", operation_id="getStimulus", summary="A stimulus file (.glb)",
+       errors=(404,), media_type="model/gltf-binary")
+def stimulus(stimulus_file: str):  # type: ignore[no-untyped-def]
+    match = _NAME.match(stimulus_file)
     if match is None:
         raise ApiError(404, "unknown_stimulus", "no such stimulus")
     row = get_session().execute(select(Stimulus.data, Stimulus.sha256)

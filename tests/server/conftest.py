@@ -12,7 +12,7 @@ from server import create_app, synthetic
 from server.bundle import publish, read_bundle
 from server.db import get_session
 
-TABLES = ("rankings", "participants", "stimuli", "surveys", "researchers")
+TABLES = ("rankings", "screenouts", "participants", "stimuli", "surveys", "researchers")
 
 
 @pytest.fixture(scope="session")

@@ -91,8 +91,11 @@ def test_dashboard_counts_drop_off_and_median_time(admin_client, client, publish
         client.put(f"/api/v1/participants/{body['participant_id']}/rankings/{set_id}",
                    json={"ranking": list("ABCDEF"), "seconds_on_set": 1000.0}, headers=headers)
     start(client)  # started, answered nothing
+    for reason in ("low_fps", "no_webgl", "low_fps"):
+        client.post("/api/v1/surveys/synthetic/screenouts", json={"reason": reason})
     counts = admin_client.get("/admin/api/surveys/synthetic/counts").get_json()
     assert (counts["started"], counts["completed"], counts["in_progress"]) == (5, 3, 2)
+    assert counts["screened_out"] == {"low_fps": 2, "no_webgl": 1}
     by_set = {s["set_id"]: s for s in counts["sets"]}
     assert sum(s["dropped_here"] for s in counts["sets"]) == 2
     assert by_set[order[2]]["dropped_here"] >= 1
@@ -101,6 +104,7 @@ def test_dashboard_counts_drop_off_and_median_time(admin_client, client, publish
     assert 15 <= by_set[order[0]]["median_seconds"] <= 1000
     html = admin_client.get("/admin/surveys/synthetic").get_data(as_text=True)
     assert "Started <strong>5</strong>" in html
+    assert "Stopped before consent: <strong>3</strong> (low_fps: 2, no_webgl: 1)" in html
 
 
 def test_export_csv_one_row_per_participant_set_stimulus(admin_client, client, published):

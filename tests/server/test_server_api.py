@@ -245,7 +245,7 @@ def test_openapi_document_lists_every_route(app, client):
     actual = set()
     for rule in app.url_map.iter_rules():
         if rule.rule.startswith("/api/v1/"):
-            path = rule.rule[len("/api/v1"):].replace("<path:name>", "{stimulus_file}")
+            path = rule.rule[len("/api/v1"):].replace("<path:stimulus_file>", "{stimulus_file}")
             path = path.replace("<", "{").replace(">", "}")
             actual |= {(path, m) for m in rule.methods - {"HEAD", "OPTIONS"}}
     assert documented == actual
