@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from processing.smoothing import get, names
+from processing.smoothing.plugins import is_import_path
 from processing.tuning.run import tuned_params, weight_key
 from processing.tuning.thesis import THESIS_PARAMS
 
@@ -50,6 +51,8 @@ def _value(text: str) -> Any:
 def parse_variant(spec: str) -> Variant:
     """``"savgol"`` or ``"savgol:window_length=21,polyorder=3"`` (seconds as ``window_length=0.7s``).
 
+    A plugin's method may be named by its import path: ``"package.module:function:param=1"``.
+
     ``translation=true`` also smooths the root translation (see :func:`processing.smoothing.smooth`);
     ``tune=0.75`` takes the parameters from a tune result (see :func:`from_tune`).
 
@@ -57,6 +60,9 @@ def parse_variant(spec: str) -> Variant:
     """
     method, _, rest = spec.partition(":")
     method = method.strip()
+    head, _, tail = rest.partition(":")
+    if method not in names() and is_import_path(f"{method}:{head.strip()}"):  # "package.module:function[:params]"
+        method, rest = f"{method}:{head.strip()}", tail
     get(method)  # unknown method -> ValueError listing the known ones
     params: dict[str, Any] = {}
     for item in filter(None, (s.strip() for s in rest.split(","))):

@@ -33,6 +33,12 @@ asked for, not a correction). A value given in frames is used as it is: an even 
 Parameters in Hz (``cutoff``) are physical and need no conversion. The values actually used are what
 :func:`resolve` returns; callers record those.
 
+Plugins
+-------
+Other packages add methods through the ``jitterlab.methods`` entry point group, and a config may name a method
+by its import path, ``"package.module:function"``; :mod:`processing.smoothing.plugins` loads both on first use
+and :func:`get` registers them here, so they are validated like the built-in methods.
+
 The LSTM (lazy)
 ---------------
 ``"lstm"`` is listed by :func:`names` without importing anything: the entry in ``_LAZY`` maps it to the module
@@ -89,6 +95,9 @@ class Param:
         The (integer) value must be odd.
     help : str
         One line for documentation.
+    grid : tuple of float, optional
+        Values that ``jitterlab tune`` tries for this parameter (a plugin's search space); built-in methods
+        have theirs in :data:`processing.tuning.search.SPACES`.
     """
 
     name: str
@@ -102,6 +111,7 @@ class Param:
     seconds: bool = False
     odd: bool = False
     help: str = ""
+    grid: tuple[float, ...] | None = None
 
     def describe_range(self) -> str:
         """The valid range in interval notation, e.g. ``(0, 1]`` or ``>= 1``."""
@@ -172,8 +182,13 @@ def register_lazy(name: str, module: str) -> None:
 
 
 def names() -> tuple[str, ...]:
-    """Names of all methods, registered and lazy, sorted; importing nothing."""
-    return tuple(sorted(set(_REGISTRY) | set(_LAZY)))
+    """Names of all methods, registered, lazy and installed plugins' entry points, sorted; importing nothing.
+
+    Methods named by an import path (``"package.module:function"``) are listed once they have been used.
+    """
+    from processing.smoothing.plugins import entry_points
+
+    return tuple(sorted(set(_REGISTRY) | set(_LAZY) | set(entry_points())))
 
 
 def get(name: str) -> Method:
@@ -191,7 +206,13 @@ def get(name: str) -> Method:
         if name not in _REGISTRY:
             raise ValueError(f"module {_LAZY[name]} did not register smoothing method {name!r}")
     if name not in _REGISTRY:
-        raise ValueError(f"unknown smoothing method {name!r}; known methods: {', '.join(names())}")
+        from processing.smoothing import plugins
+
+        try:
+            _REGISTRY[name] = plugins.load(name)  # validated like a registered one from here on
+        except KeyError:
+            raise ValueError(f"unknown smoothing method {name!r}; known methods: {', '.join(names())} (or a "
+                             "plugin's \"package.module:function\")") from None
     return _REGISTRY[name]
 
 

@@ -17,8 +17,10 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+from processing.stimuli.bounds import add_bounds
 from processing.stimuli.config import SetPlan, SurveyPlan, VariantPlan
 from processing.stimuli.gltf import stamp
+from processing.stimuli.record import write_record
 
 __all__ = ["BuildResult", "build_bundle", "stimulus_id"]
 
@@ -55,7 +57,7 @@ def build_bundle(plan: SurveyPlan, out: str | Path, *, progress: bool = False, c
     stimuli_dir.mkdir(parents=True, exist_ok=True)
     # An old manifest would describe files this build is about to overwrite: a build that fails halfway must
     # leave no manifest at all rather than one whose hashes no longer match.
-    for name in ("manifest.json", "key.json"):
+    for name in ("manifest.json", "key.json", "record.json"):
         (out / name).unlink(missing_ok=True)
     cache_dir = out / ".cache"
     if cache:
@@ -88,6 +90,9 @@ def build_bundle(plan: SurveyPlan, out: str | Path, *, progress: bool = False, c
                     "is_ground_truth": v.kind == "ground_truth", "is_noisy": v.kind == "noisy",
                     "is_attention_check": v.kind == "broken", "metrics": metrics,
                 }
+                plugin = _plugin(v)
+                if plugin is not None:  # a method from another package: which one, which version
+                    key_stimuli[sid]["plugin"] = plugin
                 bar.update(1)
             listed[s.set_id] = sorted(entries, key=lambda e: e["stimulus_id"])
     wanted = {f"{sid}.glb" for sid in key_stimuli}
@@ -100,9 +105,10 @@ def build_bundle(plan: SurveyPlan, out: str | Path, *, progress: bool = False, c
         for entry in cache_dir.iterdir():
             if entry.suffix in (".glb", ".json") and entry.stem not in used:
                 entry.unlink()
-    manifest = _manifest(plan, listed)
+    manifest = add_bounds(_manifest(plan, listed), out)  # where each set's characters ever are
     key = {"format": KEY_FORMAT, "survey_id": cfg.survey_id, "config_sha256": plan.config_sha256,
            "seed": cfg.seed, "sets": key_sets, "stimuli": key_stimuli}
+    key["record"] = write_record(plan, out)  # record.json; in the key too, which the server keeps at publish
     _write_json(out / "key.json", key)
     _write_json(out / "manifest.json", manifest)
     total = sum(e["bytes"] for es in listed.values() for e in es)
@@ -194,6 +200,7 @@ def _manifest(plan: SurveyPlan, listed: dict[str, list[dict[str, Any]]]) -> dict
         "feedback": [q.model_dump(exclude_none=True) for q in cfg.feedback],
         "completion": {"code": cfg.completion.code, "redirect_url": cfg.completion.redirect_url},
         "counterbalance": cfg.counterbalance.model_dump(),
+        "analysis": cfg.analysis.model_dump(),
         "labels": [chr(ord("A") + i) for i in range(n_labels)],
         "training": ({"set_id": plan.training.set_id, "stimuli": listed[plan.training.set_id]}
                      if plan.training else None),
@@ -221,8 +228,20 @@ def _cache_key(s: SetPlan, v: VariantPlan) -> str:
         parts["noise"] = [s.noise_model, s.noise_seed, s.noise_params]
     if isinstance(v.params.get("checkpoint"), str):
         parts["checkpoint"] = _file_digest(v.params["checkpoint"])
+    plugin = _plugin(v)
+    if plugin is not None:  # the plugin's code is not in code_version(): its version and file hash are
+        parts["plugin"] = plugin
     text = json.dumps(parts, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:32]
+
+
+def _plugin(v: VariantPlan) -> dict[str, Any] | None:
+    if v.kind != "method":
+        return None
+    from processing.smoothing.plugins import provenance
+
+    # Loading the config resolved every method's parameters, so a plugin it names is loaded by now.
+    return provenance(v.method)
 
 
 @lru_cache(maxsize=64)

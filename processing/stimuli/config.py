@@ -323,7 +323,7 @@ class _Resolver:
             raise self.fail(f"{path}.noise.params", str(exc)) from None
 
     def _check_variant_list(self, variants: list[VariantSpec], path: str) -> None:
-        from processing.smoothing import names
+        from processing.smoothing import get, names
 
         if not variants:
             raise self.fail(path, "at least one variant is needed")
@@ -332,10 +332,14 @@ class _Resolver:
         for i, v in enumerate(variants):
             if v.name == "broken" or v.method_name == "broken":
                 raise self.fail(f"{path}[{i}]", "'broken' is reserved for the attention check's variant")
-            if v.method_name not in known:
-                key = "method" if v.method else "name"
-                raise self.fail(f"{path}[{i}].{key}", f"unknown method {v.method_name!r} (known: "
-                                f"{', '.join(sorted(known))})")
+            key = "method" if v.method else "name"
+            if v.method_name not in SPECIAL_METHODS and (v.method_name not in known or ":" in v.method_name):
+                try:
+                    get(v.method_name)  # a plugin: loaded now, so that a broken one fails here, not mid-build
+                except ValueError as exc:
+                    problem = str(exc) if ":" in v.method_name or v.method_name in known else (
+                        f"unknown method {v.method_name!r} (known: {', '.join(sorted(known))})")
+                    raise self.fail(f"{path}[{i}].{key}", problem) from None
             if v.method_name in SPECIAL_METHODS and (v.params or v.by_priority or v.tune):
                 raise self.fail(f"{path}[{i}]", f"{v.method_name} takes no params, by_priority or tune")
 

@@ -24,7 +24,7 @@ from scipy.optimize import minimize, minimize_scalar
 
 from processing.tuning.objective import Evaluator
 
-__all__ = ["SPACES", "Dim", "mean_error_search"]
+__all__ = ["SPACES", "Dim", "mean_error_search", "space"]
 
 SIGNIFICANT = 4  # evaluated values are rounded to this many digits, so the recorded value is the one scored
 
@@ -99,6 +99,29 @@ SPACES: dict[str, tuple[Dim, ...]] = {
 }
 
 
+def space(method: str) -> tuple[Dim, ...]:
+    """The search space of ``method``: :data:`SPACES`, else the ``grid`` of its parameter specs (plugins).
+
+    A plugin's integer parameter is searched on its grid only; a real one is refined by the optimiser between
+    its grid's ends, on a log scale when all of its grid is positive and spans a factor of 10 or more.
+    """
+    if method in SPACES:
+        return SPACES[method]
+    from processing.smoothing import get
+
+    dims = []
+    for p in get(method).params:
+        if not p.grid:
+            continue
+        positive = min(p.grid) > 0
+        scale = "int" if p.type is int else ("log" if positive and max(p.grid) >= 10 * min(p.grid) else "linear")
+        dims.append(Dim(p.name, tuple(p.grid), scale))
+    if not dims:
+        raise ValueError(f"method {method!r} has no search space: give its parameters a grid (Param(grid=...)); "
+                         f"tunable built-in methods: {', '.join(SPACES)}")
+    return tuple(dims)
+
+
 def _params(dims: Sequence[Dim], values: Sequence[float]) -> dict[str, Any]:
     return {d.name: d.param(v) for d, v in zip(dims, values, strict=True)}
 
@@ -116,7 +139,7 @@ def mean_error_search(
     Returns ``{"params", "objective", "grid_best", "optimiser", "trace"}``; the trace lists every parameter set
     scored, in order, with its objective (``None``: infeasible on some case) and stage (``grid``/``optimiser``).
     """
-    dims = tuple(SPACES[method] if dims is None else dims)
+    dims = tuple(space(method) if dims is None else dims)
     trace: list[dict[str, Any]] = []
 
     def objective(values: Sequence[float], stage: str) -> float:
@@ -126,7 +149,9 @@ def mean_error_search(
         trace.append({"stage": stage, "params": p, "objective": value})
         return math.inf if value is None else value
 
-    grid_scores = {v: objective(v, "grid") for v in itertools.product(*(d.grid for d in dims))}
+    grid = list(itertools.product(*(d.grid for d in dims)))
+    ev.prefetch(method, [_params(dims, v) for v in grid])  # one pass over the cases for the whole grid
+    grid_scores = {v: objective(v, "grid") for v in grid}
     best_values, best_score = min(grid_scores.items(), key=lambda kv: kv[1])
     if not math.isfinite(best_score):
         reason = ev.rejection(method, _params(dims, best_values))

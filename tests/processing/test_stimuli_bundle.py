@@ -43,7 +43,7 @@ def test_manifest_follows_the_contract(bundle):
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["format"] == "jitterlab-bundle/1" and manifest["survey_id"] == "small"
     assert set(manifest) == {"format", "survey_id", "title", "texts", "feedback", "completion", "counterbalance",
-                             "labels", "training", "sections"}
+                             "analysis", "labels", "training", "sections"}
     assert set(manifest["texts"]) == {"welcome", "consent", "instructions", "completion"}
     assert manifest["feedback"][0] == {"id": "difficulty", "text": "How hard?", "kind": "scale", "min": 1, "max": 5}
     assert manifest["feedback"][1] == {"id": "comments", "text": "Anything else?", "kind": "text"}
