@@ -9,11 +9,13 @@ import sys
 from pathlib import Path
 
 from jitterlab.commands._smoothing_args import add_case_arguments, case_config, noise_params
+from jitterlab.project import project_file
 
 HELP = ("Evaluate smoothing methods on noisy clips: MPJPE and AAE per frame and as % of the noise, printed and "
         "written as CSV, JSON and Markdown; --results-md writes docs/results.md.")
 DEFAULT_TUNE = "models/tune.json"
 DEFAULT_BENCH = "bench/bench_smoothing.json"
+# Project files, found from the project folder wherever the command runs (recorded by these relative names).
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -25,13 +27,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--tune", default=None, metavar="FILE",
                         help=f"tune result for the tuned rows (default: {DEFAULT_TUNE} if it exists)")
     parser.add_argument("--no-tune", action="store_true", help="no tuned rows")
-    parser.add_argument("--models-dir", default="models", help="where LSTM checkpoints (*.pt) are (models)")
+    parser.add_argument("--models-dir", default=str(project_file("models")),
+                        help="where LSTM checkpoints (*.pt) are (models/ of the project)")
     parser.add_argument("--no-lstm", action="store_true", help="no LSTM rows")
-    parser.add_argument("--out", default="build/evaluate", metavar="DIR",
-                        help="folder for evaluate.csv, evaluate.json and evaluate.md (build/evaluate)")
+    parser.add_argument("--out", default=str(project_file("build/evaluate")), metavar="DIR",
+                        help="folder for evaluate.csv, evaluate.json and evaluate.md (build/evaluate of the project)")
     parser.add_argument("--results-md", default=None, metavar="FILE",
                         help="also write the results document (docs/results.md) from this evaluation")
-    parser.add_argument("--bench-json", default=DEFAULT_BENCH, metavar="FILE",
+    parser.add_argument("--bench-json", default=str(project_file(DEFAULT_BENCH)), metavar="FILE",
                         help=f"benchmark figures for the results document's closing note ({DEFAULT_BENCH})")
 
 
@@ -50,8 +53,8 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_tune:
         if args.tune is not None:
             tune = load_result(args.tune)
-        elif Path(DEFAULT_TUNE).is_file():
-            tune = load_result(DEFAULT_TUNE)
+        elif project_file(DEFAULT_TUNE).is_file():
+            tune = load_result(project_file(DEFAULT_TUNE))
     if args.methods:
         variants = [ev.from_tune(ev.parse_variant(s), tune) for s in args.methods]
         tables_spec = {"methods": variants}

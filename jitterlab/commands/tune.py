@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from jitterlab.commands._smoothing_args import add_case_arguments, case_config, noise_params
+from jitterlab.project import project_file
 
 HELP = ("Tune smoothing parameters on the training clips (thesis grid searches and a mean-error optimiser) "
         "and write the result JSON that `jitterlab evaluate` and `jitterlab build` read.")
@@ -24,7 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="weights w of MPJPE in w MPJPE + (1 - w) AAE (default: 0.75 0.5 0.25)")
     parser.add_argument("--no-thesis-strategies", action="store_true",
                         help="skip the thesis's standard and adaptive grid searches")
-    parser.add_argument("--out", default=DEFAULT_OUT, help=f"result file (default: {DEFAULT_OUT})")
+    parser.add_argument("--out", default=str(project_file(DEFAULT_OUT)), help=f"result file (default: {DEFAULT_OUT})")
 
 
 def run(args: argparse.Namespace) -> int:
