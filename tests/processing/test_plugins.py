@@ -8,6 +8,7 @@ environment through a ``.pth`` file: installing it into the shared ``.venv`` its
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -42,8 +43,10 @@ def plugin_python(tmp_path_factory) -> Path:
     site = Path(_run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"]).stdout.strip())
     # addsitedir also runs the .pth files there (jitterlab's own editable install among them)
     (site / "jitterlab-parent.pth").write_text(f"import site; site.addsitedir({sysconfig.get_paths()['purelib']!r})\n")
+    # pip builds in the source folder: a copy keeps build/ and *.egg-info out of examples/
+    source = shutil.copytree(EXAMPLE, venv.parent / "source", ignore=shutil.ignore_patterns("build", "*.egg-info"))
     _run([sys.executable, "-m", "pip", "--python", str(python), "install", "--no-deps", "--no-build-isolation",
-          "--no-index", "--quiet", str(EXAMPLE)])
+          "--no-index", "--quiet", str(source)])
     return python
 
 
