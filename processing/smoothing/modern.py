@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
-from scipy.signal import butter, lfilter, sosfiltfilt
+from scipy.signal import butter, sosfiltfilt
 
 from processing.smoothing.registry import Method, Param, register
 
@@ -41,19 +41,19 @@ def one_euro(x: np.ndarray, fps: float, *, min_cutoff: float, beta: float, d_cut
 
     Notes
     -----
-    The derivative is the raw frame difference times fps, low-passed at ``d_cutoff``, as in the authors'
-    reference implementation. That part is linear and runs through one ``lfilter``; only the adaptive low-pass
-    (its factor changes every frame) needs the single loop over T, with all C channels in each step.
+    As in the authors' reference implementation (github.com/casiez/OneEuroFilter, since its 2023 fix), the
+    speed is the new sample minus the previous *filtered* value, times fps, low-passed at ``d_cutoff`` from
+    ``dx_hat_0 = 0``; ``x_hat_0 = x_0``. The speed then depends on the previous output, so both low-passes run in
+    one loop over T, every step on all C channels.
     """
-    dx = np.zeros_like(x)
-    dx[1:] = np.diff(x, axis=0) * fps
     ad = _smoothing_factor(d_cutoff, fps)
-    dx_hat = lfilter([ad], [1.0, ad - 1.0], dx, axis=0)  # starts at dx_hat_0 = 0 like the reference
-    a = _smoothing_factor(min_cutoff + beta * np.abs(dx_hat), fps)
     out = np.empty_like(x)
     out[0] = x[0]
+    dx_hat = np.zeros_like(x[0])
     for t in range(1, x.shape[0]):
-        out[t] = out[t - 1] + a[t] * (x[t] - out[t - 1])
+        step = x[t] - out[t - 1]
+        dx_hat += ad * (step * fps - dx_hat)
+        out[t] = out[t - 1] + _smoothing_factor(min_cutoff + beta * np.abs(dx_hat), fps) * step
     return out
 
 

@@ -56,13 +56,13 @@ def one_euro_loop(x: np.ndarray, *, fps: float, min_cutoff: float, beta: float, 
     n_frames, n_channels = x.shape
     out = np.empty((n_frames, n_channels))
     for c in range(n_channels):
-        x_prev = x_hat = float(x[0, c])
+        x_hat = float(x[0, c])
         dx_hat = 0.0
         out[0, c] = x_hat
         for t in range(1, n_frames):
             value = float(x[t, c])
-            dx_hat = dx_hat + factor(d_cutoff) * ((value - x_prev) * fps - dx_hat)
+            # the speed from the previous filtered value, as the reference code computes it since 2023
+            dx_hat = dx_hat + factor(d_cutoff) * ((value - x_hat) * fps - dx_hat)
             x_hat = x_hat + factor(min_cutoff + beta * abs(dx_hat)) * (value - x_hat)
-            x_prev = value
             out[t, c] = x_hat
     return out
