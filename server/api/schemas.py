@@ -108,6 +108,9 @@ class SurveyInfo(Out):
     labels: list[str]
     training: PublicSet | None
     n_sets: int
+    bounds: dict[str, dict[str, Any]] = Field(
+        default_factory=dict, description="Per set id: the manifest's build-time box of where its characters ever "
+        "are ({min, max, about_root}, metres); the viewer frames the set from it")
 
 
 class ParticipantCreated(Out):

@@ -47,7 +47,13 @@ def get_survey(survey_id: str):  # type: ignore[no-untyped-def]
             for label, s in zip(m["labels"], training["stimuli"], strict=True)]}
     return reply(SurveyInfo(survey_id=docs.survey_id, title=m["title"], texts=m.get("texts") or {},
                             feedback=m.get("feedback") or [], labels=m["labels"], training=training,
-                            n_sets=sum(len(sec["sets"]) for sec in m["sections"])))
+                            n_sets=sum(len(sec["sets"]) for sec in m["sections"]),
+                            bounds={st["set_id"]: st["bounds"] for st in _all_sets(m) if "bounds" in st}))
+
+
+def _all_sets(manifest: dict) -> list[dict]:
+    training = [manifest["training"]] if manifest.get("training") else []
+    return [st for sec in manifest["sections"] for st in sec["sets"]] + training
 
 
 @route("POST", "/surveys/<survey_id>/participants", operation_id="createParticipant",
