@@ -28,20 +28,24 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def _env(database_url: str) -> dict[str, str]:
+def _env(database_url: str, extra: dict[str, str] | None = None) -> dict[str, str]:
     return {
         **os.environ,
         "DATABASE_URL": database_url,
         "JITTERLAB_SECRET_KEY": "load-test-secret",
         "PYTHONPATH": str(REPO),
+        **(extra or {}),
     }
 
 
 class Server:
     """The production server command in its own process group, so that a crash can be simulated by SIGKILL."""
 
-    def __init__(self, database_url: str, workdir: Path, workers: int = 4, port: int | None = None) -> None:
+    def __init__(self, database_url: str, workdir: Path, workers: int = 4, port: int | None = None,
+                 env: dict[str, str] | None = None, args: tuple[str, ...] = ()) -> None:
+        """``env``: extra environment (settings); ``args``: extra gunicorn options (e.g. a worker class)."""
         self.database_url, self.workdir, self.workers = database_url, Path(workdir), workers
+        self.env, self.args = env or {}, tuple(args)
         self.port = port or free_port()
         self.base = f"http://127.0.0.1:{self.port}"
         self.log = self.workdir / "gunicorn.log"
@@ -61,13 +65,14 @@ class Server:
             "60",
             "--graceful-timeout",
             "5",
+            *self.args,
             "server:create_app()",
         ]
         with self.log.open("ab") as log:
             self.proc = subprocess.Popen(
                 cmd,
                 cwd=self.workdir,
-                env=_env(self.database_url),
+                env=_env(self.database_url, self.env),
                 stdout=log,
                 stderr=subprocess.STDOUT,
                 start_new_session=True,
@@ -119,12 +124,19 @@ class Server:
         self.stop()
 
 
+def cli(database_url: str, workdir: Path, *args: str, env: dict[str, str] | None = None) -> str:
+    """``jitterlab ARGS...`` on ``database_url``; its stdout (RuntimeError with stderr when it fails)."""
+    cmd = [sys.executable, "-m", "jitterlab.cli", *args]
+    result = subprocess.run(cmd, cwd=workdir, env=_env(database_url, env), capture_output=True, text=True,
+                            timeout=300)
+    if result.returncode != 0:
+        raise RuntimeError(f"jitterlab {args[0]} failed ({result.returncode}): {result.stderr.strip()}")
+    return result.stdout
+
+
 def publish(bundle: Path, database_url: str, workdir: Path) -> str:
     """``jitterlab publish BUNDLE`` into ``database_url``; returns the survey id."""
-    cmd = [sys.executable, "-m", "jitterlab.cli", "publish", str(bundle)]
-    result = subprocess.run(cmd, cwd=workdir, env=_env(database_url), capture_output=True, text=True, timeout=300)
-    if result.returncode != 0:
-        raise RuntimeError(f"publish failed ({result.returncode}): {result.stderr.strip()}")
+    cli(database_url, workdir, "publish", str(bundle))
     return json.loads((bundle / "manifest.json").read_text())["survey_id"]
 
 

@@ -2,8 +2,10 @@
 
 SQLite runs in WAL mode with a busy timeout, and a request that may write takes the write lock at ``BEGIN``
 (``BEGIN IMMEDIATE``): several gunicorn workers then queue for the lock instead of failing with "database is
-locked" when two readers try to upgrade to writers at once. GET requests begin deferred and read in parallel.
-PostgreSQL needs nothing special; row locks serialise the few hot rows.
+locked" when two readers try to upgrade to writers at once. GET requests begin deferred and read in parallel,
+and so does a write request inside :func:`reading` (the login reads the password hash that way, then checks it
+with no transaction open). Bodies are parsed before the first query, so nothing slow runs while the write lock
+is held. PostgreSQL needs nothing special; row locks serialise the few hot rows.
 """
 
 from __future__ import annotations
@@ -46,7 +48,8 @@ def make_engine(url: str, busy_timeout_ms: int = 15000) -> Engine:
     def _sqlite_begin(conn):  # type: ignore[no-untyped-def]
         # Requests that read only (GET: stimuli, resume, dashboards) never write, so they begin deferred and
         # run in parallel on WAL snapshots; everything else takes the write lock up front.
-        read_only = has_request_context() and request.method in ("GET", "HEAD", "OPTIONS")
+        read_only = has_request_context() and (request.method in ("GET", "HEAD", "OPTIONS")
+                                               or g.get("jitterlab_read_only", False))
         conn.exec_driver_sql("BEGIN" if read_only else "BEGIN IMMEDIATE")
 
     return engine
@@ -68,6 +71,20 @@ def get_session() -> Session:
     if "db_session" not in g:
         g.db_session = current_app.extensions["jitterlab_sessionmaker"]()
     return g.db_session
+
+
+@contextlib.contextmanager
+def reading() -> Iterator[Session]:
+    """The request's session for reads only: on SQLite it begins deferred (no write lock), and the transaction
+    ends when the block does, so slow work after it (a password check) holds nothing."""
+    session = get_session()
+    session.rollback()  # a transaction that began earlier in the request (IMMEDIATE on SQLite) ends here
+    g.jitterlab_read_only = True
+    try:
+        yield session
+    finally:
+        session.rollback()
+        g.jitterlab_read_only = False
 
 
 def _close_session(_exc: BaseException | None) -> None:

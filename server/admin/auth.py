@@ -11,7 +11,7 @@ from wtforms import PasswordField, StringField
 from wtforms.validators import DataRequired, Length
 
 from server.admin import bp
-from server.db import get_session
+from server.db import reading
 from server.models import Researcher
 
 # A constant hash to compare against when the user does not exist, so both failures take the same time.
@@ -33,12 +33,13 @@ def create_researcher(session: Session, username: str, password: str, exist_ok: 
         raise ValueError("--username must be 1 to 80 characters")
     if len(password) < 8:
         raise ValueError("--password must be at least 8 characters")
+    password_hash = generate_password_hash(password)  # slow (scrypt): before the transaction takes the lock
     existing = session.scalars(select(Researcher).where(Researcher.username == username)).first()
     if existing is not None:
         if exist_ok:
             return False
         raise ValueError(f"--username: researcher {username!r} already exists (pass --exist-ok to accept that)")
-    session.add(Researcher(username=username, password_hash=generate_password_hash(password)))
+    session.add(Researcher(username=username, password_hash=password_hash))
     session.commit()
     return True
 
@@ -55,7 +56,10 @@ def login():  # type: ignore[no-untyped-def]
     form = LoginForm()
     error = None
     if form.validate_on_submit():
-        user = get_session().scalars(select(Researcher).where(Researcher.username == form.username.data)).first()
+        with reading() as db:
+            user = db.execute(select(Researcher.id, Researcher.password_hash)
+                              .where(Researcher.username == form.username.data)).first()
+        # The slow part (scrypt) runs with no transaction open: on SQLite a guesser must not hold the write lock.
         ok = check_password_hash(user.password_hash if user else _DUMMY_HASH, form.password.data or "")
         if user is not None and ok:
             session.clear()

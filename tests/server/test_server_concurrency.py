@@ -46,3 +46,33 @@ def test_concurrent_starts_get_distinct_sequence_numbers(app, published):
     with app.app_context():
         seqs = sorted(get_session().scalars(select(Participant.sequence)).all())
     assert seqs == list(range(8))
+
+
+def test_bodies_are_checked_before_any_query(app, client, published):
+    """A malformed body is refused without a single SQL statement: nothing is parsed while a lock is held."""
+    from sqlalchemy import event
+
+    from server.db import get_engine
+
+    body, headers = start(client)
+    set_id = set_ids_in_order(body["assignment"])[0]
+    statements: list[str] = []
+
+    def record(_conn, _cursor, statement, *_args):  # type: ignore[no-untyped-def]
+        statements.append(statement)
+
+    event.listen(get_engine(app), "before_cursor_execute", record)
+    try:
+        for method, url, raw in (
+                ("PUT", f"/api/v1/participants/{body['participant_id']}/rankings/{set_id}", b'{"ranking": 1}'),
+                ("PUT", f"/api/v1/participants/{body['participant_id']}/feedback", b"[" * 5000),
+                ("POST", "/api/v1/surveys/synthetic/participants", b'{"prolific_pid": 7}'),
+                ("POST", "/api/v1/surveys/synthetic/screenouts", b'{"reason": "x"}')):
+            resp = client.open(url, method=method, data=raw, content_type="application/json", headers=headers)
+            assert resp.status_code == 400, (url, resp.get_json())
+        assert statements == []
+        ok = client.put(f"/api/v1/participants/{body['participant_id']}/rankings/{set_id}",
+                        json={"ranking": list("ABCDEF")}, headers=headers)
+        assert ok.status_code == 200 and statements, "the listener sees the queries of a valid request"
+    finally:
+        event.remove(get_engine(app), "before_cursor_execute", record)
