@@ -5,11 +5,42 @@ Offsets are in metres, y-up, from each joint's parent in the parent's rest frame
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Skeleton", "SMPL_BODY", "DEEPMIMIC_HUMANOID", "SKELETONS", "get_skeleton"]
+__all__ = ["Skeleton", "SMPL_BODY", "DEEPMIMIC_HUMANOID", "SKELETONS", "body_axes", "get_skeleton", "side"]
+
+# "left_hip", "LeftUpLeg", "LHipJoint", "l_knee", "mixamorig:LeftArm": a side word or a capital L/R before a
+# capital or a separator. "LowerBack" and "Ribs" are no side.
+_LEFT = re.compile(r"(?:^|[:_\s.-])(?:left|Left|LEFT|L(?=[A-Z_\s.-])|l(?=[A-Z_]))")
+_RIGHT = re.compile(r"(?:^|[:_\s.-])(?:right|Right|RIGHT|R(?=[A-Z_\s.-])|r(?=[A-Z_]))")
+
+
+def side(name: str) -> str | None:
+    """``"left"``, ``"right"`` or ``None`` for a joint name, as motion-capture files spell it."""
+    if _LEFT.search(name):
+        return "left"
+    if _RIGHT.search(name):
+        return "right"
+    return None
+
+
+def body_axes(names: list[str] | tuple[str, ...], rest: np.ndarray) -> tuple[int, int]:
+    """(forward, lateral) axes of a y-up skeleton from its rest joint positions (J, 3), metres.
+
+    Lateral is the horizontal axis (x or z) along which the left and right joints lie furthest apart; forward
+    is the other one. A skeleton without sides gets (2, 0): facing +z, left-right along x.
+    """
+    sides = [side(n) for n in names]
+    lefts = [i for i, s in enumerate(sides) if s == "left"]
+    rights = [i for i, s in enumerate(sides) if s == "right"]
+    if not (lefts and rights):
+        return 2, 0
+    gap = np.abs(rest[lefts].mean(axis=0) - rest[rights].mean(axis=0))
+    lateral = 0 if gap[0] >= gap[2] else 2
+    return 2 - lateral, lateral
 
 
 @dataclass(frozen=True, eq=False)

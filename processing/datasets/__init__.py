@@ -20,10 +20,12 @@ def load(source: str | Path, **options: object) -> Motion:
     ----------
     source : str or Path
         An embedded clip name such as ``"deepmimic/walk"``; a BEDLAM or AMASS ``.npz`` (SMPL-X poses (T, 165) or
-        SMPL-H poses (T, 156), reduced to the 22 SMPL body joints); a native jitterlab ``.npz``; or a DeepMimic
-        motion file (JSON with 44 numbers a frame, whatever its name).
+        SMPL-H poses (T, 156), reduced to the 22 SMPL body joints); a native jitterlab ``.npz``; a BVH file
+        (``.bvh`` or starting with ``HIERARCHY``, on its own skeleton); or a DeepMimic motion file (JSON with 44
+        numbers a frame, whatever its name).
     **options
-        Passed to the format's reader, e.g. ``up="z"`` for an SMPL file whose axes cannot be told from its keys.
+        Passed to the format's reader, e.g. ``up="z"`` for an SMPL file whose axes cannot be told from its keys,
+        ``units="cm"`` for a BVH file (see :func:`processing.datasets.bvh.load_bvh`).
 
     Returns
     -------
@@ -52,6 +54,10 @@ def load(source: str | Path, **options: object) -> Motion:
         from processing.datasets.npz import load_npz
 
         return load_npz(path, **options)
+    if path.suffix.lower() == ".bvh" or head == b"HIER":
+        from processing.datasets.bvh import load_bvh
+
+        return load_bvh(path, **options)
     from processing.datasets.deepmimic import load_deepmimic
 
     return load_deepmimic(path, **options)

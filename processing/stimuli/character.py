@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from processing.skeletons import Skeleton
+from processing.skeletons import Skeleton, side
 
 __all__ = ["CharacterMesh", "build_character", "rest_positions", "body_frame"]
 
@@ -41,9 +41,10 @@ FACE = _linear((120, 70, 60))
 _N_LAT = 9
 _N_LON = 14
 
-_TORSO = re.compile(r"pelvis|root|^hips$|spine|chest|torso|abdomen")
+_TORSO = re.compile(r"pelvis|root|^hips$|spine|chest|torso|abdomen|back")
 _LEG_ROOT = re.compile(r"hip|thigh|upleg")
 _ARM_ROOT = re.compile(r"collar|clavicle|shoulder")
+_UPPER_ARM = re.compile(r"(?<!fore)arm$")  # BVH's LeftArm (after LeftShoulder, the clavicle)
 
 
 @dataclass(frozen=True)
@@ -105,11 +106,11 @@ def body_frame(skeleton: Skeleton) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     left[skeleton.lateral] = 1.0
     rest = rest_positions(skeleton)
     names = skeleton.joint_names
-    lefts = [i for i, n in enumerate(names) if n.startswith("left_")]
-    rights = [i for i, n in enumerate(names) if n.startswith("right_")]
+    lefts = [i for i, n in enumerate(names) if side(n) == "left"]
+    rights = [i for i, n in enumerate(names) if side(n) == "right"]
     if lefts and rights:
-        side = rest[lefts, skeleton.lateral].mean() - rest[rights, skeleton.lateral].mean()
-        if side < 0:
+        gap = rest[lefts, skeleton.lateral].mean() - rest[rights, skeleton.lateral].mean()
+        if gap < 0:
             left = -left
     return left, up, np.cross(left, up)
 
@@ -154,7 +155,11 @@ class _Plan:
         self.skeleton = skeleton
         self.rest = rest_positions(skeleton)
         self.left, self.up, self.forward = body_frame(skeleton)
-        self.names = [n.lower() for n in skeleton.joint_names]
+        # "mixamorig:LeftUpLeg" -> "leftupleg": the names of any skeleton, matched by the patterns above
+        self.names = [n.rsplit(":", 1)[-1].lower() for n in skeleton.joint_names]
+        # The joint a foot hangs from: an ankle, or in skeletons without ankles (BVH) the foot joint itself.
+        has_ankles = any("ankle" in n for n in self.names)
+        self.ankle = [("ankle" in n) if has_ankles else ("foot" in n) for n in self.names]
         self.children = [np.flatnonzero(skeleton.parents == j).tolist() for j in range(skeleton.n_joints)]
         # Leg length scales every thickness, so a child-sized or giant skeleton gets the same proportions.
         self.scale = float(np.clip((self.rest[:, 1].max() - self.rest[:, 1].min()) / 1.5, 0.3, 3.0))
@@ -207,7 +212,7 @@ def _bone(plan: _Plan, j: int, c: int) -> None:
 _LIMBS = (
     (lambda name, child: "neck" in name and "head" in child, 0.045, SKIN),
     (lambda name, child: "collar" in name or "clavicle" in name, 0.055, SHIRT),
-    (lambda name, child: bool(_ARM_ROOT.search(name)), 0.052, SHIRT),
+    (lambda name, child: bool(_ARM_ROOT.search(name) or _UPPER_ARM.search(name)), 0.052, SHIRT),
     (lambda name, child: "elbow" in name or "forearm" in name, 0.042, SHIRT),
     (lambda name, child: bool(_LEG_ROOT.search(name)), 0.075, TROUSERS),
     (lambda name, child: "knee" in name or "shin" in name or "leg" in name, 0.056, TROUSERS),
@@ -218,7 +223,7 @@ def _end_parts(plan: _Plan, j: int) -> None:
     """Feet (from each ankle), hands and the head (from leaf joints)."""
     name, pos, scale, up = plan.names[j], plan.rest[j], plan.scale, plan.up
     skeleton, leaf = plan.skeleton, not plan.children[j]
-    if "ankle" in name:
+    if plan.ankle[j]:
         below = pos[1] - min([pos[1]] + [plan.rest[c][1] for c in plan.children[j]])
         sole = below + skeleton.ground_clearance
         half_h = 0.5 * sole
