@@ -10,7 +10,8 @@ import numpy as np
 
 from processing.motion import Motion
 
-__all__ = ["mpjpe", "acceleration_error", "per_joint_mpjpe", "per_joint_acceleration_error", "positions_of"]
+__all__ = ["mpjpe", "acceleration_error", "batch_errors", "per_joint_mpjpe", "per_joint_acceleration_error",
+           "positions_of"]
 
 _MM = 1000.0
 
@@ -60,3 +61,30 @@ def per_joint_acceleration_error(estimate, reference, root_relative: bool = Fals
 def acceleration_error(estimate, reference, root_relative: bool = False) -> float:
     """Mean acceleration error over joints and frames, in mm/frame^2 (no division by the frame period)."""
     return float(per_joint_acceleration_error(estimate, reference, root_relative).mean())
+
+
+def batch_errors(estimate: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """MPJPE (mm) and acceleration error (mm/frame^2) of each of B clips in one call.
+
+    Parameters
+    ----------
+    estimate, reference : ndarray, shape (B, T, J, 3)
+        Joint positions in metres, T >= 3.
+
+    Returns
+    -------
+    mpjpe, aae : ndarrays, shape (B,)
+        What :func:`mpjpe` and :func:`acceleration_error` give for each clip (to round-off).
+    """
+    est = np.asarray(estimate, dtype=np.float64)
+    ref = np.asarray(reference, dtype=np.float64)
+    if est.ndim != 4 or est.shape[-1] != 3 or est.shape != ref.shape:
+        raise ValueError(f"estimate and reference must both have shape (B, T, J, 3), got {est.shape} and {ref.shape}")
+    if est.shape[1] < 3:
+        raise ValueError(f"acceleration error needs at least 3 frames, got {est.shape[1]}")
+    if not (np.all(np.isfinite(est)) and np.all(np.isfinite(ref))):
+        raise ValueError("estimate and reference must be finite")
+    err = est - ref
+    mpjpe_b = np.linalg.norm(err, axis=-1).mean(axis=(1, 2)) * _MM
+    aae_b = np.linalg.norm(np.diff(err, n=2, axis=1), axis=-1).mean(axis=(1, 2)) * _MM
+    return mpjpe_b, aae_b

@@ -12,7 +12,7 @@ import numpy as np
 from processing import rotations as rot
 from processing.skeletons import Skeleton
 
-__all__ = ["Motion", "forward_kinematics"]
+__all__ = ["Motion", "forward_kinematics", "forward_kinematics_batch"]
 
 _UNIT_TOLERANCE = 1e-6
 
@@ -57,6 +57,32 @@ def forward_kinematics(skeleton: Skeleton, rotations: np.ndarray, translation: n
         world[:, js] = (parent_world[..., :, :, None] * local[:, js][..., None, :, :]).sum(axis=-2)
         positions[:, js] = positions[:, ps] + (parent_world * skeleton.offsets[js][None, :, None, :]).sum(axis=-1)
     return positions
+
+
+def forward_kinematics_batch(skeleton: Skeleton, rotations: np.ndarray, translation: np.ndarray) -> np.ndarray:
+    """Joint positions of B clips of T frames in one call.
+
+    Every frame is independent, so the batch is one :func:`forward_kinematics` over B T frames, with the same
+    elementwise arithmetic and so bit for bit the same positions as clip by clip.
+
+    Parameters
+    ----------
+    skeleton : Skeleton with J joints
+    rotations : ndarray, shape (B, T, J, 4)
+    translation : ndarray, shape (B, T, 3)
+
+    Returns
+    -------
+    ndarray, shape (B, T, J, 3), metres.
+    """
+    rotations = np.asarray(rotations, dtype=np.float64)
+    translation = np.asarray(translation, dtype=np.float64)
+    if rotations.ndim != 4 or translation.shape != rotations.shape[:2] + (3,):
+        raise ValueError(f"rotations must be (B, T, J, 4) and translation (B, T, 3); got {rotations.shape} and "
+                         f"{translation.shape}")
+    b, t = rotations.shape[:2]
+    flat = forward_kinematics(skeleton, rotations.reshape((b * t,) + rotations.shape[2:]), translation.reshape(-1, 3))
+    return flat.reshape(b, t, -1, 3)
 
 
 @dataclass(frozen=True, eq=False)

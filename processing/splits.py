@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import glob
+import json
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
 from processing.datasets.embedded import embedded_clips
 
-__all__ = ["Split", "split_clips", "default_split", "resolve_clips", "SPLIT_NAMES"]
+__all__ = ["MOTION_SUFFIXES", "SPLIT_NAMES", "Split", "dataset_files", "dataset_split", "default_split", "is_dataset",
+           "resolve_clips", "split_clips"]
 
 SPLIT_NAMES = ("train", "validation", "test")
 
@@ -69,3 +73,75 @@ def resolve_clips(spec: list[str] | str, seed: int = 0) -> list[str]:
         else:
             out.append(item)
     return out
+
+
+# Files a dataset folder is searched for: the formats processing.load reads (BEDLAM/AMASS/native .npz,
+# DeepMimic JSON motions, BVH).
+MOTION_SUFFIXES = (".npz", ".json", ".txt", ".bvh")
+
+
+def is_dataset(spec: str) -> bool:
+    """``spec`` names a folder or a glob pattern (``*``, ``?`` or ``[``), not one clip."""
+    return Path(spec).is_dir() or any(ch in spec for ch in "*?[")
+
+
+def dataset_files(spec: str) -> list[str]:
+    """The motion files of a folder (recursively, by :data:`MOTION_SUFFIXES`) or of a glob, sorted.
+
+    Raises ValueError naming ``spec`` when nothing matches.
+    """
+    if Path(spec).is_dir():
+        files = [p for p in Path(spec).rglob("*") if p.is_file() and p.suffix.lower() in MOTION_SUFFIXES]
+        what = f"no motion files ({', '.join(MOTION_SUFFIXES)}) under the folder"
+    else:
+        files = [Path(p) for p in glob.glob(spec, recursive=True) if Path(p).is_file()]
+        what = "no file matches the pattern"
+    if not files:
+        raise ValueError(f"{spec}: {what}")
+    return sorted(str(p) for p in files)
+
+
+def dataset_split(spec: str, split_file: str | None = None, seed: int = 0) -> Split:
+    """Train/validation/test paths of a dataset folder or glob.
+
+    Parameters
+    ----------
+    spec : str
+        Folder or glob of motion files (see :func:`dataset_files`).
+    split_file : str, optional
+        JSON ``{"train": [...], "validation": [...], "test": [...]}`` of paths relative to the folder (or to
+        the working directory for a glob) or absolute; files of the dataset it does not list are left out.
+        Without it, :func:`split_clips` with ``seed`` cuts the sorted paths 60/20/20.
+    seed : int
+        Seed of the rule when there is no ``split_file``; recorded in the result either way.
+
+    Returns
+    -------
+    Split whose entries are paths as :func:`dataset_files` gives them.
+    """
+    files = dataset_files(spec)
+    if split_file is None:
+        return split_clips(files, seed=seed)
+    try:
+        doc = json.loads(Path(split_file).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{split_file}: not a readable split file ({exc})") from None
+    if not isinstance(doc, dict) or not set(doc) <= set(SPLIT_NAMES) or not all(
+            isinstance(v, list) and all(isinstance(p, str) for p in v) for v in doc.values()):
+        raise ValueError(f"{split_file}: expected {{\"train\": [paths], \"validation\": [...], \"test\": [...]}}")
+    root = Path(spec) if Path(spec).is_dir() else Path(".")
+    known = {str(Path(p).resolve()): p for p in files}
+    parts: dict[str, tuple[str, ...]] = {}
+    seen: dict[str, str] = {}
+    for name in SPLIT_NAMES:
+        out = []
+        for entry in doc.get(name, []):
+            full = str((root / entry).resolve())
+            if full not in known:
+                raise ValueError(f"{split_file}: {name}: {entry!r} is not a motion file of {spec}")
+            if full in seen:
+                raise ValueError(f"{split_file}: {entry!r} is in both {seen[full]} and {name}")
+            seen[full] = name
+            out.append(known[full])
+        parts[name] = tuple(sorted(out))
+    return Split(train=parts["train"], validation=parts["validation"], test=parts["test"], seed=seed)

@@ -8,7 +8,7 @@ import json
 import sys
 from pathlib import Path
 
-from jitterlab.commands._smoothing_args import add_case_arguments, case_config, noise_params
+from jitterlab.commands._smoothing_args import add_case_arguments, case_config, noise_params, resolve_cases
 from jitterlab.project import project_file
 
 HELP = ("Evaluate smoothing methods on noisy clips: MPJPE and AAE per frame and as % of the noise, printed and "
@@ -20,6 +20,8 @@ DEFAULT_BENCH = "bench/bench_smoothing.json"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_case_arguments(parser, clips="test", seeds=[0, 1, 2, 3, 4])
+    parser.add_argument("--part", choices=["train", "validation", "test", "all"], default="test",
+                        help="with --clips DIR (a dataset): which part of its split to evaluate (test)")
     parser.add_argument("--methods", nargs="+", default=None, metavar="SPEC",
                         help="variants to compare, e.g. savgol, 'savgol:window_length=0.5s,polyorder=3' or "
                              "'savgol:tune=0.75' (parameters from the tune result; default: the thesis's methods "
@@ -39,22 +41,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
     from processing import evaluation as ev
+    from processing.evaluation.engine import Engine, Progress
     from processing.evaluation.report import results_markdown
-    from processing.splits import resolve_clips
+    from processing.evaluation.stream import CaseSet, NoiseSpec
     from processing.tuning import load_result
 
     if args.results_md and args.methods:
         raise ValueError("--results-md writes the standard comparison; leave out --methods")
-    clips = resolve_clips(args.clips, seed=args.split_seed)
+    clips, dataset = resolve_cases(args, args.clips, args.part)
     tune = None
     if not args.no_tune:
         if args.tune is not None:
             tune = load_result(args.tune)
-        elif project_file(DEFAULT_TUNE).is_file():
-            tune = load_result(project_file(DEFAULT_TUNE))
+        elif Path(DEFAULT_TUNE).is_file():
+            tune = load_result(DEFAULT_TUNE)
     if args.methods:
         variants = [ev.from_tune(ev.parse_variant(s), tune) for s in args.methods]
         tables_spec = {"methods": variants}
@@ -62,19 +63,32 @@ def run(args: argparse.Namespace) -> int:
         ckpts = [] if args.no_lstm else ev.checkpoints(args.models_dir)
         tables_spec = ev.suite(tune, ckpts)
 
-    cases = ev.make_cases(clips, args.noise, args.seeds, noise_params=noise_params(args.noise_param),
-                          tile_seconds=args.tile_seconds)
+    params = noise_params(args.noise_param)
+    cases = CaseSet(tuple(clips), tuple(args.seeds), NoiseSpec.of(args.noise, params, args.tile_seconds))
     unique = {v.key: v for vs in tables_spec.values() for v in vs}
     skipped: dict[str, str] = {}
-    with tqdm(total=len(unique) * len(cases), desc="evaluate", unit=" smoothings", file=sys.stderr,
-              disable=True if args.no_progress else None, leave=False, mininterval=0.5) as bar:
-        rows = ev.evaluate(cases, list(unique.values()), on_step=bar.update, skipped=skipped)
+    kept: list = []
+    progress = Progress("evaluate", len(cases), enabled=not args.no_progress)
+    try:
+        with Engine(args.workers, args.scheduler) as engine:
+            rows = ev.evaluate(cases, list(unique.values()), skipped=skipped, engine=engine, progress=progress,
+                               keep=kept)
+            undistorted = None
+            if args.results_md and args.noise == "final" and "distort_sd" not in params:
+                plain = CaseSet(cases.clips, cases.seeds,
+                                NoiseSpec.of(args.noise, {**params, "distort_sd": 0.0}, args.tile_seconds))
+                progress.reset("noise without distortion", len(plain))
+                got = ev.score_all(plain, [], engine, progress)
+                undistorted = ev.pooled([ev.Score(float(m), float(a), int(t))
+                                         for (m, a), t in zip(got.noise, got.frames, strict=True)])
+    finally:
+        progress.close()
     for label, reason in skipped.items():
         print(f"jitterlab evaluate: warning: {label} left out: {reason}", file=sys.stderr)
     tables = {name: [rows[("noisy",)]] + [_relabelled(rows[v.key], v) for v in vs if v.key in rows]
               for name, vs in tables_spec.items()}
 
-    config = case_config(args, clips)
+    config = case_config(args, clips, dataset)
     config["tune"] = None if tune is None else (args.tune or DEFAULT_TUNE)
     config["left_out"] = skipped
     for name, table in tables.items():
@@ -91,14 +105,10 @@ def run(args: argparse.Namespace) -> int:
 
     if args.results_md:
         bench = _read_bench(Path(args.bench_json))
-        clip_info = [{"clip": c.clip, "frames": c.clean.n_frames, "fps": c.clean.fps}
-                     for c in cases if c.seed == cases[0].seed]
-        undistorted = None
-        params = noise_params(args.noise_param)
-        if args.noise == "final" and "distort_sd" not in params:
-            plain = ev.make_cases(clips, args.noise, args.seeds, noise_params={**params, "distort_sd": 0.0},
-                                  tile_seconds=args.tile_seconds)
-            undistorted = ev.pooled([c.noise for c in plain])
+        got = kept[0]
+        n_seeds = len(cases.seeds)
+        clip_info = [{"clip": c, "frames": int(got.frames[k * n_seeds]), "fps": float(got.fps[k * n_seeds])}
+                     for k, c in enumerate(cases.clips)]
         path = Path(args.results_md)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(results_markdown(tables, config, tune, bench, clip_info, undistorted), encoding="utf-8")

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
-from jitterlab.commands._smoothing_args import add_case_arguments, case_config, noise_params
+from jitterlab.commands._smoothing_args import add_case_arguments, case_config, noise_params, resolve_cases
 from jitterlab.project import project_file
 
 HELP = ("Tune smoothing parameters on the training clips (thesis grid searches and a mean-error optimiser) "
@@ -29,30 +28,38 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
-    from processing.evaluation import make_cases
-    from processing.splits import default_split, resolve_clips
+    from processing.evaluation.engine import Engine, Progress
+    from processing.evaluation.stream import CaseSet, NoiseSpec
+    from processing.splits import default_split, is_dataset
     from processing.tuning import tune
     from processing.tuning.search import SPACES
 
     methods = args.methods or list(SPACES)
-    train_clips = resolve_clips(args.clips, seed=args.split_seed)
-    val_clips = resolve_clips(args.validation_clips, seed=args.split_seed)
+    train_clips, dataset = resolve_cases(args, args.clips, "train")
+    if dataset is not None and args.validation_clips == ["validation"]:
+        val_clips, _ = resolve_cases(args, args.clips, "validation")  # the same dataset's validation part
+    else:
+        if len(args.validation_clips) == 1 and is_dataset(args.validation_clips[0]):
+            raise ValueError("--validation-clips takes clips; a dataset's validation part comes with --clips DIR")
+        val_clips, _ = resolve_cases(args, args.validation_clips, "validation")
     overlap = sorted(set(train_clips) & set(val_clips))
     if overlap:
-        raise ValueError(f"--clips and --validation-clips share {', '.join(overlap)}: validation must be unseen")
-    params = noise_params(args.noise_param)
-    train = make_cases(train_clips, args.noise, args.seeds, noise_params=params, tile_seconds=args.tile_seconds)
-    val = make_cases(val_clips, args.noise, args.seeds, noise_params=params, tile_seconds=args.tile_seconds)
-    config = {**case_config(args, train_clips), "validation_clips": val_clips,
-              "split": default_split(args.split_seed).to_dict()}
-    # disable=None: no bar when stderr is not a terminal (logs, CI)
-    with tqdm(desc="tune", unit=" smoothings", file=sys.stderr, disable=True if args.no_progress else None,
-              leave=False, mininterval=0.5) as bar:
-        result = tune(train, val, methods=methods, weights=args.weights, config=config,
-                      thesis_strategies=not args.no_thesis_strategies,
-                      on_stage=bar.set_postfix_str, on_evaluation=bar.update)
+        raise ValueError(f"--clips and --validation-clips share {', '.join(overlap[:5])}: validation must be unseen")
+    spec = NoiseSpec.of(args.noise, noise_params(args.noise_param), args.tile_seconds)
+    train = CaseSet(tuple(train_clips), tuple(args.seeds), spec)
+    val = CaseSet(tuple(val_clips), tuple(args.seeds), spec)
+    config = {**case_config(args, train_clips, dataset), "validation_clips": val_clips}
+    if dataset is None:
+        config["split"] = default_split(args.split_seed).to_dict()
+    engine = Engine(args.workers, args.scheduler)
+    progress = Progress("tune", len(train), enabled=not args.no_progress)
+    try:
+        with engine:
+            result = tune(train, val, methods=methods, weights=args.weights, config=config,
+                          thesis_strategies=not args.no_thesis_strategies, engine=engine, progress=progress,
+                          on_stage=lambda s: progress.bar.set_description_str(f"tune: {s}"))
+    finally:
+        progress.close()
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")

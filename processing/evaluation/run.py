@@ -8,11 +8,14 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from processing.evaluation.cases import Case, Score, pooled, score_motion
-from processing.evaluation.variants import Variant
-from processing.smoothing import smooth
+import numpy as np
 
-__all__ = ["Row", "evaluate", "table_csv", "table_markdown", "table_text"]
+from processing.evaluation.cases import Case, Score, pooled
+from processing.evaluation.engine import Engine, Progress
+from processing.evaluation.stream import DEFAULT_CHUNK, CaseSet, Scores, score_cases, score_specs
+from processing.evaluation.variants import Variant
+
+__all__ = ["Row", "evaluate", "score_all", "table_csv", "table_markdown", "table_text"]
 
 HEADERS = ("Method", "MPJPE/frame (mm)", "% of noise", "AAE/frame (mm/frame²)", "% of noise")
 
@@ -38,52 +41,76 @@ class Row:
                 "per_case": list(self.per_case)}
 
 
-def _row(label: str, method: str, params: dict, group: str, scores: Sequence[Score], cases: Sequence[Case]) -> Row:
+def _row(label: str, method: str, params: dict, group: str, errors: np.ndarray, noise: np.ndarray,
+         frames: np.ndarray, specs: Sequence[tuple[str, int]]) -> Row:
+    scores = [Score(float(m), float(a), int(t)) for (m, a), t in zip(errors, frames, strict=True)]
     mpjpe, aae = pooled(scores)
-    noise_mpjpe, noise_aae = pooled([c.noise for c in cases])
-    per_case = tuple({"clip": c.clip, "seed": c.seed, "mpjpe_mm": round(s.mpjpe, 4),
-                      "aae_mm_per_frame2": round(s.aae, 4)} for c, s in zip(cases, scores, strict=True))
+    noise_mpjpe, noise_aae = pooled([Score(float(m), float(a), int(t)) for (m, a), t in zip(noise, frames,
+                                                                                           strict=True)])
+    per_case = tuple({"clip": c, "seed": s, "mpjpe_mm": round(e.mpjpe, 4), "aae_mm_per_frame2": round(e.aae, 4)}
+                     for (c, s), e in zip(specs, scores, strict=True))
     return Row(label, method, params, group, mpjpe, 100 * mpjpe / noise_mpjpe, aae, 100 * aae / noise_aae, per_case)
 
 
-def evaluate(cases: Sequence[Case], variants: Sequence[Variant],
+def score_all(cases: Sequence[Case] | CaseSet, variants: Sequence[tuple[str, dict[str, Any]]],
+              engine: Engine | None = None, progress: Progress | None = None) -> Scores:
+    """Every variant on every case, in tasks of :data:`DEFAULT_CHUNK` cases; one :class:`Scores` in case order."""
+    if isinstance(cases, CaseSet):
+        tasks = cases.tasks(range(len(cases)))
+        work = [([cases.spec(i) for i in t], cases.noise, variants) for t in tasks]
+        fn = score_specs
+    else:
+        work = [(cases[k:k + DEFAULT_CHUNK], variants) for k in range(0, len(cases), DEFAULT_CHUNK)]
+        fn = score_cases
+
+    def done(r: Scores) -> None:
+        if progress is not None:
+            progress.update(len(r.frames), int(r.frames.sum()))
+
+    results = (engine or Engine()).map(fn, work, done)
+    rejected: dict[int, str] = {}
+    for r in results:
+        for p, why in r.rejected.items():
+            rejected.setdefault(p, why)
+    return Scores(np.concatenate([r.errors for r in results]), np.concatenate([r.noise for r in results]),
+                  np.concatenate([r.frames for r in results]), np.concatenate([r.fps for r in results]), rejected)
+
+
+def evaluate(cases: Sequence[Case] | CaseSet, variants: Sequence[Variant],
              on_step: Callable[[], Any] | None = None,
-             skipped: dict[str, str] | None = None) -> dict[tuple, Row]:
+             skipped: dict[str, str] | None = None, *, engine: Engine | None = None,
+             progress: Progress | None = None, keep: list[Scores] | None = None) -> dict[tuple, Row]:
     """Score every distinct variant on every case; returns rows keyed by :attr:`Variant.key`, plus ``("noisy",)``.
 
-    A variant whose parameters a case rejects (a window longer than that clip) is a ValueError naming the
-    variant and the case: every row must cover the same cases to be comparable. Only when ``skipped`` is given
-    do *optional* variants (those the default suite found on disk, group ``learned``: an LSTM checkpoint) that
-    fail go into it as ``{label: reason}`` instead, so one unreadable checkpoint does not lose the other rows.
+    All variants are scored in one pass over the cases (a CaseSet is streamed: its cases are made where they
+    are scored, by ``engine``). A variant whose parameters a case rejects (a window longer than that clip) is a
+    ValueError naming the variant and the case: every row must cover the same cases to be comparable. Only
+    when ``skipped`` is given do *optional* variants (those the default suite found on disk, group
+    ``learned``: an LSTM checkpoint) that fail go into it as ``{label: reason}`` instead, so one unreadable
+    checkpoint does not lose the other rows. ``on_step`` is called once per variant scored; ``keep``, if
+    given, receives the raw :class:`Scores` (frames and fps of every case among them).
     """
-    if not cases:
+    if not len(cases):
         raise ValueError("no cases to evaluate")
-    rows: dict[tuple, Row] = {("noisy",): _row("Noise", "noisy", {}, "noise", [c.noise for c in cases], cases)}
-    for v in variants:
-        if v.key in rows:
-            continue
-        try:
-            scores = _scores(cases, v, on_step)
-        except ValueError as exc:
+    unique = list({v.key: v for v in variants}.values())
+    got = score_all(cases, [(v.method, dict(v.params)) for v in unique], engine, progress)
+    if keep is not None:
+        keep.append(got)
+    specs = [cases.spec(i) for i in range(len(cases))] if isinstance(cases, CaseSet) else [
+        (c.clip, c.seed) for c in cases]
+    rows: dict[tuple, Row] = {("noisy",): _row("Noise", "noisy", {}, "noise", got.noise, got.noise, got.frames,
+                                               specs)}
+    for p, v in enumerate(unique):
+        if p in got.rejected:
             if skipped is None or v.group != "learned":
-                raise
-            skipped[v.label] = str(exc)
+                raise ValueError(f"{v.label} on {got.rejected[p]}")
+            skipped[v.label] = got.rejected[p]
             continue
-        rows[v.key] = _row(v.label, v.method, dict(v.params), v.group, scores, cases)
-    return rows
-
-
-def _scores(cases: Sequence[Case], v: Variant, on_step: Callable[[], Any] | None) -> list[Score]:
-    scores = []
-    for case in cases:
-        try:
-            smoothed = smooth(case.noisy, v.method, **dict(v.params))
-        except ValueError as exc:
-            raise ValueError(f"{v.label} on {case.label}: {exc}") from None
-        scores.append(score_motion(smoothed, case))
+        rows[v.key] = _row(v.label, v.method, dict(v.params), v.group, got.errors[:, p], got.noise, got.frames,
+                           specs)
         if on_step is not None:
             on_step()
-    return scores
+    return rows
 
 
 def _cells(row: Row) -> list[str]:

@@ -2,7 +2,9 @@
 
 Every search (the thesis's per-clip grids, the mean-error grid, the optimiser) asks for the errors of some
 parameter set on some cases; the same set is often asked for again (another weight, a grid point the optimiser
-revisits), so each (case, method, parameters) is smoothed and scored once.
+revisits), so each (case, method, parameters) is smoothed and scored once. A grid is asked for all at once
+(:meth:`Evaluator.prefetch`), so that a streamed dataset is passed over once for the whole grid, every task
+scoring all grid points on its cases.
 """
 
 from __future__ import annotations
@@ -13,8 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from processing.evaluation.cases import Case, score_motion
-from processing.smoothing import smooth
+from processing.evaluation.cases import Case, Score
+from processing.evaluation.engine import Engine, Progress
+from processing.evaluation.stream import DEFAULT_CHUNK, CaseSet, score_cases, score_specs
 
 __all__ = ["Errors", "Evaluator", "params_key"]
 
@@ -51,22 +54,90 @@ class Errors:
 
 
 class Evaluator:
-    """Scores parameter sets on ``cases``, caching every (case, method, parameters).
+    """Scores parameter sets on cases, caching every (case, method, parameters).
 
     Parameters
     ----------
-    cases : sequence of Case
+    cases : sequence of Case, or CaseSet
+        Cases in memory, or described by (clip, seed) and made where they are scored (streamed).
     on_evaluation : callable, optional
-        Called with no arguments after every smoothing actually computed (a progress bar's ``update``).
+        Called with no arguments after every case scored with a new parameter set.
+    engine : Engine, optional
+        Where a CaseSet's tasks run (default: in-process). Cases in memory are scored in-process.
+    progress : Progress, optional
+        Bar updated with clips and frames as tasks finish.
     """
 
-    def __init__(self, cases: Sequence[Case], on_evaluation: Callable[[], Any] | None = None) -> None:
-        if not cases:
-            raise ValueError("cases is empty: tuning needs at least one case")
-        self.cases = list(cases)
+    def __init__(self, cases: Sequence[Case] | CaseSet, on_evaluation: Callable[[], Any] | None = None, *,
+                 engine: Engine | None = None, progress: Progress | None = None) -> None:
+        if isinstance(cases, CaseSet):
+            self.case_set: CaseSet | None = cases
+            self.cases: list[Case] = []
+        else:
+            if not cases:
+                raise ValueError("cases is empty: tuning needs at least one case")
+            self.case_set, self.cases = None, list(cases)
+        self.n_cases = len(cases)
         self._cache: dict[tuple, tuple[float, float] | str] = {}
+        self._noise: dict[int, tuple[float, float, int]] = {
+            i: (c.noise.mpjpe, c.noise.aae, c.noise.n_frames) for i, c in enumerate(self.cases)}
         self._on_evaluation = on_evaluation
+        self._engine = engine or Engine()
+        self._progress = progress
         self.computed = 0
+
+    def label(self, i: int) -> str:
+        return self.case_set.label(i) if self.case_set is not None else self.cases[i].label
+
+    def noise_scores(self) -> list[Score]:
+        """The noisy input's errors on every case (scores the noise where not known yet)."""
+        missing = [i for i in range(self.n_cases) if i not in self._noise]
+        if missing:
+            self._run([], missing)
+        return [Score(*self._noise[i]) for i in range(self.n_cases)]
+
+    def prefetch(self, method: str, points: Sequence[dict[str, Any]], indices: Sequence[int] | None = None) -> None:
+        """Score every parameter set of ``points`` on the cases at ``indices`` (default all) in one pass."""
+        idx = list(range(self.n_cases)) if indices is None else list(indices)
+        keys = [params_key(method, p) for p in points]
+        todo = [k for k, key in enumerate(keys) if any((i, key) not in self._cache for i in idx)]
+        if not todo:
+            return
+        cases = [i for i in idx if any((i, keys[k]) not in self._cache for k in todo)]
+        variants = [(method, dict(points[k])) for k in todo]
+        for i, got in zip(cases, self._run(variants, cases), strict=True):
+            for k, value in zip(todo, got, strict=True):
+                if (i, keys[k]) not in self._cache:
+                    self._cache[(i, keys[k])] = value
+                    self.computed += 1
+                    if self._on_evaluation is not None:
+                        self._on_evaluation()
+
+    def _run(self, variants: list[tuple[str, dict[str, Any]]], indices: list[int]) -> list[list]:
+        """Per case of ``indices``: per variant ``(mpjpe, aae)`` or the reason it was rejected."""
+        if self.case_set is None:
+            tasks = [indices[k:k + DEFAULT_CHUNK] for k in range(0, len(indices), DEFAULT_CHUNK)]
+            results = [score_cases([self.cases[i] for i in t], variants) for t in tasks]
+        else:
+            cs = self.case_set
+            tasks = cs.tasks(indices)
+            progress = self._progress
+            if progress is not None:
+                progress.reset(progress.bar.desc, len(indices))
+
+            def done(r: Any) -> None:
+                if progress is not None:
+                    progress.update(len(r.frames), int(r.frames.sum()))
+
+            results = self._engine.map(score_specs, [([cs.spec(i) for i in t], cs.noise, variants) for t in tasks],
+                                       done)
+        out: list[list] = []
+        for t, r in zip(tasks, results, strict=True):
+            for row, i in enumerate(t):
+                self._noise[i] = (float(r.noise[row, 0]), float(r.noise[row, 1]), int(r.frames[row]))
+                out.append([r.rejected[p] if np.isnan(r.errors[row, p, 0]) else
+                            (float(r.errors[row, p, 0]), float(r.errors[row, p, 1])) for p in range(len(variants))])
+        return out
 
     def errors(self, method: str, params: dict[str, Any], indices: Sequence[int] | None = None) -> Errors | None:
         """Errors of ``params`` on the cases at ``indices`` (default all); ``None`` if any case rejects them.
@@ -74,19 +145,14 @@ class Evaluator:
         A parameter set that is invalid for one case (a window longer than that clip) is infeasible as a whole:
         the searches compare sets on the same cases only.
         """
-        idx = range(len(self.cases)) if indices is None else indices
+        idx = list(range(self.n_cases)) if indices is None else list(indices)
+        self.prefetch(method, [params], idx)
         key = params_key(method, params)
-        values = []
-        for i in idx:
-            got = self._cache.get((i, key))
-            if got is None:
-                got = self._compute(i, method, params)
-                self._cache[(i, key)] = got
-            if isinstance(got, str):
-                return None
-            values.append(got)
+        values = [self._cache[(i, key)] for i in idx]
+        if any(isinstance(v, str) for v in values):
+            return None
         arr = np.array(values, dtype=np.float64).reshape(-1, 2)
-        noise = np.array([[self.cases[i].noise.mpjpe, self.cases[i].noise.aae] for i in idx]).reshape(-1, 2)
+        noise = np.array([self._noise[i][:2] for i in idx]).reshape(-1, 2)
         return Errors(mpjpe=arr[:, 0], aae=arr[:, 1], noise_mpjpe=noise[:, 0], noise_aae=noise[:, 1])
 
     def rejection(self, method: str, params: dict[str, Any]) -> str | None:
@@ -96,15 +162,3 @@ class Evaluator:
             if k == key and isinstance(v, str):
                 return v
         return None
-
-    def _compute(self, i: int, method: str, params: dict[str, Any]) -> tuple[float, float] | str:
-        case = self.cases[i]
-        try:
-            smoothed = smooth(case.noisy, method, **params)
-        except ValueError as exc:
-            return f"{case.label}: {exc}"
-        score = score_motion(smoothed, case)
-        self.computed += 1
-        if self._on_evaluation is not None:
-            self._on_evaluation()
-        return score.mpjpe, score.aae

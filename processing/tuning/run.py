@@ -24,8 +24,10 @@ from typing import Any
 import numpy as np
 
 from processing.evaluation.cases import Case, Score, pooled
+from processing.evaluation.engine import Engine, Progress
+from processing.evaluation.stream import CaseSet
 from processing.tuning.objective import Evaluator
-from processing.tuning.search import SPACES, mean_error_search
+from processing.tuning.search import mean_error_search, space
 from processing.tuning.thesis import (
     THESIS_GRID,
     THESIS_PARAMS,
@@ -55,9 +57,9 @@ def summarise(ev: Evaluator, method: str, params: Mapping[str, Any], weight: flo
     errors = ev.errors(method, dict(params))
     if errors is None:
         return None
-    frames = [c.noise.n_frames for c in ev.cases]
-    mpjpe, aae = pooled([Score(m, a, t) for m, a, t in zip(errors.mpjpe, errors.aae, frames, strict=True)])
-    noise_mpjpe, noise_aae = pooled([c.noise for c in ev.cases])
+    noise = ev.noise_scores()
+    mpjpe, aae = pooled([Score(m, a, n.n_frames) for m, a, n in zip(errors.mpjpe, errors.aae, noise, strict=True)])
+    noise_mpjpe, noise_aae = pooled(noise)
     return {
         "mpjpe_mm": round(mpjpe, 4), "mpjpe_pct": round(100 * mpjpe / noise_mpjpe, 2),
         "aae_mm_per_frame2": round(aae, 4), "aae_pct": round(100 * aae / noise_aae, 2),
@@ -65,14 +67,14 @@ def summarise(ev: Evaluator, method: str, params: Mapping[str, Any], weight: flo
     }
 
 
-def _noise_summary(cases: Sequence[Case]) -> dict[str, float]:
-    mpjpe, aae = pooled([c.noise for c in cases])
-    return {"mpjpe_mm": round(mpjpe, 4), "aae_mm_per_frame2": round(aae, 4), "cases": len(cases)}
+def _noise_summary(ev: Evaluator) -> dict[str, float]:
+    mpjpe, aae = pooled(ev.noise_scores())
+    return {"mpjpe_mm": round(mpjpe, 4), "aae_mm_per_frame2": round(aae, 4), "cases": ev.n_cases}
 
 
 def tune(
-    train: Sequence[Case],
-    validation: Sequence[Case],
+    train: Sequence[Case] | CaseSet,
+    validation: Sequence[Case] | CaseSet,
     *,
     methods: Sequence[str],
     weights: Sequence[float] = WEIGHTS,
@@ -80,15 +82,18 @@ def tune(
     thesis_strategies: bool = True,
     on_stage: Callable[[str], Any] | None = None,
     on_evaluation: Callable[[], Any] | None = None,
+    engine: Engine | None = None,
+    progress: Progress | None = None,
 ) -> dict[str, Any]:
     """Run every search and return the result document (see the module docstring).
 
     Parameters
     ----------
-    train, validation : sequences of Case
-        Searches see ``train`` only; ``validation`` scores their results.
+    train, validation : sequences of Case, or CaseSets
+        Searches see ``train`` only; ``validation`` scores their results. A CaseSet is streamed: its cases
+        are made where they are scored, by ``engine``.
     methods : sequence of str
-        Methods with a search space in :data:`processing.tuning.search.SPACES`.
+        Methods with a search space (:func:`processing.tuning.search.space`).
     weights : sequence of float
         Weights ``w`` of MPJPE, each in [0, 1].
     config : mapping, optional
@@ -97,10 +102,11 @@ def tune(
         Also run the thesis's standard and adaptive grid searches for bspline, savgol and des.
     on_stage, on_evaluation : callables, optional
         Progress hooks: a stage name before each search; after each computed smoothing.
+    engine, progress : optional
+        Where a CaseSet's tasks run (default in-process) and the bar their results update.
     """
-    unknown = [m for m in methods if m not in SPACES]
-    if unknown:
-        raise ValueError(f"methods {unknown} have no search space; tunable: {', '.join(SPACES)}")
+    for m in methods:
+        space(m)  # no search space -> ValueError naming the method (plugins: their parameters' grids)
     if not methods:
         raise ValueError("methods is empty: give at least one method to tune")
     for w in weights:
@@ -108,8 +114,8 @@ def tune(
             raise ValueError(f"weights must be numbers in [0, 1], got {w!r}")
     if len({weight_key(w) for w in weights}) != len(weights):
         raise ValueError(f"weights must be distinct, got {list(weights)}")
-    ev_train = Evaluator(train, on_evaluation)
-    ev_val = Evaluator(validation, on_evaluation)
+    ev_train = Evaluator(train, on_evaluation, engine=engine, progress=progress)
+    ev_val = Evaluator(validation, on_evaluation, engine=engine, progress=progress)
     results: dict[str, Any] = {}
     for method in methods:
         results[method] = {}
@@ -136,7 +142,7 @@ def tune(
         "format": FORMAT,
         "config": {**dict(config or {}), "weights": [float(w) for w in weights], "methods": list(methods),
                    "objective": OBJECTIVE, "thesis_objective": THESIS_OBJECTIVE},
-        "noise": {"train": _noise_summary(train), "validation": _noise_summary(validation)},
+        "noise": {"train": _noise_summary(ev_train), "validation": _noise_summary(ev_val)},
         "thesis": {"grid": THESIS_GRID, "params": THESIS_PARAMS, "reported": THESIS_REPORTED},
         "results": results,
     }

@@ -93,7 +93,7 @@ def _per_case_best(ev: Evaluator, method: str, points: list[dict[str, Any]], cas
         if err < best_err:
             best, best_err = p, err
     if best is None:
-        raise ValueError(f"{method}: no grid point is valid for {ev.cases[case].label}")
+        raise ValueError(f"{method}: no grid point is valid for {ev.label(case)}")
     return best, best_err, tried
 
 
@@ -123,10 +123,11 @@ def standard_grid_search(ev: Evaluator, method: str, weight: float, grid=None) -
     """Strategy 1: every case searches the whole grid; the result is the mean of the per-case winners."""
     grid = THESIS_GRID[method] if grid is None else grid
     points = _grid_points(grid)
+    ev.prefetch(method, points)  # one pass over the cases for the whole grid
     per_case = []
-    for i in range(len(ev.cases)):
+    for i in range(ev.n_cases):
         best, err, _ = _per_case_best(ev, method, points, i, weight)
-        per_case.append({"case": ev.cases[i].label, "best": best, "error": err})
+        per_case.append({"case": ev.label(i), "best": best, "error": err})
     used, raw = average_params([c["best"] for c in per_case])
     return {"params": used, "mean_of_winners": raw, "grid": {k: list(v) for k, v in grid.items()},
             "per_case": per_case}
@@ -154,9 +155,11 @@ def adaptive_grid_search(ev: Evaluator, method: str, weight: float, grid=None) -
     initial = THESIS_GRID[method] if grid is None else grid
     current = {k: tuple(v) for k, v in initial.items()}
     per_case, bests = [], []
-    for i in range(len(ev.cases)):
-        best, err, _ = _per_case_best(ev, method, _grid_points(current), i, weight)
-        per_case.append({"case": ev.cases[i].label, "grid": {k: list(v) for k, v in current.items()},
+    for i in range(ev.n_cases):
+        points = _grid_points(current)
+        ev.prefetch(method, points, [i])
+        best, err, _ = _per_case_best(ev, method, points, i, weight)
+        per_case.append({"case": ev.label(i), "grid": {k: list(v) for k, v in current.items()},
                          "best": best, "error": err})
         bests.append(best)
         recent = bests[-ADAPTIVE_HISTORY:]

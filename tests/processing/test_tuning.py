@@ -24,8 +24,14 @@ class QuadraticBowl:
 
     def __init__(self, bests: list[float]) -> None:
         self.bests = np.array(bests)
-        self.cases = [type("C", (), {"label": f"case {i}"})() for i in range(len(bests))]
+        self.n_cases = len(bests)
         self.calls = 0
+
+    def label(self, i):
+        return f"case {i}"
+
+    def prefetch(self, method, points, indices=None):
+        pass
 
     def errors(self, method, params, indices=None):
         idx = list(range(len(self.bests))) if indices is None else list(indices)
