@@ -54,8 +54,8 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_tune:
         if args.tune is not None:
             tune = load_result(args.tune)
-        elif Path(DEFAULT_TUNE).is_file():
-            tune = load_result(DEFAULT_TUNE)
+        elif project_file(DEFAULT_TUNE).is_file():
+            tune = load_result(project_file(DEFAULT_TUNE))
     if args.methods:
         variants = [ev.from_tune(ev.parse_variant(s), tune) for s in args.methods]
         tables_spec = {"methods": variants}
