@@ -71,8 +71,11 @@ def _seconds_grid(start: float, stop: float, step: float) -> tuple[float, ...]:
     return tuple(round(v, 3) for v in np.arange(start, stop + step / 2, step))
 
 
+_SPLINE_S = Dim("s", (1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3), "log", low=1e-5, high=3.0)
+
 SPACES: dict[str, tuple[Dim, ...]] = {
-    "bspline": (Dim("s", (1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3), "log", low=1e-5, high=3.0),),
+    "bspline": (_SPLINE_S,),
+    "spline": (_SPLINE_S,),  # the same smoothing condition, solved exactly (processing/smoothing/spline.py)
     "savgol": (
         Dim("window_length", _seconds_grid(0.1, 1.0, 0.05), "int", seconds=True),
         Dim("polyorder", (1, 2, 3, 4, 5, 6), "int"),
