@@ -8,6 +8,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from processing import metrics, noise, rotations
 from processing.datasets import embedded_clips, load
 from processing.errors import MotionError
@@ -31,7 +33,7 @@ __all__ = [
 ]
 
 
-def smooth(motion: Motion, method: str, **params: object) -> Motion:
+def smooth(motion: Motion, method: str, **params: Any) -> Motion:
     """Smooth ``motion`` with a registered method; see :mod:`processing.smoothing`."""
     from processing.smoothing import smooth as _smooth
 

@@ -6,6 +6,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -151,7 +152,7 @@ class Motion:
         """Seconds from the first to the last frame plus one frame period."""
         return self.n_frames / self.fps
 
-    def replace(self, **changes: object) -> Motion:
+    def replace(self, **changes: Any) -> Motion:
         """A copy with some fields changed (``rotations``, ``translation``, ``clip``, ...)."""
         return dataclasses.replace(self, **changes)
 

@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Iterator
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from sqlalchemy.orm import Session
 
 
 @contextlib.contextmanager
-def migrated_session() -> Iterator[object]:
+def migrated_session() -> Iterator[Session]:
     """A SQLAlchemy session on ``DATABASE_URL`` (default: the instance folder's jitterlab.sqlite3), schema at head."""
     from sqlalchemy.exc import OperationalError
     from sqlalchemy.orm import Session

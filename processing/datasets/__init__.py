@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from processing.datasets.embedded import EMBEDDED_PREFIX, embedded_clips, load_embedded
 from processing.errors import MotionError
@@ -13,7 +14,7 @@ __all__ = ["load", "embedded_clips", "EMBEDDED_PREFIX"]
 _ZIP_MAGIC = b"PK\x03\x04"
 
 
-def load(source: str | Path, **options: object) -> Motion:
+def load(source: str | Path, **options: Any) -> Motion:
     """Read a motion.
 
     Parameters

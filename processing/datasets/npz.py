@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 import zipfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -74,7 +75,7 @@ def read_npz(path: Path, keys: list[str] | None = None) -> dict[str, np.ndarray]
         raise MotionError(path, f"corrupt or truncated .npz file ({type(exc).__name__}: {exc})") from None
 
 
-def load_npz(path: str | Path, **options: object) -> Motion:
+def load_npz(path: str | Path, **options: Any) -> Motion:
     """Read a native or SMPL-family ``.npz`` file into a Motion."""
     path = Path(path)
     data = read_npz(path)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -55,6 +55,8 @@ def _row(label: str, method: str, params: dict, group: str, errors: np.ndarray, 
 def score_all(cases: Sequence[Case] | CaseSet, variants: Sequence[tuple[str, dict[str, Any]]],
               engine: Engine | None = None, progress: Progress | None = None) -> Scores:
     """Every variant on every case, in tasks of :data:`DEFAULT_CHUNK` cases; one :class:`Scores` in case order."""
+    work: list[tuple[Any, ...]]
+    fn: Callable[..., Scores]
     if isinstance(cases, CaseSet):
         tasks = cases.tasks(range(len(cases)))
         work = [([cases.spec(i) for i in t], cases.noise, variants) for t in tasks]
@@ -147,7 +149,7 @@ def table_markdown(rows: Sequence[Row], bold_best: bool = True) -> str:
     return "\n".join(out)
 
 
-def table_csv(tables: dict[str, Sequence[Row]]) -> str:
+def table_csv(tables: Mapping[str, Sequence[Row]]) -> str:
     """All tables as one CSV with a ``table`` column."""
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")

@@ -116,7 +116,8 @@ class _Cache:
     """Least recently used cases up to a byte budget."""
 
     def __init__(self, budget: int) -> None:
-        self.budget, self.used, self.items = budget, 0, OrderedDict()
+        self.budget, self.used = budget, 0
+        self.items: OrderedDict[tuple, tuple[Case, int]] = OrderedDict()  # key -> (case, bytes)
 
     def case(self, key: tuple) -> Case | None:
         got = self.items.get(key)

@@ -14,6 +14,8 @@ __all__ = ["smooth_rotations_batch", "smooth_translation_batch"]
 
 def _filter(m: Method, x: np.ndarray, fps: float, used: dict[str, Any]) -> np.ndarray:
     """Run ``m``'s channel filter on (B, T, ...) with time on axis 1, as one (T, B * ...) array."""
+    if m.filter is None:
+        raise ValueError(f"method {m.name!r} smooths whole motions, not channels: it cannot run batched")
     b, t = x.shape[:2]
     channels = np.ascontiguousarray(np.moveaxis(x, 1, 0).reshape(t, -1))
     out = np.asarray(m.filter(channels, float(fps), **used), dtype=np.float64)

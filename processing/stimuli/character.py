@@ -26,7 +26,8 @@ def _linear(srgb: tuple[int, int, int]) -> tuple[int, int, int, int]:
     """An sRGB colour as the linear RGBA bytes that glTF's COLOR_0 holds (the viewer converts back to sRGB)."""
     c = np.asarray(srgb, dtype=np.float64) / 255.0
     lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
-    return (*(int(round(v)) for v in 255.0 * lin), 255)
+    r, g, b = (int(round(v)) for v in 255.0 * lin)
+    return (r, g, b, 255)
 
 
 # Colours as they should look on screen (sRGB), chosen to read well on a light floor.
@@ -166,9 +167,10 @@ class _Plan:
         self.parts: list[_Part] = []
 
     def add(self, joint: int, centre: np.ndarray, axis: np.ndarray, radii: tuple[float, float, float],
-            half_length: float = 0.0, roundness: float = 1.0, color: tuple[int, ...] = SHIRT) -> None:
+            half_length: float = 0.0, roundness: float = 1.0, color: tuple[int, int, int, int] = SHIRT) -> None:
         self.parts.append(_Part(joint, np.asarray(centre, float), _frame(axis, self.left, self.up),
-                                tuple(r * self.scale for r in radii), half_length, roundness, color))
+                                (radii[0] * self.scale, radii[1] * self.scale, radii[2] * self.scale),
+                                half_length, roundness, color))
 
 
 def _parts(skeleton: Skeleton) -> list[_Part]:

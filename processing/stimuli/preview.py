@@ -28,6 +28,7 @@ def render_set(bundle: str | Path, set_id: str, out: str | Path, *, time_s: floa
     that the ground truth stands in the middle of its floor and faces the camera.
     """
     from matplotlib.figure import Figure
+    from mpl_toolkits.mplot3d import Axes3D
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     bundle = Path(bundle)
@@ -46,7 +47,7 @@ def render_set(bundle: str | Path, set_id: str, out: str | Path, *, time_s: floa
         tri, col = _shaded(character, (character.skinned(frame) - shift) @ turn)
         # One axes per character (matplotlib draws a 3-D axes in a square), one collection per axes so that
         # its depth sort orders floor tiles and body triangles together.
-        ax = fig.add_axes((k / len(stimuli), 0.1, 1 / len(stimuli), 0.9), projection="3d")
+        ax: Axes3D = fig.add_axes((k / len(stimuli), 0.1, 1 / len(stimuli), 0.9), projection="3d")
         ax.add_collection3d(Poly3DCollection(np.concatenate([floor[0], tri]),
                                              facecolors=np.concatenate([floor[1], col]), edgecolors="none"))
         ax.set_xlim(-0.9, 0.9)

@@ -98,7 +98,7 @@ def read_glb(source: str | Path | bytes) -> GlbCharacter:
     n_frames = doc.accessors[animation.samplers[0].input].count
     rotations = np.zeros((n_frames, len(joints), 4), np.float32)
     translation = np.zeros((n_frames, 3), np.float32)
-    times = None
+    times = arr(animation.samplers[0].input)  # every sampler shares the frame times
     for channel in animation.channels:
         sampler = animation.samplers[channel.sampler]
         times = arr(sampler.input)

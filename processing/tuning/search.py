@@ -183,9 +183,9 @@ def mean_error_search(
             steps = [_step(dims[i], best_values[i]) for i in free]
             simplex = [start] + [[s + (steps[k] if k == j else 0.0) for k, s in enumerate(start)]
                                  for j in range(len(free))]
-            simplex = np.clip(simplex, [dims[i].bounds()[0] for i in free], [dims[i].bounds()[1] for i in free])
+            initial = np.clip(simplex, [dims[i].bounds()[0] for i in free], [dims[i].bounds()[1] for i in free])
             minimize(on_unit, start, method="Nelder-Mead", bounds=[dims[i].bounds() for i in free],
-                     options={"initial_simplex": simplex, "maxfev": maxfev, "xatol": 1e-3, "fatol": 1e-5})
+                     options={"initial_simplex": initial, "maxfev": maxfev, "xatol": 1e-3, "fatol": 1e-5})
             optimiser = "scipy.optimize.minimize(method='Nelder-Mead', bounds) on " + ", ".join(
                 f"{dims[i].scale} {dims[i].name}" for i in free)
 

@@ -82,7 +82,8 @@ def _grid_points(grid: Mapping[str, Sequence[float]]) -> list[dict[str, Any]]:
 
 
 def _per_case_best(ev: Evaluator, method: str, points: list[dict[str, Any]], case: int, weight: float):
-    best, best_err, tried = None, math.inf, []
+    best, best_err = None, math.inf
+    tried: list[dict[str, Any]] = []
     for p in points:
         errors = ev.errors(method, p, [case])
         if errors is None:

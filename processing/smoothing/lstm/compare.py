@@ -11,6 +11,7 @@ the network instead.
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 from collections.abc import Callable, Sequence
 
@@ -24,7 +25,7 @@ def noisy_test_pairs(clips: Sequence[str], noise_model: str, seeds: Sequence[int
     """(noisy, clean) for every clip and seed, noise seeded by ``seed`` alone as ``jitterlab evaluate`` does."""
     import processing
 
-    pairs = []
+    pairs: list[tuple[Motion, Motion]] = []
     for name in clips:
         clean = processing.load(name)
         pairs.extend((processing.noise.apply(clean, noise_model, seed=int(s)), clean) for s in seeds)
@@ -51,7 +52,7 @@ def _methods(checkpoints: Sequence[str], filters: Sequence[str], hybrid: str | N
 
     methods: dict[str, Callable[[Motion], Motion]] = {}
     for path in checkpoints:
-        methods[f"lstm {path}"] = lambda m, p=path: smooth(m, "lstm", checkpoint=p)
+        methods[f"lstm {path}"] = functools.partial(smooth, method="lstm", checkpoint=path)
         if hybrid:
             from processing.smoothing.lstm.checkpoint import load_cached
             from processing.smoothing.lstm.infer import denoise
@@ -63,7 +64,7 @@ def _methods(checkpoints: Sequence[str], filters: Sequence[str], hybrid: str | N
 
             methods[f"lstm {path} + {hybrid}"] = net_then_filter
     for name in filters:
-        methods[f"{name} (default parameters)"] = lambda m, n=name: smooth(m, n)
+        methods[f"{name} (default parameters)"] = functools.partial(smooth, method=name)
     return methods
 
 
