@@ -1,6 +1,6 @@
 """Seeded synthetic bundles and participants, for the tests and the report example (never for real studies).
 
-The bundle follows docs/contracts.md section 3 exactly, with the thesis's design: a jitter section and a
+The bundle follows docs/contracts.md section 3 exactly, by default with the thesis's design: a jitter section and a
 naturalness section, each with MPJPE- and AAE-priority sets of six variants. The .glb bytes are placeholders:
 the server never parses them. Participants rank by a Thurstonian model: each variant has a latent quality per
 criterion, each judgement adds Gaussian noise, and the ranking sorts by the noisy quality.
@@ -11,7 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import random
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 VARIANTS = ("ground_truth", "noisy", "bspline", "savgol", "des", "lstm")
@@ -22,23 +22,35 @@ def _sid(seed: int, *parts: object) -> str:
     return hashlib.sha256(":".join(map(str, (seed, *parts))).encode()).hexdigest()[:16]
 
 
+THESIS_SECTIONS = (("jitter", "Jitter"), ("naturalness", "Natural movement"))
+
+
 def make_bundle(survey_id: str = "synthetic", sets_per_panel: int = 2, seed: int = 0,
                 counterbalance: Mapping[str, str] | None = None, training: bool = True,
-                attention_check: bool = False) -> tuple[dict, dict, dict[str, bytes]]:
-    """Return ``(manifest, key, {stimulus_id: glb_bytes})`` for a two-section, two-priority survey.
+                attention_check: bool = False, variants: Sequence[str] = VARIANTS,
+                sections: Sequence[tuple[str, str]] = THESIS_SECTIONS,
+                priorities: Sequence[str | None] = ("mpjpe", "aae")) -> tuple[dict, dict, dict[str, bytes]]:
+    """Return ``(manifest, key, {stimulus_id: glb_bytes})``: by default the thesis's two-section, two-priority
+    survey of six variants; ``variants`` (2..8 names), ``sections`` (``(section_id, title)`` pairs) and
+    ``priorities`` (``None``: sets without one) give other designs.
 
-    ``attention_check`` adds a set "jitter-check" to the jitter section whose "lstm" slot holds a deliberately
-    "broken" stimulus, as the builder's attention checks do.
+    ``attention_check`` adds a set "jitter-check" to the first section whose last variant's slot holds a
+    deliberately "broken" stimulus, as the builder's attention checks do.
     """
     if sets_per_panel < 1:
         raise ValueError(f"sets_per_panel must be at least 1, got {sets_per_panel}")
+    if not 2 <= len(variants) <= 8 or len(set(variants)) != len(variants):
+        raise ValueError(f"variants must be 2 to 8 distinct names, got {list(variants)}")
+    if not sections or not priorities:
+        raise ValueError("sections and priorities must each name at least one")
+    variants = tuple(variants)
     rng = random.Random(seed)
     blobs: dict[str, bytes] = {}
     key_sets: dict[str, dict] = {}
     key_stimuli: dict[str, dict] = {}
-    sections = []
+    section_docs: list[dict] = []
 
-    def stimuli_for(section_id: str, set_id: str, variants: tuple[str, ...] = VARIANTS) -> list[dict]:
+    def stimuli_for(section_id: str, set_id: str, variants: tuple[str, ...] = variants) -> list[dict]:
         out = []
         for v_index, variant in enumerate(variants):
             sid = _sid(seed, survey_id, section_id, set_id, variant)
@@ -56,24 +68,24 @@ def make_bundle(survey_id: str = "synthetic", sets_per_panel: int = 2, seed: int
                         "sha256": hashlib.sha256(data).hexdigest()})
         return sorted(out, key=lambda s: s["stimulus_id"])
 
-    for section_id, title in (("jitter", "Jitter"), ("naturalness", "Natural movement")):
+    for section_id, title in sections:
         sets = []
-        for priority in ("mpjpe", "aae"):
+        for priority in priorities:
             for k in range(sets_per_panel):
-                set_id = f"{section_id}-{priority}-{k + 1}"
+                set_id = f"{section_id}-{priority}-{k + 1}" if priority else f"{section_id}-{k + 1}"
                 clip = ("deepmimic/walk", "deepmimic/run", "deepmimic/jump")[k % 3]
                 key_sets[set_id] = {"section_id": section_id, "clip": clip, "priority": priority,
                                     "noise": {"model": "final", "seed": k, "params": {}}, "frames": 150,
                                     "fps": 30.0, "attention_check": False}
                 sets.append({"set_id": set_id, "frames": 150, "fps": 30.0, "duration_s": 5.0,
                              "stimuli": stimuli_for(section_id, set_id)})
-        if attention_check and section_id == "jitter":
-            key_sets["jitter-check"] = {"section_id": section_id, "clip": "deepmimic/walk", "priority": "mpjpe",
+        if attention_check and section_id == sections[0][0]:
+            key_sets["jitter-check"] = {"section_id": section_id, "clip": "deepmimic/walk", "priority": priorities[0],
                                         "noise": {"model": "final", "seed": 0, "params": {}}, "frames": 150,
                                         "fps": 30.0, "attention_check": True}
             sets.append({"set_id": "jitter-check", "frames": 150, "fps": 30.0, "duration_s": 5.0,
-                         "stimuli": stimuli_for(section_id, "jitter-check", VARIANTS[:-1] + ("broken",))})
-        sections.append({"section_id": section_id, "title": title,
+                         "stimuli": stimuli_for(section_id, "jitter-check", variants[:-1] + ("broken",))})
+        section_docs.append({"section_id": section_id, "title": title,
                          "criterion": f"Rank the characters by {title.lower()}, best first.", "sets": sets})
     manifest = {
         "format": "jitterlab-bundle/1", "survey_id": survey_id, "title": "Synthetic survey",
@@ -84,10 +96,11 @@ def make_bundle(survey_id: str = "synthetic", sets_per_panel: int = 2, seed: int
         "completion": {"code": "C0DE1234",
                        "redirect_url": "https://app.prolific.com/submissions/complete?cc=C0DE1234"},
         "counterbalance": dict(counterbalance or {"sections": "latin_square", "sets": "random"}),
-        "labels": list(LABELS), "training": None, "sections": sections}
+        "labels": [chr(ord("A") + i) for i in range(len(variants))], "training": None,
+        "sections": section_docs}
     if training:
         manifest["training"] = {"set_id": "training", "stimuli": stimuli_for("training", "training")}
-        key_sets["training"] = {"section_id": "training", "clip": "deepmimic/walk", "priority": "mpjpe",
+        key_sets["training"] = {"section_id": "training", "clip": "deepmimic/walk", "priority": priorities[0],
                                 "noise": {"model": "final", "seed": 99, "params": {}}, "frames": 150,
                                 "fps": 30.0, "attention_check": False}
     key = {"format": "jitterlab-key/1", "survey_id": survey_id, "config_sha256": "0" * 64, "seed": seed,

@@ -19,14 +19,17 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--bootstrap must be at least 1, got {args.bootstrap}")
     from jitterlab.commands._server_db import migrated_session
     from server.report import build
-    from server.report.tidy import rows_from_db
+    from server.report.tidy import design_from_db, rows_from_db
 
     with migrated_session() as session:
         rows = rows_from_db(session, args.survey_id)
-    rep = build.compute(args.survey_id, rows, n_boot=args.bootstrap, seed=args.seed)
+        design = design_from_db(session, args.survey_id)
+    rep = build.compute(args.survey_id, rows, n_boot=args.bootstrap, seed=args.seed, design=design)
     written = build.write_dir(rep, args.out)
     print(f"report for {args.survey_id!r}: {rep.n_participants} participants, {len(written)} files in {args.out}")
     for row in rep.tables["friedman"]:
-        print(f"  {row['criterion']:<12} {row['priority']:<6} n={row['n_participants']:<4} "
-              f"Friedman p={row['p']:<10} W={row['kendall_w']}")
+        print(f"  {row['panel']:<20} n={row['n_participants']:<4} Friedman p={row['p'] or '-':<10} "
+              f"W={row['kendall_w']}")
+    for note in rep.notes:
+        print(f"  note: {note}")
     return 0

@@ -13,7 +13,7 @@ from server.assignment import stimulus_url
 from server.db import get_session
 from server.errors import ApiError
 from server.models import Survey
-from server.report.tidy import rows_from_db, to_csv
+from server.report.tidy import design_from_db, rows_from_db, to_csv
 from server.webapp import index_response
 
 
@@ -62,7 +62,8 @@ def _report(survey_id: str, with_figures: bool = True):  # type: ignore[no-untyp
     _docs(survey_id)
     cfg = current_app.config
     return build.compute(survey_id, rows_from_db(get_session(), survey_id), n_boot=cfg["REPORT_BOOTSTRAP"],
-                         seed=cfg["REPORT_SEED"], with_figures=with_figures)
+                         seed=cfg["REPORT_SEED"], with_figures=with_figures,
+                         design=design_from_db(get_session(), survey_id))
 
 
 @bp.get("/surveys/<survey_id>/report")

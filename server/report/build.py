@@ -12,7 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
+from server.report import design as design_mod
 from server.report import figures, stats
+from server.report.design import Design
 from server.report.tidy import to_csv
 
 # A fixed timestamp inside the zip: the same responses give a byte-identical archive.
@@ -22,11 +24,13 @@ _ZIP_DATE = (2024, 1, 1, 0, 0, 0)
 @dataclass
 class Report:
     survey_id: str
-    n_rows: int
-    n_participants: int
-    panels: dict[tuple[str, str], stats.PanelResult | None]
-    position: dict
+    design: Design
+    n_rows: int                         # judgements in the statistics (after every exclusion)
+    n_participants: int                 # participants with at least one judgement in the statistics
+    panels: dict[str, stats.PanelResult | None]   # panel label ("jitter/mpjpe") -> result, in design order
+    position: list[dict]
     correlations: list[dict]
+    notes: list[str] = field(default_factory=list)   # what the design or the data do not allow, in words
     tables: dict[str, list[dict]] = field(default_factory=dict)
     figures: dict[str, bytes] = field(default_factory=dict)   # "panels.png" -> bytes
 
@@ -35,39 +39,79 @@ def _fmt(x: float) -> str:
     return "" if x != x else f"{x:.6g}"  # NaN -> empty cell
 
 
-def compute(survey_id: str, rows: Sequence[dict], n_boot: int = 2000, seed: int = 0,
-            with_figures: bool = True) -> Report:
-    """The full report for ``rows`` (see ``server.report.tidy``); ``seed`` drives the bootstrap."""
-    df = stats.frame(rows)
-    panels = {pc: stats.panel(df, *pc, n_boot=n_boot, seed=seed) for pc in stats.PANELS}
-    bias = stats.position_bias(df)
-    corr = stats.metric_correlation(df)
-    rep = Report(survey_id, len(rows), int(df["participant_id"].nunique()) if not df.empty else 0,
-                 panels, bias, corr)
+def _panel_cols(r: stats.PanelResult) -> dict:
+    return {"panel": r.spec.label, "criterion_id": r.spec.criterion_id, "priority": r.spec.priority}
+
+
+def _tables(rep: Report) -> None:
+    panels = [r for r in rep.panels.values() if r is not None]
     rep.tables["friedman"] = [
-        {"criterion": c, "priority": p, "n_participants": r.n_participants, "n_sets": r.n_sets,
-         "k_methods": len(r.methods), "chi2": _fmt(r.friedman_chi2), "p": _fmt(r.friedman_p),
-         "kendall_w": _fmt(r.kendall_w)} for (c, p), r in panels.items() if r is not None]
+        {**_panel_cols(r), "n_participants": r.n_participants, "n_sets": r.n_sets, "k_methods": len(r.methods),
+         "chi2": _fmt(r.friedman_chi2), "p": _fmt(r.friedman_p), "kendall_w": _fmt(r.kendall_w),
+         "notes": "; ".join(r.notes)} for r in panels]
     rep.tables["mean_ranks"] = [
-        {"criterion": c, "priority": p, "method": m, "mean_rank": _fmt(r.mean_rank[i]),
+        {**_panel_cols(r), "method": m, "mean_rank": _fmt(r.mean_rank[i]),
          "ci95_low": _fmt(r.ci_low[i]), "ci95_high": _fmt(r.ci_high[i]),
-         "median_rank": _fmt(float(np.median(r.ranks[m]))), "n_judgements": len(r.ranks[m])}
-        for (c, p), r in panels.items() if r is not None for i, m in enumerate(r.methods)]
+         "median_rank": _fmt(float(np.median(r.ranks[m]))) if len(r.ranks[m]) else "",
+         "n_judgements": len(r.ranks[m])}
+        for r in panels for i, m in enumerate(r.methods)]
     rep.tables["posthoc"] = [
-        {"criterion": c, "priority": p, "method_a": a, "method_b": b,
+        {**_panel_cols(r), "method_a": a, "method_b": b,
          "p_nemenyi": _fmt(float(r.posthoc.loc[a, b])), "p_wilcoxon_holm": _fmt(float(r.wilcoxon.loc[a, b]))}
-        for (c, p), r in panels.items() if r is not None
-        for i, a in enumerate(r.methods) for b in r.methods[i + 1:]]
-    rep.tables["position_bias"] = [{"position": pos, "mean_rank": _fmt(mr)}
-                                   for pos, mr in zip(bias["positions"], bias["mean_rank"], strict=True)]
-    rep.tables["position_bias_test"] = [{"n_participants": bias["n_participants"], "chi2": _fmt(bias["chi2"]),
-                                         "p": _fmt(bias["p"]), "kendall_w": _fmt(bias["kendall_w"])}]
-    rep.tables["attention_checks"] = stats.attention_checks(rows)
+        for r in panels for i, a in enumerate(r.methods) for b in r.methods[i + 1:]]
+    rep.tables["position_bias"] = [{"k_variants": b["k_variants"], "position": pos, "mean_rank": _fmt(mr)}
+                                   for b in rep.position
+                                   for pos, mr in zip(b["positions"], b["mean_rank"], strict=True)]
+    rep.tables["position_bias_test"] = [{"k_variants": b["k_variants"], "n_participants": b["n_participants"],
+                                         "chi2": _fmt(b["chi2"]), "p": _fmt(b["p"]),
+                                         "kendall_w": _fmt(b["kendall_w"])} for b in rep.position]
     rep.tables["metric_correlation"] = [
-        {"criterion": c["criterion"], "metric": c["metric"], "n_stimuli": c["n_stimuli"],
-         "spearman_rho": _fmt(c["spearman_rho"]), "p": _fmt(c["p"])} for c in corr]
+        {"criterion_id": c["criterion"], "metric": c["metric"], "n_stimuli": c["n_stimuli"],
+         "relative_rank": c["relative_rank"], "spearman_rho": _fmt(c["spearman_rho"]), "p": _fmt(c["p"])}
+        for c in rep.correlations]
+    rep.tables["notes"] = [{"note": n} for n in rep.notes]
+
+
+def _design_notes(design: Design, panels: dict[str, stats.PanelResult | None], n_participants: int,
+                  correlations: list[dict]) -> list[str]:
+    notes = []
+    if n_participants < 2:
+        notes.append(f"{n_participants} participant{'s' if n_participants != 1 else ''} in the statistics: "
+                     "the tests compare participants and need at least two.")
+    for label, r in panels.items():
+        if r is None:
+            notes.append(f"panel {label}: no answers yet.")
+        else:
+            notes.extend(f"panel {label}: {n}." for n in r.notes)
+    for c in correlations:
+        if c["spearman_rho"] != c["spearman_rho"] and c["metric"] == stats.METRICS[0][0]:
+            notes.append(f"metric correlation for {c['criterion']}: {c['n_stimuli']} stimuli with metrics and "
+                         "varying ranks (Spearman's rho needs at least three).")
+    if design.source == "responses":
+        notes.append("design read from the responses alone (no bundle): panels in alphabetical order.")
+    return notes
+
+
+def compute(survey_id: str, rows: Sequence[dict], n_boot: int = 2000, seed: int = 0,
+            with_figures: bool = True, design: Design | None = None) -> Report:
+    """The full report for ``rows`` (see ``server.report.tidy``) on the study's ``design``.
+
+    ``design`` comes from the bundle (``server.report.design.from_bundle``); without it the design seen in
+    the rows is used. ``seed`` drives the bootstrap.
+    """
+    design = design or design_mod.from_rows(rows)
+    df = stats.frame(rows)
+    panels = {spec.label: stats.panel(df, spec, n_boot=n_boot, seed=seed) for spec in design.panels}
+    bias = stats.position_bias(df)
+    corr = stats.metric_correlation(df, design.criteria)
+    n_participants = int(df["participant_id"].nunique()) if not df.empty else 0
+    rep = Report(survey_id, design, len(df), n_participants, panels, bias, corr,
+                 _design_notes(design, panels, n_participants, corr))
+    _tables(rep)
+    rep.tables["attention_checks"] = stats.attention_checks(rows)
     if with_figures:
-        for name, fig in (("panels", figures.panels_figure(panels)), ("position_bias", figures.position_figure(bias)),
+        for name, fig in (("panels", figures.panels_figure(panels, design.panels)),
+                          ("position_bias", figures.position_figure(bias)),
                           ("metric_correlation", figures.correlation_figure(corr))):
             for fmt in ("png", "svg"):
                 rep.figures[f"{name}.{fmt}"] = figures.render(fig, fmt)

@@ -36,7 +36,9 @@ def make_example(out: Path, participants: int = 24, seed: int = 0) -> dict:
         with app.app_context():
             rows = rows_from_db(get_session(), manifest["survey_id"])
         app.extensions["jitterlab_engine"].dispose()
-    rep = build.compute(manifest["survey_id"], rows, n_boot=2000, seed=seed)
+    from server.report.design import from_bundle
+
+    rep = build.compute(manifest["survey_id"], rows, n_boot=2000, seed=seed, design=from_bundle(manifest, key))
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_bytes(rep.figures["panels.png"])
     return {"participants": rep.n_participants, "friedman": rep.tables["friedman"]}
@@ -55,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     print(f"wrote {args.out} ({summary['participants']} simulated participants)")
     for row in summary["friedman"]:
-        print(f"  {row['criterion']:<12} {row['priority']:<6} Friedman p={row['p']:<10} W={row['kendall_w']}")
+        print(f"  {row['panel']:<20} Friedman p={row['p']:<10} W={row['kendall_w']}")
     return 0
 
 

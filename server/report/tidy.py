@@ -15,9 +15,11 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from server.models import Participant, Ranking, Survey
+from server.report.design import Design, criterion_id_of, from_bundle
 from server.surveys import docs_for
 
-COLUMNS = ["participant_id", "prolific_pid", "study_id", "session_id", "section_id", "criterion", "set_id",
+COLUMNS = ["participant_id", "prolific_pid", "study_id", "session_id", "section_id", "criterion_id", "criterion",
+           "set_id",
            "clip", "priority", "attention_check", "is_attention_check", "stimulus_id", "variant", "method",
            "params", "rank", "label", "position", "seconds_on_set", "loops_watched", "mpjpe_mm",
            "accel_mm_per_frame2", "answered_at", "started_at", "completed_at"]
@@ -25,18 +27,17 @@ _INT = {"rank", "position", "loops_watched"}
 _FLOAT = {"seconds_on_set", "mpjpe_mm", "accel_mm_per_frame2"}
 
 
-def criterion_of(section: dict, index: int) -> str:
-    """The thesis's criterion a section asks about: by its id or title, else by its order (jitter first)."""
-    text = f"{section.get('section_id', '')} {section.get('title', '')}".lower()
-    if "jitter" in text:
-        return "jitter"
-    if "natural" in text:
-        return "naturalness"
-    return ("jitter", "naturalness")[index] if index < 2 else str(section.get("section_id"))
-
-
 def _iso(value) -> str:  # type: ignore[no-untyped-def]
     return value.isoformat() if value is not None else ""
+
+
+def design_from_db(session: Session, survey_id: str) -> Design:
+    """The design of the published survey ``survey_id`` (its manifest and key)."""
+    survey = session.get(Survey, survey_id)
+    if survey is None:
+        raise ValueError(f"survey_id: no published survey {survey_id!r}")
+    docs = docs_for(survey)
+    return from_bundle(docs.manifest, docs.key)
 
 
 def rows_from_db(session: Session, survey_id: str) -> list[dict]:
@@ -45,7 +46,7 @@ def rows_from_db(session: Session, survey_id: str) -> list[dict]:
     if survey is None:
         raise ValueError(f"survey_id: no published survey {survey_id!r}")
     docs = docs_for(survey)
-    criteria = {sec["section_id"]: criterion_of(sec, i) for i, sec in enumerate(docs.manifest["sections"])}
+    sections = {sec["section_id"]: sec for sec in docs.manifest["sections"]}
     labels = docs.labels
     participants = session.scalars(select(Participant).where(Participant.survey_id == survey_id)
                                    .order_by(Participant.id)).all()
@@ -68,8 +69,10 @@ def rows_from_db(session: Session, survey_id: str) -> list[dict]:
                     rows.append({
                         "participant_id": p.participant_id, "prolific_pid": p.prolific_pid or "",
                         "study_id": p.study_id or "", "session_id": p.session_id or "",
-                        "section_id": sec["section_id"], "criterion": criteria.get(sec["section_id"], ""),
-                        "set_id": st["set_id"], "clip": kset.get("clip", ""), "priority": kset.get("priority", ""),
+                        "section_id": sec["section_id"],
+                        "criterion_id": criterion_id_of(sections[sec["section_id"]]),
+                        "criterion": sections[sec["section_id"]].get("criterion", ""),
+                        "set_id": st["set_id"], "clip": kset.get("clip", ""), "priority": kset.get("priority") or "",
                         "attention_check": bool(kset.get("attention_check", False)),
                         "is_attention_check": bool(kstim.get("is_attention_check", False)),
                         "stimulus_id": s["stimulus_id"], "variant": kstim["variant"],

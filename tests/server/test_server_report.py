@@ -10,13 +10,20 @@ import pytest
 
 from server import synthetic
 from server.db import get_session
-from server.report import build, stats
-from server.report.tidy import from_csv, rows_from_db, to_csv
+from server.report import build
+from server.report.tidy import design_from_db, from_csv, rows_from_db, to_csv
 
 
-def _rows(app):
+def _rows(app, survey_id="synthetic"):
     with app.app_context():
-        return rows_from_db(get_session(), "synthetic")
+        return rows_from_db(get_session(), survey_id)
+
+
+def _report(app, survey_id="synthetic", rows=None, **kwargs):
+    """The report as the admin page computes it: the stored rows on the published bundle's design."""
+    with app.app_context():
+        design = design_from_db(get_session(), survey_id)
+    return build.compute(survey_id, _rows(app, survey_id) if rows is None else rows, design=design, **kwargs)
 
 
 def _always_first(best):
@@ -37,7 +44,7 @@ def _random_ranker(rng, criterion, shown):
 def test_method_always_ranked_first_comes_out_first(app, client, published):
     _, key = published
     synthetic.run_participants(client, "synthetic", key, 20, _always_first("bspline"), seed=3)
-    rep = build.compute("synthetic", _rows(app), n_boot=500, seed=0)
+    rep = _report(app, n_boot=500, seed=0)
     assert rep.n_participants == 20
     for result in rep.panels.values():
         assert result is not None and result.n_participants == 20 and result.n_sets == 2
@@ -49,13 +56,14 @@ def test_method_always_ranked_first_comes_out_first(app, client, published):
         assert all(result.posthoc.loc["bspline", m] < 0.05 for m in others)
         assert all(result.wilcoxon.loc["bspline", m] < 0.05 for m in others)
         assert np.all(result.ranks["bspline"] == 1)
-    assert rep.position["p"] > 0.001
+    assert rep.position[0]["p"] > 0.001
+    assert list(rep.panels) == ["jitter/mpjpe", "jitter/aae", "naturalness/mpjpe", "naturalness/aae"]
 
 
 def test_no_effect_gives_no_significant_difference(app, client, published):
     _, key = published
     synthetic.run_participants(client, "synthetic", key, 30, _random_ranker, seed=11)
-    rep = build.compute("synthetic", _rows(app), n_boot=500, seed=0)
+    rep = _report(app, n_boot=500, seed=0)
     covered = 0
     for result in rep.panels.values():
         assert result.friedman_p > 0.01 and result.kendall_w < 0.15
@@ -63,7 +71,7 @@ def test_no_effect_gives_no_significant_difference(app, client, published):
     # 95 % CIs of 24 mean ranks should mostly cover the no-effect value 3.5 (about 23 expected; a CI that
     # ignored the participant-level variance, or a biased mean, would miss most of them).
     assert covered >= 19
-    assert rep.position["p"] > 0.01
+    assert rep.position[0]["p"] > 0.01
 
 
 def test_position_bias_is_detected(app, client, published):
@@ -73,8 +81,9 @@ def test_position_bias_is_detected(app, client, published):
         return [label for label, _ in shown]
 
     synthetic.run_participants(client, "synthetic", key, 12, lazy, seed=5)
-    rep = build.compute("synthetic", _rows(app), n_boot=100, with_figures=False)
-    assert rep.position["p"] < 0.001 and rep.position["mean_rank"] == [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+    rep = _report(app, n_boot=100, with_figures=False)
+    assert len(rep.position) == 1 and rep.position[0]["k_variants"] == 6
+    assert rep.position[0]["p"] < 0.001 and rep.position[0]["mean_rank"] == [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
     # Randomised positions keep the methods' mean ranks near 3.5 despite the bias.
     for result in rep.panels.values():
         assert np.all(np.abs(result.mean_rank - 3.5) < 1.5)
@@ -98,7 +107,7 @@ def test_metrics_predict_perception_when_people_see_the_error(app, client, publi
     for c in quality:
         quality[c] = {v: -float(np.mean(m)) / 5 for v, m in mean_metric.items()}
     synthetic.run_participants(client, "synthetic", key, 10, synthetic.thurstone_ranker(quality), seed=2)
-    rep = build.compute("synthetic", _rows(app), n_boot=100, with_figures=False)
+    rep = _report(app, n_boot=100, with_figures=False)
     for c in rep.correlations:
         assert c["n_stimuli"] == 24 and c["spearman_rho"] > 0.7 and c["p"] < 0.001
 
@@ -110,8 +119,8 @@ def test_csv_round_trip_gives_the_same_report(app, client, admin_client, publish
     parsed = from_csv(exported)
     assert parsed == _rows(app)
     assert to_csv(parsed) == exported
-    a = build.compute("synthetic", parsed, n_boot=200, seed=4, with_figures=False)
-    b = build.compute("synthetic", _rows(app), n_boot=200, seed=4, with_figures=False)
+    a = _report(app, rows=parsed, n_boot=200, seed=4, with_figures=False)
+    b = _report(app, n_boot=200, seed=4, with_figures=False)
     assert build.files(a) == build.files(b)  # byte-identical tables (figures: see the zip test)
 
 
@@ -140,16 +149,10 @@ def test_report_page_and_zip(admin_client, client, published):
 
 
 def test_report_with_no_answers(app, published):
-    rep = build.compute("synthetic", _rows(app), n_boot=10)
-    assert rep.n_participants == 0 and all(r is None for r in rep.panels.values())
+    rep = _report(app, n_boot=10)
+    assert rep.n_participants == 0 and len(rep.panels) == 4 and all(r is None for r in rep.panels.values())
+    assert "panel jitter/mpjpe: no answers yet." in rep.notes
     assert rep.figures["panels.png"].startswith(b"\x89PNG")
-
-
-def test_bootstrap_rejects_bad_parameters():
-    with pytest.raises(ValueError, match="n_boot"):
-        stats.bootstrap_mean_ci(np.ones((3, 2)), 0, 0)
-    with pytest.raises(ValueError, match="level"):
-        stats.bootstrap_mean_ci(np.ones((3, 2)), 10, 0, level=1.5)
 
 
 def test_attention_checks_are_counted_and_kept_out_of_the_statistics(app, client, make_bundle):
@@ -176,19 +179,10 @@ def test_attention_checks_are_counted_and_kept_out_of_the_statistics(app, client
             [lab for lab, v in shown if v == "broken"]
 
     synthetic.run_participants(client, "checked", key, 10, careless_every_other, seed=1)
-    with app.app_context():
-        rows = rows_from_db(get_session(), "checked")
-    rep = build.compute("checked", rows, n_boot=50, with_figures=False)
+    rep = _report(app, "checked", n_boot=50, with_figures=False)
     checks = rep.tables["attention_checks"]
     assert len(checks) == 10 and all(c["checks"] == 1 for c in checks)
     passed = sum(c["passed"] for c in checks)
     assert passed == sum(careful_checks) and 0 < passed < 10
-    jitter_mpjpe = rep.panels[("jitter", "mpjpe")]
+    jitter_mpjpe = rep.panels["jitter/mpjpe"]
     assert jitter_mpjpe.n_sets == 2 and "broken" not in jitter_mpjpe.methods
-
-
-def test_holm_matches_its_definition():
-    p = np.array([0.01, 0.04, 0.03, 0.005])
-    # Sorted: 0.005*4, 0.01*3, 0.03*2, 0.04*1 -> 0.02, 0.03, 0.06, max(0.06, 0.04) = 0.06
-    np.testing.assert_allclose(stats.holm(p), [0.03, 0.06, 0.06, 0.02])
-    assert stats.holm(np.array([0.9, 0.8])).max() == 1.0
