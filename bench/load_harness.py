@@ -34,6 +34,8 @@ def _env(database_url: str, extra: dict[str, str] | None = None) -> dict[str, st
         "DATABASE_URL": database_url,
         "JITTERLAB_SECRET_KEY": "load-test-secret",
         "PYTHONPATH": str(REPO),
+        # The simulated participants name their own address in X-Forwarded-For, as a proxy in front would.
+        "JITTERLAB_PROXY_HOPS": "1",
         **(extra or {}),
     }
 

@@ -65,6 +65,8 @@ class Participant:
         self.base, self.survey_id, self.stats, self.deadline = base, survey_id, stats, deadline
         self.rng = random.Random(seed)
         self.http = requests.Session()
+        # each participant from its own address (the server trusts one proxy hop): rate limits are per address
+        self.http.headers["X-Forwarded-For"] = f"10.{seed >> 16 & 255}.{seed >> 8 & 255}.{seed & 255}"
         self.fetch_stimuli = stimuli
 
     def call(self, method: str, endpoint: str, path: str, expect: int = 200, **kw: object) -> requests.Response:

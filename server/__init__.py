@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from flask import Flask
@@ -10,7 +11,7 @@ from sqlalchemy.exc import SQLAlchemyError
 
 def create_app(test_config: dict | None = None) -> Flask:
     """Build the app; ``test_config`` overrides the defaults of ``server.config`` (and the environment)."""
-    from server import config, db, errors
+    from server import config, db, errors, ratelimit
     from server.admin import bp as admin_bp
     from server.api import bp as api_bp
     from server.webapp import bp as web_bp
@@ -33,6 +34,13 @@ def create_app(test_config: dict | None = None) -> Flask:
     app.register_blueprint(api_bp)
     app.register_blueprint(admin_bp)
     app.register_blueprint(web_bp)
+    ratelimit.init_app(app, db.get_engine(app))
+    hops = int(app.config.get("PROXY_HOPS", os.environ.get("JITTERLAB_PROXY_HOPS", "0")) or 0)
+    if hops:
+        # Behind a reverse proxy the client's address (rate limits) and scheme come from X-Forwarded-*.
+        from werkzeug.middleware.proxy_fix import ProxyFix
+
+        app.wsgi_app = ProxyFix(app.wsgi_app, x_for=hops, x_proto=hops)  # type: ignore[method-assign]
     if app.config["AUTO_MIGRATE"]:
         try:
             db.upgrade(db.get_engine(app))

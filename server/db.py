@@ -15,7 +15,7 @@ import fcntl
 from collections.abc import Iterator
 from pathlib import Path
 
-from flask import Flask, current_app, g, has_request_context, request
+from flask import Flask, Response, current_app, g, has_request_context, request
 from sqlalchemy import Engine, create_engine, event, text
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session, sessionmaker
@@ -74,17 +74,39 @@ def get_session() -> Session:
 
 
 @contextlib.contextmanager
+def deferred() -> Iterator[None]:
+    """Transactions begun inside the block begin deferred on SQLite (they only read; no write lock)."""
+    if not has_request_context():
+        yield
+        return
+    before = g.get("jitterlab_read_only", False)
+    g.jitterlab_read_only = True
+    try:
+        yield
+    finally:
+        g.jitterlab_read_only = before
+
+
+@contextlib.contextmanager
 def reading() -> Iterator[Session]:
     """The request's session for reads only: on SQLite it begins deferred (no write lock), and the transaction
     ends when the block does, so slow work after it (a password check) holds nothing."""
     session = get_session()
     session.rollback()  # a transaction that began earlier in the request (IMMEDIATE on SQLite) ends here
-    g.jitterlab_read_only = True
-    try:
-        yield session
-    finally:
+    with deferred():
+        try:
+            yield session
+        finally:
+            session.rollback()
+
+
+def end_request_transaction(response: Response) -> Response:
+    """``after_request``: views commit what they keep, so whatever is still open is ended here, before other
+    ``after_request`` work (the rate limiter's counters) needs the database; teardown would only do it later."""
+    session = g.get("db_session")
+    if session is not None:
         session.rollback()
-        g.jitterlab_read_only = False
+    return response
 
 
 def _close_session(_exc: BaseException | None) -> None:

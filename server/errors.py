@@ -26,7 +26,8 @@ def _wants_json() -> bool:
 
 
 _HTTP_CODES = {400: "bad_request", 401: "unauthorized", 403: "forbidden", 404: "not_found",
-               405: "method_not_allowed", 409: "conflict", 413: "body_too_large", 415: "unsupported_media_type"}
+               405: "method_not_allowed", 409: "conflict", 413: "body_too_large", 415: "unsupported_media_type",
+               429: "rate_limited"}
 
 
 def _rollback() -> None:
@@ -50,7 +51,9 @@ def init_app(app: Flask) -> None:
             return exc
         status = exc.code or 500
         message = {413: f"the request body is larger than {app.config['MAX_CONTENT_LENGTH']} bytes",
-                   404: "no such resource"}.get(status, exc.description or exc.name)
+                   404: "no such resource",
+                   429: f"too many requests ({exc.description}); retry after the time in Retry-After"}.get(
+            status, exc.description or exc.name)
         resp = json_error(status, _HTTP_CODES.get(status, "http_error"), message)
         if isinstance(exc, MethodNotAllowed) and exc.valid_methods:
             resp.headers["Allow"] = ", ".join(sorted(exc.valid_methods))

@@ -69,7 +69,7 @@ def login():  # type: ignore[no-untyped-def]
     elif request.method == "POST":
         error = "The form was incomplete or expired; try again."
     status = 401 if error else 200
-    return render_template("admin/login.html", form=form, error=error), status
+    return render_template("admin/login.html", form=form, error=error, logout=LogoutForm()), status
 
 
 @bp.post("/logout")

@@ -36,7 +36,8 @@ def fuzz_app(tmp_path_factory):
     manifest, key, blobs = synthetic.make_bundle(survey_id="fuzz", sets_per_panel=1)
     bundle = synthetic.write_bundle(tmp / "bundle", manifest, key, blobs)
     app = create_app(
-        {"DATABASE_URL": f"sqlite:///{tmp / 'fuzz.sqlite3'}", "SECRET_KEY": "fuzz-secret", "WEB_DIST": str(tmp)}
+        {"DATABASE_URL": f"sqlite:///{tmp / 'fuzz.sqlite3'}", "SECRET_KEY": "fuzz-secret", "WEB_DIST": str(tmp),
+         "RATELIMIT_ENABLED": False}
     )
     with app.app_context():
         session = get_session()

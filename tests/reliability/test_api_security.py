@@ -39,6 +39,7 @@ def hostile(tmp_path_factory):
             "DATABASE_URL": f"sqlite:///{tmp / 'db.sqlite3'}",
             "SECRET_KEY": "hostile-secret",
             "WEB_DIST": str(tmp / "dist"),
+            "RATELIMIT_ENABLED": False,  # many starts from one address; the limits have their own tests
         }
     )
     (tmp / "dist" / "assets").mkdir(parents=True)

@@ -12,7 +12,7 @@ from server import create_app, synthetic
 from server.bundle import publish, read_bundle
 from server.db import get_session
 
-TABLES = ("rankings", "screenouts", "participants", "stimuli", "surveys", "researchers")
+TABLES = ("rankings", "rate_limits", "screenouts", "participants", "stimuli", "surveys", "researchers")
 
 
 @pytest.fixture(scope="session")
@@ -51,7 +51,8 @@ def web_dist(tmp_path):
 @pytest.fixture
 def app(database_url, web_dist):
     app = create_app({"TESTING": True, "DATABASE_URL": database_url, "SECRET_KEY": "test-secret",
-                      "WEB_DIST": str(web_dist), "REPORT_BOOTSTRAP": 300})
+                      "WEB_DIST": str(web_dist), "REPORT_BOOTSTRAP": 300,
+                      "RATELIMIT_ENABLED": False})
     yield app
     app.extensions["jitterlab_engine"].dispose()
 
