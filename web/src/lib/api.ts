@@ -15,6 +15,8 @@ export class ApiError extends Error {
     readonly status: number,
     message: string,
     readonly body: ApiErrorBody | null = null,
+    /** The response's Retry-After in ms (429, 503), 0 when absent. */
+    readonly retryAfterMs = 0,
   ) {
     super(message);
     this.name = "ApiError";
@@ -45,9 +47,19 @@ async function request<T>(method: string, url: string, body?: unknown, token?: s
   }
   if (!res.ok) {
     const errBody = parsed as ApiErrorBody | null;
-    throw new ApiError(res.status, errorMessage(errBody) ?? `${method} ${url}: HTTP ${res.status}`, errBody);
+    const message = errorMessage(errBody) ?? `${method} ${url}: HTTP ${res.status}`;
+    throw new ApiError(res.status, message, errBody, retryAfterMs(res.headers.get("Retry-After")));
   }
   return parsed as T;
+}
+
+/** Retry-After as seconds or an HTTP date, in ms from now; 0 when absent or unreadable. */
+export function retryAfterMs(header: string | null, now: number = Date.now()): number {
+  if (!header) return 0;
+  const seconds = Number(header);
+  if (Number.isFinite(seconds)) return Math.max(0, seconds * 1000);
+  const at = Date.parse(header);
+  return Number.isNaN(at) ? 0 : Math.max(0, at - now);
 }
 
 function errorMessage(body: ApiErrorBody | null): string | null {
@@ -71,12 +83,14 @@ export const api = {
 };
 
 /** The queue's sender: one HTTP request per item, status 0 for a network error. */
-export async function sendQueueItem(item: QueueItem): Promise<{ status: number; message?: string }> {
+export async function sendQueueItem(
+  item: QueueItem,
+): Promise<{ status: number; message?: string; retryAfterMs?: number }> {
   try {
     await request<unknown>(item.method, item.url, item.body, item.token);
     return { status: 200 };
   } catch (err) {
-    if (err instanceof ApiError) return { status: err.status, message: err.message };
+    if (err instanceof ApiError) return { status: err.status, message: err.message, retryAfterMs: err.retryAfterMs };
     throw err;
   }
 }

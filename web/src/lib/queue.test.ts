@@ -16,13 +16,13 @@ describe("retry queue", () => {
   it("keeps an item in storage until a 2xx, across a new queue object (a reload)", async () => {
     const storage = new MemoryStorage();
     let now = 1000;
-    const q = new RetryQueue(storage, "demo", () => now);
+    const q = new RetryQueue(storage, "demo", () => now, () => 0.999);
     q.enqueue(item("s1"));
     expect(await q.flush(async () => ({ status: 0 }))).toBe(0);
-    const reloaded = new RetryQueue(storage, "demo", () => now);
+    const reloaded = new RetryQueue(storage, "demo", () => now, () => 0.999);
     expect(reloaded.pending().map((i) => i.key)).toEqual(["p1/rankings/s1"]);
     expect(reloaded.pending()[0].attempts).toBe(1);
-    now += backoffMs(1);
+    now += backoffMs(1, () => 1);
     const sent: QueueItem[] = [];
     expect(await reloaded.flush(async (i) => (sent.push(i), { status: 200 }))).toBe(1);
     expect(sent[0].body).toEqual({ ranking: ["A", "B", "C", "D", "E", "F"] });
@@ -31,7 +31,7 @@ describe("retry queue", () => {
 
   it("backs off exponentially on network errors and 5xx and sends nothing early", async () => {
     let now = 0;
-    const q = new RetryQueue(new MemoryStorage(), "demo", () => now);
+    const q = new RetryQueue(new MemoryStorage(), "demo", () => now, () => 1);
     q.enqueue(item("s1"));
     let calls = 0;
     const fail = async () => (calls++, { status: 503 });
@@ -47,7 +47,26 @@ describe("retry queue", () => {
       throw new TypeError("Failed to fetch");
     });
     expect(q.nextRetryAt()).toBe(3500);
-    expect([1, 2, 3, 4, 7, 20].map(backoffMs)).toEqual([500, 1000, 2000, 4000, 30000, 30000]);
+    expect([1, 2, 3, 4, 7, 20].map((n) => backoffMs(n, () => 1))).toEqual([500, 1000, 2000, 4000, 30000, 30000]);
+  });
+
+  it("jitters each wait between half and all of its step", () => {
+    expect([1, 2, 3, 7].map((n) => backoffMs(n, () => 0))).toEqual([250, 500, 1000, 15000]);
+    const draws = Array.from({ length: 200 }, () => backoffMs(3));
+    expect(Math.min(...draws)).toBeGreaterThanOrEqual(1000);
+    expect(Math.max(...draws)).toBeLessThanOrEqual(2000);
+    expect(new Set(draws).size).toBeGreaterThan(20); // spread out, not one instant
+  });
+
+  it("waits at least the server's Retry-After", async () => {
+    let now = 0;
+    const q = new RetryQueue(new MemoryStorage(), "demo", () => now, () => 0);
+    q.enqueue(item("s1"));
+    await q.flush(async () => ({ status: 429, retryAfterMs: 42_000 }));
+    expect(q.nextRetryAt()).toBe(42_000);
+    now = 42_000;
+    await q.flush(async () => ({ status: 503, retryAfterMs: 100 }));
+    expect(q.nextRetryAt()).toBe(42_000 + 500); // the backoff (attempt 2, jitter 0) is longer than 100 ms
   });
 
   it("stops at the first retryable failure and keeps order", async () => {
@@ -84,7 +103,7 @@ describe("retry queue", () => {
     const q = new RetryQueue(new MemoryStorage(), "demo", () => 0);
     q.enqueue(item("s1"));
     await q.flush(async () => ({ status: 0 }));
-    expect(q.nextRetryAt()).toBe(500);
+    expect(q.nextRetryAt()).toBeGreaterThanOrEqual(250);
     q.wake();
     expect(q.nextRetryAt()).toBe(0);
   });

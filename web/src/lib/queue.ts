@@ -21,15 +21,21 @@ export interface KeyValueStorage {
   setItem(key: string, value: string): void;
 }
 
-export type Sender = (item: QueueItem) => Promise<{ status: number; message?: string }>;
+/** `retryAfterMs`: the server's Retry-After (429, 503), which the next retry waits for at least. */
+export type Sender = (item: QueueItem) => Promise<{ status: number; message?: string; retryAfterMs?: number }>;
 
 export const BACKOFF_BASE_MS = 500;
 export const BACKOFF_MAX_MS = 30_000;
 
-/** Delay before retry number `attempts` (1-based): 0.5 s, 1 s, 2 s, ... capped at 30 s. */
-export function backoffMs(attempts: number): number {
+/**
+ * Delay before retry number `attempts` (1-based): the step 0.5 s, 1 s, 2 s, ... capped at 30 s, "equal
+ * jitter" (half the step plus a random part of the other half), so that many clients cut off by one outage do
+ * not all come back in the same instant. `random` returns [0, 1).
+ */
+export function backoffMs(attempts: number, random: () => number = Math.random): number {
   if (!Number.isInteger(attempts) || attempts < 1) throw new Error(`attempts must be >= 1, got ${attempts}`);
-  return Math.min(BACKOFF_MAX_MS, BACKOFF_BASE_MS * 2 ** (attempts - 1));
+  const step = Math.min(BACKOFF_MAX_MS, BACKOFF_BASE_MS * 2 ** (attempts - 1));
+  return Math.round(step / 2 + (random() * step) / 2);
 }
 
 /** Network errors (status 0), timeouts, rate limits and server errors are worth retrying. */
@@ -44,6 +50,7 @@ export class RetryQueue {
     private readonly storage: KeyValueStorage,
     namespace: string,
     private readonly now: () => number = Date.now,
+    private readonly random: () => number = Math.random,
   ) {
     this.storageKey = `jitterlab:queue:${namespace}`;
   }
@@ -94,10 +101,12 @@ export class RetryQueue {
       if (item.notBefore > this.now()) break;
       let status: number;
       let message: string;
+      let retryAfterMs = 0;
       try {
         const res = await send(item);
         status = res.status;
         message = res.message ?? "";
+        retryAfterMs = res.retryAfterMs ?? 0;
       } catch (err) {
         status = 0;
         message = err instanceof Error ? err.message : String(err);
@@ -107,7 +116,8 @@ export class RetryQueue {
         delivered += 1;
       } else if (isRetryable(status)) {
         const attempts = item.attempts + 1;
-        this.update(item.key, { attempts, notBefore: this.now() + backoffMs(attempts) });
+        const wait = Math.max(backoffMs(attempts, this.random), retryAfterMs);
+        this.update(item.key, { attempts, notBefore: this.now() + wait });
         break;
       } else {
         this.update(item.key, { rejected: { status, message } });
