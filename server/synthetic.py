@@ -141,8 +141,11 @@ def thurstone_ranker(quality: Mapping[str, Mapping[str, float]], noise_sd: float
 
 
 def run_participants(client, survey_id: str, key: dict, n: int, ranker, seed: int = 0,  # type: ignore[no-untyped-def]
-                     complete: bool = True) -> list[dict]:
-    """Drive ``n`` participants through the real API with a Flask test client; return their creation bodies."""
+                     complete: bool = True, by_set: Mapping[str, Callable] | None = None) -> list[dict]:
+    """Drive ``n`` participants through the real API with a Flask test client; return their creation bodies.
+
+    ``by_set`` maps set ids to the ranker used for that set instead of ``ranker`` (a set nobody can judge).
+    """
     rng = random.Random(seed)
     created = []
     for i in range(n):
@@ -155,7 +158,7 @@ def run_participants(client, survey_id: str, key: dict, n: int, ranker, seed: in
             for st in section["sets"]:
                 shown = [(s["label"], key["stimuli"][s["url"].rsplit("/", 1)[1][:16]]["variant"])
                          for s in st["stimuli"]]
-                ranking = ranker(rng, section["section_id"], shown)
+                ranking = (by_set or {}).get(st["set_id"], ranker)(rng, section["section_id"], shown)
                 r = client.put(f"/api/v1/participants/{body['participant_id']}/rankings/{st['set_id']}",
                                json={"ranking": ranking, "seconds_on_set": round(rng.uniform(15, 60), 1),
                                      "loops_watched": rng.randint(1, 4)}, headers=headers)

@@ -11,9 +11,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
+from server.report import agreement, figures, stats
 from server.report import design as design_mod
-from server.report import figures, stats
 from server.report.design import Design
 from server.report.tidy import to_csv
 
@@ -31,6 +32,8 @@ class Report:
     position: list[dict]
     correlations: list[dict]
     notes: list[str] = field(default_factory=list)   # what the design or the data do not allow, in words
+    set_agreement: list[dict] = field(default_factory=list)   # per set: Kendall's W with its CI
+    consistency: list[dict] = field(default_factory=list)     # per participant: agreement with the others
     tables: dict[str, list[dict]] = field(default_factory=dict)
     figures: dict[str, bytes] = field(default_factory=dict)   # "panels.png" -> bytes
 
@@ -69,7 +72,34 @@ def _tables(rep: Report) -> None:
         {"criterion_id": c["criterion"], "metric": c["metric"], "n_stimuli": c["n_stimuli"],
          "relative_rank": c["relative_rank"], "spearman_rho": _fmt(c["spearman_rho"]), "p": _fmt(c["p"])}
         for c in rep.correlations]
+    rep.tables["set_agreement"] = [{k: (_fmt(v) if isinstance(v, float) else v) for k, v in row.items()}
+                                   for row in rep.set_agreement]
+    rep.tables["participant_consistency"] = [{k: (_fmt(v) if isinstance(v, float) else v) for k, v in row.items()}
+                                             for row in rep.consistency]
     rep.tables["notes"] = [{"note": n} for n in rep.notes]
+
+
+def _panel_of(df: pd.DataFrame, design: Design) -> dict[str, str]:
+    """set_id -> the label of the panel it belongs to."""
+    if df.empty:
+        return {}
+    by_key = {spec.key: spec.label for spec in design.panels}
+    sets = df.groupby("set_id").agg(cid=("criterion_id", "first"), prio=("priority", "first"),
+                                    variants=("variant", lambda v: tuple(sorted(set(v)))))
+    return {str(sid): by_key.get((r.cid, r.prio or "", r.variants), "") for sid, r in sets.iterrows()}
+
+
+def _agreement_notes(rep: Report) -> list[str]:
+    notes = []
+    unclear = [r["set_id"] for r in rep.set_agreement if r["beyond_chance"] is False]
+    if unclear:
+        notes.append(f"{len(unclear)} of {len(rep.set_agreement)} sets show no agreement between participants "
+                     f"beyond chance (Kendall's W, alpha {rep.design.analysis.alpha:g}): {', '.join(unclear)}.")
+    random_like = [r["participant_id"] for r in rep.consistency if r["like_random"]]
+    if random_like:
+        notes.append(f"{len(random_like)} of {len(rep.consistency)} participants ranked no closer to the others "
+                     f"than chance would: {', '.join(random_like)}.")
+    return notes
 
 
 def _design_notes(design: Design, panels: dict[str, stats.PanelResult | None], n_participants: int,
@@ -107,6 +137,10 @@ def compute(survey_id: str, rows: Sequence[dict], n_boot: int = 2000, seed: int 
     n_participants = int(df["participant_id"].nunique()) if not df.empty else 0
     rep = Report(survey_id, design, len(df), n_participants, panels, bias, corr,
                  _design_notes(design, panels, n_participants, corr))
+    alpha = design.analysis.alpha
+    rep.set_agreement = agreement.per_set(df, _panel_of(df, design), n_boot=n_boot, seed=seed, alpha=alpha)
+    rep.consistency = agreement.participant_consistency(df, alpha=alpha)
+    rep.notes.extend(_agreement_notes(rep))
     _tables(rep)
     rep.tables["attention_checks"] = stats.attention_checks(rows)
     if with_figures:
