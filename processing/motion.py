@@ -54,9 +54,15 @@ def forward_kinematics(skeleton: Skeleton, rotations: np.ndarray, translation: n
     for d in range(1, int(skeleton.depth.max()) + 1):
         js = np.flatnonzero(skeleton.depth == d)
         ps = skeleton.parents[js]
-        parent_world = world[:, ps]  # (T, k, 3, 3)
-        world[:, js] = (parent_world[..., :, :, None] * local[:, js][..., None, :, :]).sum(axis=-2)
-        positions[:, js] = positions[:, ps] + (parent_world * skeleton.offsets[js][None, :, None, :]).sum(axis=-1)
+        pw = world[:, ps]  # (T, k, 3, 3)
+        lj = local[:, js]
+        # The three products of each 3x3 entry summed in index order, written out: the same arithmetic as a
+        # sum over that axis, without numpy's slow reduction over an axis of length 3.
+        world[:, js] = (pw[..., :, 0:1] * lj[..., 0:1, :] + pw[..., :, 1:2] * lj[..., 1:2, :]
+                        + pw[..., :, 2:3] * lj[..., 2:3, :])
+        o = skeleton.offsets[js][None]
+        positions[:, js] = positions[:, ps] + (pw[..., 0] * o[..., 0:1] + pw[..., 1] * o[..., 1:2]
+                                               + pw[..., 2] * o[..., 2:3])
     return positions
 
 
