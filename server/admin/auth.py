@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from flask import redirect, render_template, request, session, url_for
+from flask import current_app, redirect, render_template, request, session, url_for
 from flask_wtf import FlaskForm
 from sqlalchemy import select
 from sqlalchemy.orm import Session
@@ -11,6 +11,7 @@ from wtforms import PasswordField, StringField
 from wtforms.validators import DataRequired, Length
 
 from server.admin import bp
+from server.admin.passwords import DEMO_ENV, demo_mode, weakness
 from server.db import reading
 from server.models import Researcher
 
@@ -27,12 +28,26 @@ class LogoutForm(FlaskForm):
     pass
 
 
-def create_researcher(session: Session, username: str, password: str, exist_ok: bool = False) -> bool:
-    """Add an account; True when created, False when it existed and ``exist_ok`` (its password is kept)."""
-    if not username or len(username) > 80:
-        raise ValueError("--username must be 1 to 80 characters")
+def check_password(username: str, password: str, allow_weak: bool) -> None:
+    """ValueError naming ``--password`` and why, when it is too weak for a server and weak ones are not allowed."""
     if len(password) < 8:
         raise ValueError("--password must be at least 8 characters")
+    why = weakness(password, username)
+    if why and not allow_weak:
+        raise ValueError(f"--password is too weak: {why}. Weak passwords are allowed only for a local demo "
+                         f"({DEMO_ENV}=1), never on a server others can reach")
+
+
+def create_researcher(session: Session, username: str, password: str, exist_ok: bool = False,
+                      allow_weak: bool | None = None) -> bool:
+    """Add an account; True when created, False when it existed and ``exist_ok`` (its password is kept).
+
+    ``allow_weak`` defaults to the demo setting (``JITTERLAB_DEMO=1``); otherwise the password must pass
+    :func:`server.admin.passwords.weakness`.
+    """
+    if not username or len(username) > 80:
+        raise ValueError("--username must be 1 to 80 characters")
+    check_password(username, password, demo_mode() if allow_weak is None else allow_weak)
     password_hash = generate_password_hash(password)  # slow (scrypt): before the transaction takes the lock
     existing = session.scalars(select(Researcher).where(Researcher.username == username)).first()
     if existing is not None:
@@ -42,6 +57,17 @@ def create_researcher(session: Session, username: str, password: str, exist_ok: 
     session.add(Researcher(username=username, password_hash=password_hash))
     session.commit()
     return True
+
+
+def set_password(session: Session, username: str, password: str, allow_weak: bool | None = None) -> None:
+    """Give ``username`` a new password (checked as in :func:`create_researcher`)."""
+    check_password(username, password, demo_mode() if allow_weak is None else allow_weak)
+    password_hash = generate_password_hash(password)  # before the transaction takes the lock
+    user = session.scalars(select(Researcher).where(Researcher.username == username)).first()
+    if user is None:
+        raise ValueError(f"--username: no researcher {username!r}")
+    user.password_hash = password_hash
+    session.commit()
 
 
 def _safe_next(target: str | None) -> str:
@@ -61,6 +87,12 @@ def login():  # type: ignore[no-untyped-def]
                               .where(Researcher.username == form.username.data)).first()
         # The slow part (scrypt) runs with no transaction open: on SQLite a guesser must not hold the write lock.
         ok = check_password_hash(user.password_hash if user else _DUMMY_HASH, form.password.data or "")
+        if user is not None and ok and not demo_mode(current_app.config) and weakness(form.password.data or "",
+                                                                                   form.username.data or ""):
+            # The right password, but one a guesser would find (the demo's admin / jitterlab on a real server).
+            error = ("This account's password is too weak for a server that is not in demo mode; set a strong one "
+                     "with `jitterlab admin passwd --username NAME`.")
+            return render_template("admin/login.html", form=form, error=error, logout=LogoutForm()), 403
         if user is not None and ok:
             session.clear()
             session["researcher_id"] = user.id

@@ -100,12 +100,14 @@ def test_cli_publish_admin_report(tmp_path, make_bundle):
     assert changed.returncode == 2 and "--replace" in changed.stderr and "Traceback" not in changed.stderr
     missing = _cli("publish", str(tmp_path / "nope"), db_url=url, cwd=tmp_path)
     assert missing.returncode == 2 and "not a bundle directory" in missing.stderr
-    made = _cli("admin", "create", "--username", "bob", "--password", "longenough", db_url=url, cwd=tmp_path)
+    made = _cli("admin", "create", "--username", "bob", "--password", "plum river 7 lantern", db_url=url,
+                cwd=tmp_path)
     assert made.returncode == 0, made.stderr
-    dup = _cli("admin", "create", "--username", "bob", "--password", "longenough", db_url=url, cwd=tmp_path)
+    dup = _cli("admin", "create", "--username", "bob", "--password", "plum river 7 lantern", db_url=url,
+               cwd=tmp_path)
     assert dup.returncode == 2 and "--exist-ok" in dup.stderr
-    ok = _cli("admin", "create", "--username", "bob", "--password", "longenough", "--exist-ok", db_url=url,
-              cwd=tmp_path)
+    ok = _cli("admin", "create", "--username", "bob", "--password", "plum river 7 lantern", "--exist-ok",
+              db_url=url, cwd=tmp_path)
     assert ok.returncode == 0
     short = _cli("admin", "create", "--username", "eve", "--password", "short", db_url=url, cwd=tmp_path)
     assert short.returncode == 2 and "at least 8" in short.stderr
