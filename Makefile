@@ -37,6 +37,8 @@ models: python-deps
 bundle: python-deps models
 	$(BIN)/jitterlab build $(DEMO_CONFIG) --out $(DEMO_BUNDLE)
 
+# The demo's admin / jitterlab: weak passwords are allowed only with this setting (never on a server).
+demo: export JITTERLAB_DEMO = 1
 demo: install web bundle
 	$(BIN)/jitterlab datasets
 	$(BIN)/jitterlab evaluate --clips test --noise final --seeds 0 1 2 3 4
