@@ -16,7 +16,12 @@ PUBLIC_ENDPOINTS = {"admin.login"}
 @bp.before_request
 def require_login():  # type: ignore[no-untyped-def]
     researcher_id = session.get("researcher_id")
-    g.researcher = get_session().get(Researcher, researcher_id) if researcher_id is not None else None
+    researcher = get_session().get(Researcher, researcher_id) if researcher_id is not None else None
+    if researcher is not None and session.get("session_version") != researcher.session_version:
+        # A cookie from before a logout or a password change: the signed cookie is genuine, but revoked.
+        session.clear()
+        researcher = None
+    g.researcher = researcher
     if g.researcher is not None or request.endpoint in PUBLIC_ENDPOINTS:
         return None
     if request.path.startswith("/admin/api/"):

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from flask import current_app, redirect, render_template, request, session, url_for
+from flask import current_app, g, redirect, render_template, request, session, url_for
 from flask_wtf import FlaskForm
 from sqlalchemy import select
 from sqlalchemy.orm import Session
@@ -12,7 +12,7 @@ from wtforms.validators import DataRequired, Length
 
 from server.admin import bp
 from server.admin.passwords import DEMO_ENV, demo_mode, weakness
-from server.db import reading
+from server.db import get_session, reading
 from server.models import Researcher
 
 # A constant hash to compare against when the user does not exist, so both failures take the same time.
@@ -67,6 +67,7 @@ def set_password(session: Session, username: str, password: str, allow_weak: boo
     if user is None:
         raise ValueError(f"--username: no researcher {username!r}")
     user.password_hash = password_hash
+    user.session_version += 1  # every session of the account ends
     session.commit()
 
 
@@ -83,7 +84,7 @@ def login():  # type: ignore[no-untyped-def]
     error = None
     if form.validate_on_submit():
         with reading() as db:
-            user = db.execute(select(Researcher.id, Researcher.password_hash)
+            user = db.execute(select(Researcher.id, Researcher.password_hash, Researcher.session_version)
                               .where(Researcher.username == form.username.data)).first()
         # The slow part (scrypt) runs with no transaction open: on SQLite a guesser must not hold the write lock.
         ok = check_password_hash(user.password_hash if user else _DUMMY_HASH, form.password.data or "")
@@ -96,6 +97,7 @@ def login():  # type: ignore[no-untyped-def]
         if user is not None and ok:
             session.clear()
             session["researcher_id"] = user.id
+            session["session_version"] = user.session_version
             return redirect(_safe_next(request.args.get("next")))
         error = "Unknown username or wrong password."
     elif request.method == "POST":
@@ -108,5 +110,9 @@ def login():  # type: ignore[no-untyped-def]
 def logout():  # type: ignore[no-untyped-def]
     form = LogoutForm()
     if form.validate_on_submit():
+        if g.researcher is not None:
+            # Ends every session of this researcher, not just this browser's: a copied cookie stops working too.
+            g.researcher.session_version += 1
+            get_session().commit()
         session.clear()
     return redirect(url_for("admin.login"))
