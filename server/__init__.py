@@ -11,7 +11,7 @@ from sqlalchemy.exc import SQLAlchemyError
 
 def create_app(test_config: dict | None = None) -> Flask:
     """Build the app; ``test_config`` overrides the defaults of ``server.config`` (and the environment)."""
-    from server import config, db, errors, ratelimit
+    from server import config, db, errors, headers, ratelimit
     from server.admin import bp as admin_bp
     from server.api import bp as api_bp
     from server.webapp import bp as web_bp
@@ -35,6 +35,7 @@ def create_app(test_config: dict | None = None) -> Flask:
     app.register_blueprint(admin_bp)
     app.register_blueprint(web_bp)
     ratelimit.init_app(app, db.get_engine(app))
+    headers.init_app(app)
     hops = int(app.config.get("PROXY_HOPS", os.environ.get("JITTERLAB_PROXY_HOPS", "0")) or 0)
     if hops:
         # Behind a reverse proxy the client's address (rate limits) and scheme come from X-Forwarded-*.
