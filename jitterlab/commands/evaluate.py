@@ -14,12 +14,15 @@ from jitterlab.project import project_file
 HELP = ("Evaluate smoothing methods on noisy clips: MPJPE and AAE per frame and as % of the noise, printed and "
         "written as CSV, JSON and Markdown; --results-md writes docs/results.md.")
 DEFAULT_TUNE = "models/tune.json"
+DEFAULT_SEEDS = [0, 1, 2, 3, 4]
+RESULTS_SEEDS = 20  # --results-md with the default seeds uses 0 .. 19
 DEFAULT_BENCH = "bench/bench_smoothing.json"
+DEFAULT_SCALE = "bench/bench_scale.json"
 # Project files, found from the project folder wherever the command runs (recorded by these relative names).
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_case_arguments(parser, clips="test", seeds=[0, 1, 2, 3, 4])
+    add_case_arguments(parser, clips="test", seeds=DEFAULT_SEEDS)
     parser.add_argument("--part", choices=["train", "validation", "test", "all"], default="test",
                         help="with --clips DIR (a dataset): which part of its split to evaluate (test)")
     parser.add_argument("--methods", nargs="+", default=None, metavar="SPEC",
@@ -35,9 +38,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default=str(project_file("build/evaluate")), metavar="DIR",
                         help="folder for evaluate.csv, evaluate.json and evaluate.md (build/evaluate of the project)")
     parser.add_argument("--results-md", default=None, metavar="FILE",
-                        help="also write the results document (docs/results.md) from this evaluation")
+                        help="also write the results document (docs/results.md): this evaluation with seeds "
+                             f"0..{RESULTS_SEEDS - 1} (unless --seeds says otherwise) and every noise condition of "
+                             "processing/evaluation/conditions.py")
     parser.add_argument("--bench-json", default=str(project_file(DEFAULT_BENCH)), metavar="FILE",
                         help=f"benchmark figures for the results document's closing note ({DEFAULT_BENCH})")
+    parser.add_argument("--scale-json", default=str(project_file(DEFAULT_SCALE)), metavar="FILE",
+                        help=f"bench/bench_scale.py's figures for the results document's speed section "
+                             f"({DEFAULT_SCALE}, if it exists)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -49,6 +57,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.results_md and args.methods:
         raise ValueError("--results-md writes the standard comparison; leave out --methods")
+    if args.results_md and args.seeds == DEFAULT_SEEDS:
+        args.seeds = list(range(RESULTS_SEEDS))
     clips, dataset = resolve_cases(args, args.clips, args.part)
     tune = None
     if not args.no_tune:
@@ -74,18 +84,15 @@ def run(args: argparse.Namespace) -> int:
             rows = ev.evaluate(cases, list(unique.values()), skipped=skipped, engine=engine, progress=progress,
                                keep=kept)
             undistorted = None
-            if args.results_md and args.noise == "final" and "distort_sd" not in params:
-                plain = CaseSet(cases.clips, cases.seeds,
-                                NoiseSpec.of(args.noise, {**params, "distort_sd": 0.0}, args.tile_seconds))
-                progress.reset("noise without distortion", len(plain))
-                got = ev.score_all(plain, [], engine, progress)
-                undistorted = ev.pooled([ev.Score(float(m), float(a), int(t))
-                                         for (m, a), t in zip(got.noise, got.frames, strict=True)])
+            extra: dict = {}
+            if args.results_md:
+                undistorted = _undistorted(args, cases, params, engine, progress)
+                extra = _conditions(args, cases, tables_spec["mpjpe"], engine, progress)
     finally:
         progress.close()
     for label, reason in skipped.items():
         print(f"jitterlab evaluate: warning: {label} left out: {reason}", file=sys.stderr)
-    tables = {name: [rows[("noisy",)]] + [_relabelled(rows[v.key], v) for v in vs if v.key in rows]
+    tables = {name: ev.with_paired([rows[("noisy",)]] + [_relabelled(rows[v.key], v) for v in vs if v.key in rows])
               for name, vs in tables_spec.items()}
 
     config = case_config(args, clips, dataset)
@@ -97,6 +104,9 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     doc = {"format": "jitterlab-evaluate/1", "config": config,
            "tables": {name: [r.to_dict() for r in table] for name, table in tables.items()}}
+    if args.results_md:
+        doc["conditions"] = {name: {"model": c["model"], "params": c["params"],
+                                    "rows": [r.to_dict() for r in c["rows"]]} for name, c in extra.items()}
     (out / "evaluate.json").write_text(json.dumps(doc, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
     (out / "evaluate.csv").write_text(ev.table_csv(tables), encoding="utf-8")
     md = "\n\n".join(f"## {_title(name)}\n\n{ev.table_markdown(t)}" for name, t in tables.items())
@@ -104,16 +114,53 @@ def run(args: argparse.Namespace) -> int:
     print(f"\nwrote {out / 'evaluate.csv'}, {out / 'evaluate.json'}, {out / 'evaluate.md'}")
 
     if args.results_md:
-        bench = _read_bench(Path(args.bench_json))
+        bench = _read_bench(Path(args.bench_json), {"ratio", "vectorised_fps", "loop_fps", "pipeline_fps"})
+        scale = _read_bench(Path(args.scale_json), {"runs", "loop_sample", "sample_fitpack", "sample_spline",
+                                                    "scaling"})
         got = kept[0]
         n_seeds = len(cases.seeds)
         clip_info = [{"clip": c, "frames": int(got.frames[k * n_seeds]), "fps": float(got.fps[k * n_seeds])}
                      for k, c in enumerate(cases.clips)]
         path = Path(args.results_md)
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(results_markdown(tables, config, tune, bench, clip_info, undistorted), encoding="utf-8")
+        path.write_text(results_markdown(tables, config, tune, bench, clip_info, undistorted, extra,
+                                         scale), encoding="utf-8")
         print(f"wrote {path}")
     return 0
+
+
+def _undistorted(args, cases, params, engine, progress):
+    """The noise's pooled errors on the same cases without limb distortion (final model only), or None."""
+    from processing import evaluation as ev
+    from processing.evaluation.stream import CaseSet, NoiseSpec
+
+    if args.noise != "final" or "distort_sd" in params:
+        return None
+    plain = CaseSet(cases.clips, cases.seeds, NoiseSpec.of(args.noise, {**params, "distort_sd": 0.0},
+                                                          args.tile_seconds))
+    progress.reset("noise without distortion", len(plain))
+    got = ev.score_all(plain, [], engine, progress)
+    return ev.pooled([ev.Score(float(m), float(a), int(t)) for (m, a), t in zip(got.noise, got.frames, strict=True)])
+
+
+def _conditions(args, cases, variants, engine, progress) -> dict:
+    """Every noise condition but the main one: the MPJPE-priority methods on the same clips and seeds."""
+    from processing import evaluation as ev
+    from processing.evaluation.conditions import conditions
+    from processing.evaluation.stream import CaseSet, NoiseSpec
+
+    main = (args.noise, noise_params(args.noise_param))
+    out = {}
+    for name, (model, params) in conditions().items():
+        if (model, params) == main:
+            continue
+        cs = CaseSet(cases.clips, cases.seeds, NoiseSpec.of(model, params, args.tile_seconds))
+        progress.reset(f"condition {name}", len(cs))
+        skipped: dict[str, str] = {}
+        rows = ev.evaluate(cs, variants, skipped=skipped, engine=engine, progress=progress)
+        table = [rows[("noisy",)]] + [_relabelled(rows[v.key], v) for v in variants if v.key in rows]
+        out[name] = {"model": model, "params": params, "rows": ev.with_paired(table), "left_out": skipped}
+    return out
 
 
 def _relabelled(row, variant):
@@ -126,14 +173,13 @@ def _title(name: str) -> str:
             "methods": "Methods"}.get(name, name)
 
 
-def _read_bench(path: Path) -> dict | None:
+def _read_bench(path: Path, needed: set[str]) -> dict | None:
     if not path.is_file():
         return None
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, json.JSONDecodeError) as exc:
         raise ValueError(f"{path}: unreadable benchmark result ({exc})") from None
-    needed = {"ratio", "vectorised_fps", "loop_fps", "pipeline_fps"}
     if not isinstance(data, dict) or not needed <= set(data):
         raise ValueError(f"{path}: benchmark result lacks {', '.join(sorted(needed - set(data or {})))}")
     return data

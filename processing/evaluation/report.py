@@ -7,6 +7,7 @@ the evaluation just run, the tune result it read and, for the speed note, the JS
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -50,6 +51,7 @@ def _closing(tables: Mapping[str, Sequence[Row]], bench: Mapping[str, Any] | Non
             f"**{getattr(best, pct):.2f} %** of the noise's {unit} (removes {100 - getattr(best, pct):.2f} %). "
             f"The thesis's methods with the thesis's parameters leave {thesis_text}. "
             f"(The thesis itself removed {removed:.2f} % of {unit} at best, with {method}, on BEDLAM.)"
+            + _paired_sentence(rows, attr, "mm" if attr == "mpjpe" else "mm/frame²")
         )
     lines += why
     if bench:
@@ -82,6 +84,93 @@ def _tuned_table(tune: Mapping[str, Any]) -> list[str]:
     return out
 
 
+def _pct(x: float, noise: float) -> str:
+    return f"{100 * x / noise:.2f}"
+
+
+def _condition_table(rows: Sequence[Row]) -> list[str]:
+    """% of the noise's MPJPE and AAE with 95 % intervals, and the paired difference from the best filter."""
+    out = ["| Method | MPJPE % of noise [95 % CI] | vs best filter (points) [95 % CI] | AAE % of noise [95 % CI] | "
+           "vs best filter (points) [95 % CI] |", "|---|---:|---:|---:|---:|"]
+    for r in rows:
+        cells = [r.label.replace("|", "\\|")]
+        for k, (value, ci, metric) in enumerate(((r.mpjpe, r.mpjpe_ci, "mpjpe"), (r.aae, r.aae_ci, "aae"))):
+            noise = r.noise[k]
+            text = _pct(value, noise)
+            if all(map(math.isfinite, ci)):
+                text += f" [{_pct(ci[0], noise)}, {_pct(ci[1], noise)}]"
+            cells.append(text)
+            d = (r.vs_best or {}).get(metric)
+            if d is None:
+                cells.append("")
+            elif d["reference"] == r.label and d["diff"] == 0.0:
+                cells.append("best filter")
+            else:
+                low, high = d["ci"]
+                sure = "*" if math.isfinite(low) and (low > 0 or high < 0) else ""
+                cells.append(f"{d['points']:+.2f} [{_pct(low, noise)}, {_pct(high, noise)}]{sure}")
+        out.append("| " + " | ".join(cells) + " |")
+    return out
+
+
+def _conditions(conditions: Mapping[str, Mapping[str, Any]], main: str) -> list[str]:
+    lines = ["", "## Every noise condition (MPJPE-priority methods)", "",
+             f"The methods of the MPJPE-priority table on the same clips and seeds under each noise condition of "
+             f"`processing/evaluation/conditions.py` besides the main one ({main}). \"points\": percentage points "
+             "of the noise's error; `*`: the paired 95 % interval excludes zero, so only there is a method better "
+             "(negative) or worse (positive) than the condition's best filter."]
+    for name, c in conditions.items():
+        params = ", ".join(f"{k}={v:g}" for k, v in c["params"].items())
+        lines += ["", f"### {name}: `{c['model']}` model" + (f" with {params}" if params else ""), "",
+                  *_condition_table(c["rows"])]
+        for label, reason in c.get("left_out", {}).items():
+            lines.append(f"\nLeft out: {label}, which failed: {reason}")
+    return lines
+
+
+def _paired_sentence(rows: Sequence[Row], attr: str, unit: str) -> str:
+    best = _best(rows, attr)
+    if best.vs_best is None:
+        return ""
+    d = best.vs_best[attr]
+    if d["reference"] == best.label:
+        return " It is also the best filter."
+    low, high = d["ci"]
+    if not (math.isfinite(low) and (low > 0 or high < 0)):
+        return (f" Against the best filter, {d['reference']}, the paired difference is {d['diff']:+.3f} "
+                f"[{low:.3f}, {high:.3f}] {unit}: the interval includes zero, so it is **not** shown to be better.")
+    word = "better" if high < 0 else "worse"
+    return (f" Against the best filter, {d['reference']}, the paired difference is {d['diff']:+.3f} "
+            f"[{low:.3f}, {high:.3f}] {unit} ({d['points']:+.2f} points): {word}, the interval excludes zero.")
+
+
+def _scale(s: Mapping[str, Any]) -> list[str]:
+    """The speed section: the 55-point grid at BEDLAM scale, as ``bench/bench_scale.py`` measured it."""
+    runs = s["runs"]
+    rows = ["| Workers | Clips | Frames | Wall s | Clip frames/s | Frames/CPU-s | Worker peak MB |",
+            "|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in runs:
+        rows.append(f"| {r['workers']} | {r['clips']} | {r['frames']} | {r['seconds']:.1f} | "
+                    f"{r['frames_per_s']:,.0f} | {r['frames_per_cpu_s']:,.0f} | "
+                    f"{', '.join(f'{m:.0f}' for m in r['peak_mb_workers']) or '-'} |")
+    loop, exact, fast = s["loop_sample"], s["sample_fitpack"], s["sample_spline"]
+    load = s["load_average_at_start"]
+    return [
+        "## Speed at BEDLAM scale (thesis table 4.1 grid, 55 points)", "",
+        f"`{s['command']}` ({s['machine']}; load average {load[0]:.1f} at the start, "
+        f"{s['load_average_at_end'][0]:.1f} at the end, on a machine shared with other work): SMPL 22-joint clips "
+        "of 5 s at 30 fps made on the fly from the embedded clips, `final` noise, every grid point scored on "
+        "every clip (B-spline's five points by `spline`).", "", *rows, "",
+        f"- On a sample of {loop['clips']} clips in the same run, in-process: the per-channel loop implementation "
+        f"(`processing/smoothing/reference.py`, FITPACK B-spline) {loop['frames_per_cpu_s']:,.0f} frames per "
+        f"CPU-second; batched with FITPACK's B-spline {exact['frames_per_cpu_s']:,.0f} "
+        f"({loop['cpu_seconds'] / exact['cpu_seconds']:.1f}x); batched with `spline` "
+        f"{fast['frames_per_cpu_s']:,.0f} ({loop['cpu_seconds'] / fast['cpu_seconds']:.1f}x).",
+        f"- Scaling over 1 worker (wall time): {', '.join(f'{k} workers {v:.2f}x' for k, v in s['scaling'].items())}; "
+        f"projected 10,000 clips at the last run's rate: {s['projected_10000_clips_min']:.1f} min.",
+    ]
+
+
 def results_markdown(
     tables: Mapping[str, Sequence[Row]],
     config: Mapping[str, Any],
@@ -89,10 +178,14 @@ def results_markdown(
     bench: Mapping[str, Any] | None,
     clip_info: Sequence[Mapping[str, Any]],
     undistorted: tuple[float, float] | None = None,
+    conditions: Mapping[str, Mapping[str, Any]] | None = None,
+    scale: Mapping[str, Any] | None = None,
 ) -> str:
     """The whole document as a string (ends with a newline).
 
     ``undistorted``: the noise's pooled (MPJPE, AAE) on the same cases without limb distortion, if known.
+    ``conditions``: per further noise condition, ``{"model", "params", "rows"}``. ``scale``: the figures
+    ``bench/bench_scale.py`` wrote, for the speed section.
     """
     noise = config["noise"]
     seeds = " ".join(map(str, config["seeds"]))
@@ -115,6 +208,11 @@ def results_markdown(
         "- MPJPE/frame: mean joint-position error in mm over all frames and joints of all cases (each case weighted "
         "by its frames); AAE/frame: mean acceleration error in mm/frame² (thesis 2.5). \"% of noise\" is the method's "
         "error over the noisy input's, as in the thesis's tables 4.4 to 4.10. Bold: the lowest among the methods.",
+        "- Intervals: 95 % over the noise seeds with the clips as fixed strata (`processing/evaluation/stats.py`); "
+        "they say how much a figure moves with other noise draws on these clips, not on other clips. \"vs best "
+        "filter\": the paired difference from the table's best filter (lowest pooled error among the filters) on "
+        "the same cases, with its interval; `*` marks an interval that excludes zero, and only such a difference "
+        "is called better or worse here.",
         "- Rotations are smoothed as unrolled quaternion channels and renormalised (thesis 3.3); the root "
         "translation is left as it is (the noise does not touch it).",
     ]
@@ -151,5 +249,9 @@ def results_markdown(
                       "depends on the clip's length and on the channels' scale: the thesis's values (0.0041 to "
                       f"0.0068 in tables 4.2 to 4.9) were tuned for its own clips; on our quaternion channels the "
                       f"mean-error search finds s = {found}."]
+    if conditions:
+        lines += _conditions(conditions, config["noise"]["model"])
+    if scale:
+        lines += ["", *_scale(scale)]
     lines += ["", *_closing(tables, bench, undistorted), ""]
     return "\n".join(lines)

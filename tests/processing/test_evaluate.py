@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 
+import numpy as np
 import pytest
 
 from jitterlab.cli import main
@@ -84,10 +85,19 @@ def test_tune_then_results_document(tmp_path, capsys) -> None:
     bench.write_text(json.dumps({"ratio": 3.0, "vectorised_fps": 300.0, "loop_fps": 100.0, "pipeline_fps": 50.0,
                                  "per_method": {"savgol": {"ratio": 20.0}}}))
     results = tmp_path / "results.md"
-    assert main(["evaluate", "--clips", "deepmimic/kick", "--seeds", "0", "--tune", str(tune_json),
+    assert main(["evaluate", "--clips", "deepmimic/kick", "--seeds", "0", "1", "--tune", str(tune_json),
                  "--no-lstm", "--no-progress", "--out", str(tmp_path / "ev"), "--results-md", str(results),
-                 "--bench-json", str(bench)]) == 0
+                 "--bench-json", str(bench), "--scale-json", str(tmp_path / "none.json")]) == 0
     text = results.read_text()
+    assert "## Every noise condition" in text
+    for name in ("initial", "dropout", "jitter x2", "distortion sd 0.5"):
+        assert f"### {name}:" in text
+    assert "| best filter |" in text and ("Against the best filter" in text or "It is also the best filter" in text)
+    doc = json.loads((tmp_path / "ev" / "evaluate.json").read_text())
+    assert set(doc["conditions"]) >= {"initial", "dropout", "jitter x2", "distortion sd 0.5"}
+    row = doc["tables"]["mpjpe"][1]
+    low, high = row["mpjpe_ci_mm"]
+    assert low < row["mpjpe_mm"] < high and "vs_best_filter" in row
     assert "savgol thesis (window_length=21, polyorder=4)" in text
     assert "gaussian tuned w=0.75" in text and "savgol thesis standard grid w=0.25" in text
     assert "## Closing note" in text and "**3.0x**" in text and "savgol 20.0x" in text
@@ -120,3 +130,28 @@ def test_an_unreadable_checkpoint_is_left_out_with_a_warning_not_a_lost_run(tmp_
     # Asked for explicitly, the same failure is an error.
     assert main(["evaluate", "--clips", "deepmimic/kick", "--seeds", "0", "--no-progress", "--out", str(out),
                  "--methods", f"lstm:checkpoint={models / 'broken.pt'}"]) == 2
+
+
+def test_intervals_are_the_t_intervals_of_scipy_for_one_clip_and_combine_clips_as_strata() -> None:
+    from scipy import stats
+
+    from processing.evaluation.stats import stratified_mean_ci
+
+    rng = np.random.default_rng(5)
+    x = rng.normal(10, 2, 12)
+    mean, low, high = stratified_mean_ci(x, ["a"] * 12, np.full(12, 100.0))
+    ci = stats.ttest_1samp(x, 0).confidence_interval(0.95)
+    assert mean == pytest.approx(x.mean()) and (low, high) == pytest.approx((ci.low, ci.high), rel=1e-12)
+    y = x + rng.normal(0.5, 0.1, 12)  # paired: the interval of the differences is ttest_rel's
+    ci = stats.ttest_rel(y, x).confidence_interval(0.95)
+    assert stratified_mean_ci(y - x, ["a"] * 12, np.ones(12))[1:] == pytest.approx((ci.low, ci.high), rel=1e-12)
+    # Two clips, one three times longer: the mean is frame-weighted; the clips' own levels add no spread.
+    v = np.concatenate([x[:6], x[6:] + 100.0])
+    w = np.array([300.0] * 6 + [100.0] * 6)
+    mean, low, high = stratified_mean_ci(v, ["a"] * 6 + ["b"] * 6, w)
+    assert mean == pytest.approx(np.sum(v * w) / np.sum(w))
+    var = 0.75**2 * x[:6].var(ddof=1) / 6 + 0.25**2 * x[6:].var(ddof=1) / 6
+    half = high - mean  # Welch-Satterthwaite's df lies between one clip's (5) and both clips' (10)
+    assert half == pytest.approx(mean - low)
+    assert stats.t.ppf(0.975, 10) * np.sqrt(var) <= half <= stats.t.ppf(0.975, 5) * np.sqrt(var)
+    assert np.isnan(stratified_mean_ci(x[:2], ["a", "b"], np.ones(2))[1])
