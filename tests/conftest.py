@@ -1,18 +1,52 @@
-"""Shared fixtures: where the licensed BEDLAM fixture lives (outside the repository)."""
+"""Shared fixtures: SMPL-X files in BEDLAM's layout, generated here (and the real BEDLAM file when present)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared"
-BEDLAM_FIXTURE = SHARED / "fixtures" / "bedlam_smplx_animation.npz"
+# Optional extra check: the licensed BEDLAM file is kept outside the repository and used only where it exists.
+BEDLAM_FIXTURE = REPO.parent / "shared" / "fixtures" / "bedlam_smplx_animation.npz"
+
+SMPLX_FRAMES, SMPLX_FPS = 126, 30
 
 
-@pytest.fixture
-def bedlam_path() -> Path:
-    if not BEDLAM_FIXTURE.is_file():
-        pytest.skip(f"BEDLAM fixture not present at {BEDLAM_FIXTURE} (licensed data, kept outside the repo)")
-    return BEDLAM_FIXTURE
+def write_smplx_animation(path: Path, *, n_frames: int = SMPLX_FRAMES, fps: int = SMPLX_FPS, seed: int = 0) -> Path:
+    """An SMPL-X animation ``.npz`` with BEDLAM's keys, shapes and dtypes (y-up, root not grounded).
+
+    ``poses`` (T, 165) float64 axis-angle for 55 joints (root 0:3, 21 body joints 3:66, jaw, eyes, hands), a copy
+    of the root in ``global_ori`` (T, 3), ``trans`` (T, 3) metres with the pelvis about 1.44 m up,
+    ``mocap_frame_rate`` () int64, ``betas`` (10,) float32, ``gender`` and ``motion_info`` strings. The motion is
+    smooth: each joint angle a sum of two seeded low-frequency sines under 0.6 rad, the body walking along +x.
+    """
+    rng = np.random.default_rng(seed)
+    t = np.arange(n_frames)[:, None] / fps
+    freq = rng.uniform(0.2, 1.5, size=(2, 165))
+    phase = rng.uniform(0.0, 2.0 * np.pi, size=(2, 165))
+    amp = rng.uniform(0.0, 0.3, size=(2, 165))
+    poses = (amp[0] * np.sin(2 * np.pi * freq[0] * t + phase[0]) + amp[1] * np.sin(2 * np.pi * freq[1] * t + phase[1]))
+    trans = np.stack([0.8 * t[:, 0], 1.44 + 0.02 * np.sin(2 * np.pi * 1.8 * t[:, 0]), 0.05 * t[:, 0]], axis=1)
+    np.savez(path, poses=poses, global_ori=poses[:, :3].copy(), trans=trans,
+             mocap_frame_rate=np.array(fps, dtype=np.int64), betas=np.zeros(10, np.float32),
+             gender=np.array("male"), motion_info=np.array(["generated", "0", "tests/conftest.py", f"{fps}.0", "0",
+                                                            str(n_frames)]))
+    return path
+
+
+@pytest.fixture(scope="session")
+def generated_smplx(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return write_smplx_animation(tmp_path_factory.mktemp("smplx") / "smplx_animation.npz")
+
+
+# The generated file always; the real BEDLAM file as a second case only where it is present, so that a fresh
+# clone runs every SMPL test (none skipped) and a machine with the fixture runs each on real data too.
+_SMPL_SOURCES = ["generated"] + (["bedlam"] if BEDLAM_FIXTURE.is_file() else [])
+
+
+@pytest.fixture(params=_SMPL_SOURCES)
+def bedlam_path(request: pytest.FixtureRequest, generated_smplx: Path) -> Path:
+    """An SMPL-X animation file in BEDLAM's layout (126 frames at 30 fps, pelvis about 1.44 m up)."""
+    return BEDLAM_FIXTURE if request.param == "bedlam" else generated_smplx
