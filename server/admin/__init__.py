@@ -29,4 +29,4 @@ def require_login():  # type: ignore[no-untyped-def]
     return redirect(url_for("admin.login", next=request.full_path.rstrip("?")))
 
 
-from server.admin import auth, views  # noqa: E402,F401  (routes register on bp)
+from server.admin import auth, exports, views  # noqa: E402,F401  (routes register on bp)
