@@ -93,6 +93,8 @@ def build_bundle(plan: SurveyPlan, out: str | Path, *, progress: bool = False, c
                 plugin = _plugin(v)
                 if plugin is not None:  # a method from another package: which one, which version
                     key_stimuli[sid]["plugin"] = plugin
+                if v.source is not None:  # a method's output computed elsewhere: which file exactly
+                    key_stimuli[sid]["source_sha256"] = _file_digest(v.source)
                 bar.update(1)
             listed[s.set_id] = sorted(entries, key=lambda e: e["stimulus_id"])
     wanted = {f"{sid}.glb" for sid in key_stimuli}
@@ -130,6 +132,8 @@ class _SetBuilder:
         return self._mesh
 
     def truth(self):
+        if not self.plan.has_truth:
+            return None
         if self._truth is None:
             from processing.stimuli.variants import ground_truth
 
@@ -138,12 +142,13 @@ class _SetBuilder:
 
     def noisy(self):
         if self._noisy is None:
-            from processing.stimuli.variants import noisy
+            from processing.stimuli.variants import noisy, real_noisy
 
-            self._noisy = noisy(self.plan, self.truth())
+            self._noisy = (noisy(self.plan, self.truth()) if self.plan.noisy is None
+                           else real_noisy(self.plan, self.clip, self.mesh()))
         return self._noisy
 
-    def stimulus(self, v: VariantPlan, cache_dir: Path | None) -> tuple[bytes, dict[str, float], bool]:
+    def stimulus(self, v: VariantPlan, cache_dir: Path | None) -> tuple[bytes, dict[str, float] | None, bool]:
         key = _cache_key(self.plan, v)
         if cache_dir is not None:
             glb, meta = cache_dir / f"{key}.glb", cache_dir / f"{key}.json"
@@ -158,13 +163,20 @@ class _SetBuilder:
             _write_json(meta, {"sha256": hashlib.sha256(data).hexdigest(), "metrics": metrics})
         return data, metrics, False
 
-    def _make(self, v: VariantPlan) -> tuple[bytes, dict[str, float]]:
+    def _make(self, v: VariantPlan) -> tuple[bytes, dict[str, float] | None]:
         from processing import metrics
         from processing.stimuli.gltf import motion_to_glb
         from processing.stimuli.variants import variant_motion
 
         truth = self.truth()
-        motion = variant_motion(v, truth, self.noisy() if v.kind not in ("ground_truth", "broken") else truth)
+        if v.kind == "source":
+            from processing.stimuli.variants import from_file
+
+            motion = from_file(v, self.plan, self.clip, self.mesh())
+        else:
+            motion = variant_motion(v, truth, self.noisy() if v.kind not in ("ground_truth", "broken") else truth)
+        if truth is None:  # real noise without ground truth: nothing to measure against
+            return motion_to_glb(motion, self.mesh()), None
         scores = {"mpjpe_mm": _fixed(metrics.mpjpe(motion, truth)),
                   "accel_mm_per_frame2": _fixed(metrics.acceleration_error(motion, truth))}
         return motion_to_glb(motion, self.mesh()), scores
@@ -176,9 +188,17 @@ def _fixed(x: float) -> float:
 
 
 def _set_key(s: SetPlan) -> dict[str, Any]:
-    return {"section_id": s.section_id, "clip": s.clip, "priority": s.priority,
-            "noise": {"model": s.noise_model, "seed": s.noise_seed, "params": s.noise_params},
-            "frames": s.n_frames, "fps": s.fps, "attention_check": s.attention_check}
+    key = {"section_id": s.section_id, "clip": s.clip, "priority": s.priority,
+           "noise": {"model": s.noise_model, "seed": s.noise_seed, "params": s.noise_params},
+           "frames": s.n_frames, "fps": s.fps, "attention_check": s.attention_check}
+    if s.noisy is not None:  # a real estimator's output instead of a noise model
+        info = s.noisy
+        key["noise"] = {"source": info["file"], "sha256": _file_digest(info["source"]), "offset": info["offset"],
+                        "fps": info["fps"], "resampled": info["resampled"]}
+    if not s.has_truth:
+        key["ground_truth"] = False
+        key["metrics"] = "none: real noise without a clip has no ground truth, so no variant is measured"
+    return key
 
 
 def _manifest(plan: SurveyPlan, listed: dict[str, list[dict[str, Any]]]) -> dict[str, Any]:
@@ -226,6 +246,10 @@ def _cache_key(s: SetPlan, v: VariantPlan) -> str:
     }
     if v.kind != "ground_truth":
         parts["noise"] = [s.noise_model, s.noise_seed, s.noise_params]
+    if s.noisy is not None:
+        parts["noisy"] = [s.noisy["file"], _file_digest(s.noisy["source"]), s.noisy["offset"], s.has_truth]
+    if v.source is not None:
+        parts["source"] = _file_digest(v.source)
     if isinstance(v.params.get("checkpoint"), str):
         parts["checkpoint"] = _file_digest(v.params["checkpoint"])
     plugin = _plugin(v)

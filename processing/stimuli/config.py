@@ -31,12 +31,13 @@ class ConfigError(ValueError):
 
 @dataclass(frozen=True)
 class VariantPlan:
-    """A variant with its concrete parameters. ``kind``: ground_truth, noisy, method or broken."""
+    """A variant with its concrete parameters. ``kind``: ground_truth, noisy, method, source (a file) or broken."""
 
     name: str
     method: str
     params: dict[str, Any]
     kind: str
+    source: str | None = None  # kind source: the file's absolute path
 
 
 @dataclass(frozen=True)
@@ -56,6 +57,9 @@ class SetPlan:
     priority: str
     variants: tuple[VariantPlan, ...]
     attention_check: bool = False
+    # Real noisy input: {"file": as written, "source": absolute path, "offset", "fps": the file's}; None: noise model
+    noisy: dict[str, Any] | None = None
+    has_truth: bool = True  # False: real noise without a clip, so no ground truth and no metrics
 
 
 @dataclass(frozen=True)
@@ -227,7 +231,7 @@ class _Resolver:
         swap = self.config.priority_rule == "swap"
         for section_id, sets, source in specs:
             for k, (path, spec, _) in enumerate(sets):
-                before = [s for s in shown.get(spec.clip, []) if s[0] != section_id]
+                before = [s for s in shown.get(spec.clip_key, []) if s[0] != section_id]
                 if source is not None:  # a sets_from copy: the rule decides
                     theirs = out[(source, k)]
                     own = ("aae" if theirs == "mpjpe" else "mpjpe") if swap else theirs
@@ -239,11 +243,11 @@ class _Resolver:
                     own = spec.priority
                     if swap and before and before[-1][1] == own:
                         raise self.fail(f"{path}.priority",
-                                        f"{own!r} breaks priority_rule swap: clip {spec.clip!r} already has "
+                                        f"{own!r} breaks priority_rule swap: clip {spec.clip_key!r} already has "
                                         f"priority {own!r} in {before[-1][2]}; use the other one or "
                                         "priority_rule: none")
                 out[(section_id, k)] = own
-                shown.setdefault(spec.clip, []).append((section_id, own, path))
+                shown.setdefault(spec.clip_key, []).append((section_id, own, path))
         return out
 
     def _clip(self, clip: str, path: str) -> tuple[str, Motion]:
@@ -264,16 +268,34 @@ class _Resolver:
         return self._clips[clip]
 
     def _set(self, spec: SetSpec, path: str, set_id: str, section_id: str | None, priority: str) -> SetPlan:
-        source, motion = self._clip(spec.clip, f"{path}.clip")
+        has_truth = spec.clip is not None
+        clip_path = f"{path}.clip" if has_truth else f"{path}.noisy.source"
+        source, motion = self._clip(spec.clip_key, clip_path)
         cut = self._cut(spec, motion, path)
         n_frames = cut[2] - cut[1] if cut[0] == "slice" else cut[1]
         self._check_noise(spec, path)
+        noisy = None
+        if spec.noisy is not None:
+            noisy = self._noisy(spec, path, motion, cut) if has_truth else {
+                "file": spec.noisy.source, "source": source, "offset": 0, "fps": motion.fps, "resampled": None}
+            if not has_truth and spec.noisy.offset:
+                raise self.fail(f"{path}.noisy.offset", "aligns the file with a clip; this set has none (give the "
+                                "file's own frames with frames or duration_s)")
         variant_path = f"{path}.variants" if spec.variants is not None else "variants"
         specs = spec.variants if spec.variants is not None else self.config.variants
         if spec.variants is not None:
             self._check_variant_list(spec.variants, variant_path)
         variants = [self._variant(v, f"{variant_path}[{i}]", priority, n_frames, motion.fps)
+                    if v.source is None else self._source(v, f"{variant_path}[{i}]", spec.clip_key, motion, cut,
+                                                           n_frames)
                     for i, v in enumerate(specs)]
+        if not has_truth:
+            for i, v in enumerate(variants):
+                if v.kind == "ground_truth":
+                    raise self.fail(f"{variant_path}[{i}]", f"set {set_id} has real noise and no clip, so no ground "
+                                    "truth to show: give the set its own variants without ground_truth")
+            if getattr(spec, "broken", None) is not None:
+                raise self.fail(path, "an attention check shakes the ground truth: it needs a clip")
         self._no_duplicates(variants, variant_path)
         check = getattr(spec, "broken", None)
         if check is not None:
@@ -287,8 +309,36 @@ class _Resolver:
             set_id=set_id, section_id=section_id, clip=spec.clip, source=source, cut=cut, n_frames=n_frames,
             fps=motion.fps, noise_model=spec.noise.model, noise_seed=spec.noise.seed,
             noise_params=dict(spec.noise.params), priority=priority, variants=tuple(variants),
-            attention_check=check is not None,
+            attention_check=check is not None, noisy=noisy, has_truth=has_truth,
         )
+
+    def _noisy(self, spec: SetSpec, path: str, motion: Motion, cut: tuple[str, int, int]) -> dict[str, Any]:
+        from processing.stimuli.sources import align_noisy, cut_frames
+
+        assert spec.noisy is not None and spec.clip is not None  # the caller checks
+        file, noisy = self._clip(spec.noisy.source, f"{path}.noisy.source")
+        shown = cut_frames(cut, motion.n_frames)
+        if shown is None:
+            raise self.fail(f"{path}.noisy", "real noise covers the clip's own frames: a set with it cannot tile the "
+                            "clip beyond its length (use frames or a shorter duration_s)")
+        try:
+            _, how = align_noisy(spec.noisy.source, noisy, spec.clip, motion, spec.noisy.offset, *shown)
+        except ValueError as exc:
+            raise self.fail(f"{path}.noisy", str(exc)) from None
+        return {"file": spec.noisy.source, "source": file, "offset": spec.noisy.offset, "fps": noisy.fps,
+                "resampled": how}
+
+    def _source(self, v: VariantSpec, path: str, clip: str, motion: Motion, cut: tuple[str, int, int],
+                n_frames: int) -> VariantPlan:
+        from processing.stimuli.sources import source_frames
+
+        assert v.source is not None  # the caller checks
+        file, output = self._clip(v.source, f"{path}.source")
+        try:
+            start, stop = source_frames(v.source, output, clip, motion, cut, n_frames, v.frames)
+        except ValueError as exc:
+            raise self.fail(f"{path}.source", str(exc)) from None
+        return VariantPlan(v.name, "precomputed", {"file": v.source, "frames": [start, stop]}, "source", source=file)
 
     def _cut(self, spec: SetSpec, motion: Motion, path: str) -> tuple[str, int, int]:
         t, fps, clip = motion.n_frames, motion.fps, spec.clip
@@ -332,6 +382,8 @@ class _Resolver:
         for i, v in enumerate(variants):
             if v.name == "broken" or v.method_name == "broken":
                 raise self.fail(f"{path}[{i}]", "'broken' is reserved for the attention check's variant")
+            if v.source is not None:
+                continue  # a file: checked against each set's clip
             key = "method" if v.method else "name"
             if v.method_name not in SPECIAL_METHODS and (v.method_name not in known or ":" in v.method_name):
                 try:

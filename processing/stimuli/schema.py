@@ -12,8 +12,8 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 __all__ = [
     "AnalysisSpec", "AttentionCheckSpec", "BrokenSpec", "CompletionSpec", "CounterbalanceSpec", "FeedbackQuestion",
-    "NoiseSpec", "SectionSpec", "SetSpec", "SurveyConfig", "TextsSpec", "TuneSpec", "VariantSpec", "PRIORITIES",
-    "SPECIAL_METHODS", "THESIS_VARIANTS",
+    "NoiseSpec", "NoisySourceSpec", "SectionSpec", "SetSpec", "SurveyConfig", "TextsSpec", "TuneSpec", "VariantSpec",
+    "PRIORITIES", "SPECIAL_METHODS", "THESIS_VARIANTS",
 ]
 
 PRIORITIES = ("mpjpe", "aae")
@@ -64,35 +64,73 @@ class VariantSpec(_Strict):
     """One version of the motion in every set: ``"savgol"`` alone, or a mapping with method and parameters."""
 
     name: Identifier
-    method: str | None = None  # default: the name
+    method: str | None = None  # default: the name; a plugin may be named "package.module:function"
     params: Params = Field(default_factory=dict)
     by_priority: dict[Priority, Params] = Field(default_factory=dict)
     tune: TuneSpec | None = None
+    # A method's output computed elsewhere: a motion file (relative to the config) on the clip's skeleton and
+    # fps; frames: which [start, stop) of the file are the set's frames (default: all of it, or the set's cut
+    # of it when it holds the whole clip).
+    source: str | None = None
+    frames: tuple[Annotated[int, Field(ge=0)], Annotated[int, Field(ge=1)]] | None = None
 
     @model_validator(mode="before")
     @classmethod
     def _from_name(cls, value: Any) -> Any:
         return {"name": value} if isinstance(value, str) else value
 
+    @model_validator(mode="after")
+    def _source_alone(self) -> VariantSpec:
+        if self.source is not None and (self.method or self.params or self.by_priority or self.tune):
+            raise ValueError("a variant with source (a file) takes no method, params, by_priority or tune")
+        if self.frames is not None and self.source is None:
+            raise ValueError("frames belongs to a variant with source (which frames of the file)")
+        if self.frames is not None and self.frames[0] >= self.frames[1]:
+            raise ValueError(f"frames [start, stop) needs start < stop, got {list(self.frames)}")
+        return self
+
     @property
     def method_name(self) -> str:
         return self.method or self.name
 
 
+class NoisySourceSpec(_Strict):
+    """Real noisy input: an estimator's output (a motion file, relative to the config). Frame ``offset`` of the
+    file (counted at its own fps) shows the clip's frame 0; a different fps is resampled by slerp."""
+
+    source: str
+    offset: int = 0
+
+
 class SetSpec(_Strict):
-    """One set: a clip, its length (exactly one of ``duration_s``, ``cycles``, ``frames``), noise, priority."""
+    """One set: a clip, its length (exactly one of ``duration_s``, ``cycles``, ``frames``), noise, priority.
+
+    With ``noisy: {source: ...}`` the set shows a real estimator's output instead of a noise model, the clip
+    being its ground truth; without a clip, a set shows real noise with no ground truth (and so no metrics).
+    """
 
     id: Identifier | None = None
-    clip: str
+    clip: str | None = None
     duration_s: Annotated[float, Field(gt=0.0, le=600.0)] | None = None
     cycles: Annotated[int, Field(ge=1, le=100)] | None = None
     frames: tuple[Annotated[int, Field(ge=0)], Annotated[int, Field(ge=1)]] | None = None
     noise: NoiseSpec = Field(default_factory=NoiseSpec)
     priority: Priority | None = None
     variants: list[VariantSpec] | None = None
+    noisy: NoisySourceSpec | None = None
+
+    @property
+    def clip_key(self) -> str:
+        """What identifies the set's motion: the clip, or the noisy file of a set without ground truth."""
+        return self.clip if self.clip is not None else self.noisy.source  # type: ignore[union-attr]
 
     @model_validator(mode="after")
     def _one_length(self) -> SetSpec:
+        if self.clip is None and self.noisy is None:
+            raise ValueError("required key is missing: clip (the ground truth), or noisy: {source: FILE} for real "
+                             "noise without one")
+        if self.noisy is not None and "noise" in self.model_fields_set:
+            raise ValueError("give noise (a noise model) or noisy (a file of real noise), not both")
         given = [k for k in ("duration_s", "cycles", "frames") if getattr(self, k) is not None]
         if len(given) != 1:
             raise ValueError(

@@ -12,7 +12,8 @@ from processing.motion import Motion
 from processing.stimuli.character import CharacterMesh
 from processing.stimuli.config import SetPlan, VariantPlan
 
-__all__ = ["ground_truth", "noisy", "variant_motion", "broken", "lowest_point"]
+__all__ = ["broken", "from_file", "ground_truth", "lowest_point", "noisy", "real_noisy", "set_frames",
+           "variant_motion"]
 
 
 def ground_truth(plan: SetPlan, clip: Motion, mesh: CharacterMesh) -> Motion:
@@ -22,13 +23,50 @@ def ground_truth(plan: SetPlan, clip: Motion, mesh: CharacterMesh) -> Motion:
     tiled (the config loader refuses a duration longer than the clip); in the viewer it loops by jumping back
     from its last frame to its first, as every variant of the set does at the same time.
     """
+    cut = set_frames(plan, clip)
+    return _lifted(cut, lowest_point(cut, mesh))
+
+
+def set_frames(plan: SetPlan, clip: Motion) -> Motion:
+    """The set's frames of ``clip`` as they are (not grounded): a slice, or a looping clip tiled."""
     kind, a, b = plan.cut
     cut = clip.slice(a, b) if kind == "slice" else clip.tile(a / clip.fps)
     if cut.n_frames != plan.n_frames:
         raise ValueError(f"set {plan.set_id}: expected {plan.n_frames} frames, the clip gave {cut.n_frames}")
-    translation = cut.translation.copy()
-    translation[:, 1] -= lowest_point(cut, mesh)
-    return cut.replace(translation=translation)
+    return cut
+
+
+def _lifted(motion: Motion, lowest: float) -> Motion:
+    translation = motion.translation.copy()
+    translation[:, 1] -= lowest
+    return motion.replace(translation=translation)
+
+
+def real_noisy(plan: SetPlan, clip: Motion, mesh: CharacterMesh) -> Motion:
+    """A set's real noisy input on its frames, lifted as the ground truth is (or, without one, onto the floor).
+
+    With a clip, ``plan.noisy["source"]`` is aligned to the clip (offset, fps by slerp); without, ``clip`` is
+    the noisy file itself.
+    """
+    from processing.datasets import load
+    from processing.stimuli.sources import align_noisy, cut_frames
+
+    cut = set_frames(plan, clip)
+    lowest = lowest_point(cut, mesh)
+    if not plan.has_truth:
+        return _lifted(cut, lowest)
+    info = plan.noisy or {}
+    start, stop = cut_frames(plan.cut, clip.n_frames) or (0, 0)
+    aligned, _ = align_noisy(info["file"], load(info["source"]), plan.clip, clip, info["offset"], start, stop)
+    return _lifted(aligned.replace(source=cut.source, clip=cut.clip), lowest)
+
+
+def from_file(variant: VariantPlan, plan: SetPlan, clip: Motion, mesh: CharacterMesh) -> Motion:
+    """A method's output read from ``variant.source``: its frames ``params["frames"]``, lifted as the truth is."""
+    from processing.datasets import load
+
+    start, stop = variant.params["frames"]
+    return _lifted(load(variant.source).slice(start, stop), lowest_point(set_frames(plan, clip), mesh))
 
 
 def lowest_point(motion: Motion, mesh: CharacterMesh) -> float:
