@@ -2,7 +2,7 @@
 // Viewer benchmark: one headless Chromium run against the real server with the demo bundle.
 // Prints the frame rate of a set page with six characters playing, of the same page with the
 // same ground, lights and shadows but the characters hidden, their ratio (the figure that counts
-// under software GL, see ../shared/reference/browser.md), and the time from page load to the first
+// under software GL, where absolute frame rates mean little), and the time from page load to the first
 // frame with all six characters posed at one shared time.
 //
 //   node bench/viewer_fps.mjs [--seconds 6] [--rounds 2] [--width 1280] [--height 720]

@@ -130,7 +130,7 @@ class Skeleton:
 
 
 # SMPL body, 22 joints: names from vchoutas/smplx `smplx/joint_names.py`, parents from Stanford-TML/EDGE `vis.py`,
-# mean-shape (betas = 0) rest offsets; see shared/reference/formats.md section 3. Rest pose: T-pose facing +z.
+# mean-shape (betas = 0) rest offsets; see docs/formats.md section 3. Rest pose: T-pose facing +z.
 _SMPL = [
     ("pelvis", -1, (0.0, 0.0, 0.0)),
     ("left_hip", 0, (0.05858135, -0.08228004, -0.01766408)),
@@ -157,7 +157,7 @@ _SMPL = [
 ]
 
 # DeepMimic humanoid: offsets from DeepMimic `data/characters/humanoid3d.txt` (= pybullet humanoid.urdf x 0.25);
-# formats.md section 4. Right is +z, the character faces +x, the rest pose has the arms down. The wrists carry no
+# docs/formats.md section 4. Right is +z, the character faces +x, the rest pose has the arms down. The wrists carry no
 # rotation in the motion files; they are kept as fixed leaf joints so that hand positions enter the metrics.
 _DEEPMIMIC = [
     ("root", -1, (0.0, 0.0, 0.0)),

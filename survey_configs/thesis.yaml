@@ -4,7 +4,7 @@
 # Getting the data: BEDLAM is licensed for non-commercial research only, so its files are not in this repository.
 # Register on the BEDLAM website (Max Planck Institute for Intelligent Systems), accept the licence, and download
 # the SMPL-X animation files (one .npz per sequence, keys poses (T, 165), trans, mocap_frame_rate = 30; see
-# ../shared/reference/formats.md section 1). Put the four sequences below under data/bedlam/ at the repository
+# docs/formats.md section 1). Put the four sequences below under data/bedlam/ at the repository
 # root (paths here are relative to this file), renamed as listed, or edit the paths.
 #
 # Choosing the four (thesis 3.5.2): two sequences whose ground truth itself shows estimation artefacts (does

@@ -1,6 +1,6 @@
 """BEDLAM and AMASS SMPL-family poses, reduced to the 22 SMPL body joints.
 
-Layouts (shared/reference/formats.md sections 1 and 2): ``poses`` is (T, 165) for SMPL-X (55 joints), (T, 156)
+Layouts (docs/formats.md sections 1 and 2): ``poses`` is (T, 165) for SMPL-X (55 joints), (T, 156)
 for SMPL-H (52) or (T, 72) for SMPL (24), axis-angle, root first, the 21 body joints next. BEDLAM is y-up; AMASS
 is z-up and is turned to y-up by a rotation of -90 degrees about x applied to root orientation and translation.
 """

@@ -1,7 +1,7 @@
 """A database that cannot take a write answers 503 JSON (retry later), and the app recovers by itself.
 
 The cause here is real: another process holds SQLite's write lock longer than the busy timeout. Read-only
-directories, full disks and killed servers are exercised by the reliability tests (issue 8).
+directories, full disks and killed servers are exercised by the reliability tests (tests/reliability).
 """
 
 from __future__ import annotations
