@@ -15,9 +15,12 @@ from processing.smoothing.lstm.train import train
 
 TINY_CENTRED = ModelConfig(representation="rot6d", hidden_size=16, num_layers=1, bidirectional=True,
                            residual=True, window="centred", seq_len=16)
+# The thesis's world-frame root noise: a larger error than the default's, which a 16-unit network learns to
+# reduce within 3 epochs (on the default noise it needs more epochs than a quick test should take).
 TINY_TRAIN = TrainConfig(train_clips=["deepmimic/walk", "deepmimic/run"], validation_clips=["deepmimic/kick"],
                          epochs=3, patience=3, batch_size=8, stride=4, lr=3e-3, position_weight=1.0,
-                         fresh_noise=True, mirror=True, yaw=True, speed=[0.8, 1.25], seed=3)
+                         fresh_noise=True, mirror=True, yaw=True, speed=[0.8, 1.25], seed=3,
+                         noise={"model": "final", "params": {"root": "thesis"}})
 
 
 @pytest.fixture(scope="module")
@@ -65,10 +68,12 @@ def test_checkpoint_round_trip_gives_identical_output(tiny):
     result, path = tiny
     noisy = processing.noise.apply(processing.load("deepmimic/kick"), "final", seed=1)
     direct = denoise(result.net, result.model, noisy)
-    via_method = processing.smooth(noisy, "lstm", checkpoint=str(path))
-    np.testing.assert_array_equal(via_method.rotations, direct)
-    assert not np.allclose(via_method.rotations, noisy.rotations)
     loaded = checkpoint.load(path)
+    np.testing.assert_array_equal(denoise(loaded.net, loaded.model, noisy), direct)
+    # The method runs the .onnx written beside the .pt: the same within float32 rounding (test_lstm_onnx.py).
+    via_method = processing.smooth(noisy, "lstm", checkpoint=str(path))
+    np.testing.assert_allclose(via_method.rotations, direct, atol=1e-5)
+    assert not np.allclose(via_method.rotations, noisy.rotations)
     assert loaded.model == result.model and loaded.train == result.train
     assert loaded.skeleton["joint_names"] == list(noisy.skeleton.joint_names)
     assert loaded.split["train"] == ["deepmimic/walk", "deepmimic/run"]

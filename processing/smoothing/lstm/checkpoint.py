@@ -22,7 +22,6 @@ import io
 import os
 import tempfile
 from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +30,7 @@ import torch
 from processing.skeletons import Skeleton
 from processing.smoothing.lstm.config import ModelConfig, TrainConfig
 from processing.smoothing.lstm.model import Net, build_model
+from processing.smoothing.lstm.pipeline import cached_loader, check_skeleton
 
 __all__ = ["FORMAT", "Checkpoint", "save", "load", "load_cached"]
 
@@ -54,19 +54,15 @@ class Checkpoint:
 
     def check_skeleton(self, skeleton: Skeleton, where: str = "motion") -> None:
         """ValueError unless ``skeleton`` has the joint names and parents this network was trained for."""
-        names, parents = list(skeleton.joint_names), [int(p) for p in skeleton.parents]
-        if names != self.skeleton["joint_names"] or parents != self.skeleton["parents"]:
-            raise ValueError(
-                f"{self.path}: checkpoint was trained for skeleton {self.skeleton['name']!r} "
-                f"({len(self.skeleton['joint_names'])} joints) but the {where} uses skeleton "
-                f"{skeleton.name!r} ({len(names)} joints); train a model for it with `jitterlab train-lstm`"
-            )
+        check_skeleton(self.skeleton, skeleton, self.path, where)
 
 
-def save(path: str | Path, result: Any, post_filter: dict[str, Any] | None = None) -> Path:
+def save(path: str | Path, result: Any, post_filter: dict[str, Any] | None = None, onnx: bool = True) -> Path:
     """Write ``result`` (a :class:`processing.smoothing.lstm.train.TrainResult`) to ``path``.
 
     Written to a temporary file and renamed, so an interrupted save never leaves a half-written checkpoint.
+    With ``onnx`` the same network goes to ``path`` with ``.onnx`` for its suffix, with the metadata that
+    torch-free inference reads (:mod:`processing.smoothing.lstm.runtime`); the ``"lstm"`` method prefers it.
     """
     path = Path(path)
     if path.suffix != ".pt":
@@ -96,6 +92,12 @@ def save(path: str | Path, result: Any, post_filter: dict[str, Any] | None = Non
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
+    if onnx:
+        from processing.smoothing.lstm.export import export_onnx
+
+        n_inputs = result.skeleton.n_joints * result.model.feature_width * result.model.input_copies
+        meta = {k: payload[k] for k in ("model", "train", "skeleton", "split", "metrics", "post_filter")}
+        export_onnx(result.net, n_inputs, result.model.seq_len, path.with_suffix(".onnx"), meta)
     return path
 
 
@@ -136,18 +138,8 @@ def load(path: str | Path) -> Checkpoint:
                       data["post_filter"])
 
 
-@lru_cache(maxsize=8)
-def _cached(path: str, mtime_ns: int, size: int) -> Checkpoint:
-    return load(path)
-
-
-def load_cached(path: str | Path) -> Checkpoint:
-    """:func:`load`, remembering the last few files; a file changed on disk is read again."""
-    p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"{p}: no such checkpoint file")
-    st = p.stat()
-    return _cached(str(p.resolve()), st.st_mtime_ns, st.st_size)
+load_cached = cached_loader(load, "checkpoint")
+""":func:`load`, remembering the last few files; a file changed on disk is read again."""
 
 
 def _first_line(exc: BaseException) -> str:

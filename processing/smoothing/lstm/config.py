@@ -1,39 +1,58 @@
-"""What a model is and how it is trained, as plain dataclasses that a checkpoint stores as plain dicts.
+"""What a model is and how it is trained, as pydantic models that a checkpoint stores as plain dicts.
 
 Checkpoints are read with ``torch.load(weights_only=True)``, which accepts tensors, numbers, strings, lists and
 dicts only; so every config here round-trips through :meth:`to_dict` / ``from_dict`` and holds nothing else.
+The models are frozen, forbid unknown keys and take values strictly (no "5" for 5, no true for 1), like the
+survey schema; ``from_dict`` turns a validation error into one line naming the key.
 """
 
 from __future__ import annotations
 
-import dataclasses
-from dataclasses import dataclass, field
 from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from processing.smoothing.lstm.features import width
 
 __all__ = [
-    "ModelConfig", "TrainConfig", "WINDOWS", "DEFAULT_POST_FILTER", "thesis_model", "default_model", "default_train",
-    "residual_model", "residual_train", "preset",
+    "ModelConfig", "TrainConfig", "WINDOWS", "DEFAULT_POST_FILTER", "PERJOINT_POST_FILTER", "NOISE_MIX", "PRESETS",
+    "thesis_model", "default_model", "default_train", "perjoint_model", "perjoint_train", "residual_model",
+    "residual_train", "preset",
 ]
 
 # "causal": the window ends at the predicted frame and only its last frame is used (the thesis, 3.4.2).
 # "centred": every frame of the window is predicted; inference keeps the middle half of overlapping windows.
 WINDOWS = ("causal", "centred")
 
-# The hybrid (thesis 5.2.6): the default network's output goes through this filter, chosen on the validation
-# split's MPJPE % + AAE % among Butterworth cutoffs 3.8, 4.5, 5 and 6 Hz; see models/README.md.
-DEFAULT_POST_FILTER: dict[str, Any] | None = {"method": "butterworth", "params": {"cutoff": 4.5}}
+# The hybrid (thesis 5.2.6): the network's output goes through this filter, chosen on the validation split's
+# MPJPE % + AAE % (clips tiled to 5 s, noise seeds 0-4) among none and Butterworth 2.5, 3, 3.8, 4.5 and 6 Hz;
+# see models/README.md. The previous per-joint default used 4.5 Hz, chosen the same way.
+DEFAULT_POST_FILTER: dict[str, Any] | None = {"method": "butterworth", "params": {"cutoff": 6.0}}
+PERJOINT_POST_FILTER: dict[str, Any] | None = {"method": "butterworth", "params": {"cutoff": 4.5}}
 
 
-def _from_dict(cls, data: Any, where: str):
-    if not isinstance(data, dict):
-        raise ValueError(f"{where} must be a mapping, got {type(data).__name__}")
-    names = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(data) - names)
-    if unknown:
-        raise ValueError(f"{where} has unknown key(s) {unknown}; known keys are {sorted(names)}")
-    return cls(**data)
+class _Config(BaseModel):
+    """Frozen, strict, no unknown keys; plain-dict round trip."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", strict=True)
+
+    def to_dict(self) -> dict[str, Any]:
+        return self.model_dump()
+
+    @classmethod
+    def _parse(cls, data: Any, where: str) -> Any:
+        if not isinstance(data, dict):
+            raise ValueError(f"{where} must be a mapping, got {type(data).__name__}")
+        unknown = sorted(set(data) - set(cls.model_fields))
+        if unknown:
+            raise ValueError(f"{where} has unknown key(s) {unknown}; known keys are {sorted(cls.model_fields)}")
+        try:
+            return cls(**data)
+        except ValidationError as exc:
+            first = exc.errors()[0]
+            loc = ".".join(str(part) for part in first["loc"])
+            message = first["msg"].removeprefix("Value error, ")
+            raise ValueError(f"{where}: {loc + ': ' if loc else ''}{message}") from None
 
 
 def _check_int(name: str, value: Any, low: int) -> None:
@@ -48,8 +67,7 @@ def _check_float(name: str, value: Any, low: float, high: float | None = None) -
         raise ValueError(f"{name} must be a number {bound}, got {value!r}")
 
 
-@dataclass(frozen=True)
-class ModelConfig:
+class ModelConfig(_Config):
     """The network and its input/output.
 
     Attributes
@@ -75,8 +93,18 @@ class ModelConfig:
         an untrained blending one mostly the first, and training learns what the filters get wrong.
     per_joint : one bidirectional LSTM with weights shared by all joints, reading each joint's own axis-angle
         channels and correcting the last filter's output by a scale and an offset
-        (:mod:`processing.smoothing.lstm.perjoint`). Needs "axis_angle" or "rotvec", a filter, a centred window and
-        ``bidirectional``; ``residual``, ``blend`` and ``detail_only`` do not apply.
+        (:mod:`processing.smoothing.lstm.perjoint`). Needs a 3-number representation ("axis_angle", "rotvec" or
+        "rotvec_aligned"), a filter, a centred window and ``bidirectional``; ``residual``, ``blend`` and
+        ``detail_only`` do not apply.
+    heading_frame : the network sees (and corrects) the root's rotation relative to the noisy clip's mean heading
+        (``processing.noise.clip_heading``), which is turned back afterwards; the noise acts in that frame too,
+        so the network's input does not depend on the direction the clip faces.
+    temporal : how the per-joint network reads a joint's sequence: "lstm" (bidirectional, ``num_layers`` x
+        ``hidden_size``) or "conv" (``num_layers`` residual blocks of dilated convolutions, ``hidden_size``
+        channels). Read only with ``per_joint``.
+    destep : None, or the parameters of :func:`processing.smoothing.lstm.destep.destep` (``{}`` for its
+        defaults): the filters then run on the noisy pose with its detected distortion runs divided out, so an
+        untrained network is run removal followed by its filter. Used only with ``filters``.
     """
 
     representation: str = "axis_angle"
@@ -90,15 +118,26 @@ class ModelConfig:
     window: str = "causal"
     seq_len: int = 5
     dropout: float = 0.0
-    filters: list[dict[str, Any]] = field(default_factory=list)
+    filters: list[dict[str, Any]] = Field(default_factory=list)
     per_joint: bool = False
+    heading_frame: bool = False
+    temporal: str = "lstm"
+    destep: dict[str, float] | None = None
 
-    def __post_init__(self) -> None:
+    @model_validator(mode="after")
+    def _check(self) -> ModelConfig:
         width(self.representation)
         if self.per_joint and (self.representation == "rot6d" or not self.filters or self.window != "centred"
                                or not self.bidirectional or self.residual or self.blend or self.detail_only):
-            raise ValueError("per_joint=True needs representation 'axis_angle' or 'rotvec', at least one filter, "
+            raise ValueError("per_joint=True needs representation 'axis_angle', 'rotvec' or 'rotvec_aligned', at least "
+                             "one filter, "
                              "window='centred' and bidirectional=True, and excludes residual, blend and detail_only")
+        if self.temporal not in ("lstm", "conv"):
+            raise ValueError(f"temporal must be 'lstm' or 'conv', got {self.temporal!r}")
+        if self.destep is not None:
+            from processing.smoothing.lstm.destep import DestepParams
+
+            DestepParams.from_dict(self.destep)
         if not isinstance(self.filters, list) or not all(
             isinstance(f, dict) and isinstance(f.get("method"), str) and isinstance(f.get("params", {}), dict)
             for f in self.filters
@@ -118,6 +157,7 @@ class ModelConfig:
             raise ValueError("bidirectional=True needs window='centred': a causal window has no future to read")
         if self.window == "centred" and self.seq_len < 4:
             raise ValueError(f"seq_len must be >= 4 for a centred window, got {self.seq_len}")
+        return self
 
     @property
     def feature_width(self) -> int:
@@ -128,23 +168,22 @@ class ModelConfig:
         """Feature blocks per frame in the network's input: the noisy pose, then one per filter."""
         return 1 + len(self.filters)
 
-    def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
-
     @classmethod
     def from_dict(cls, data: Any, where: str = "model config") -> ModelConfig:
-        return _from_dict(cls, data, where)
+        return cls._parse(data, where)
 
 
-@dataclass(frozen=True)
-class TrainConfig:
+class TrainConfig(_Config):
     """Data, loss and optimiser.
 
     Attributes
     ----------
     train_clips, validation_clips : clip names or paths for ``processing.load``; empty means the embedded
         clips' default split.
-    noise : {"model": name, "params": {...}} for ``processing.noise.apply``.
+    noise : {"model": name, "params": {...}} for ``processing.noise.apply``; the validation noise, and the
+        training noise unless ``noise_mix`` is given.
+    noise_mix : [{"model": name, "params": {...}}, ...]: each training pair draws one of these, uniformly, from
+        the training stream (repeat an entry to weight it); empty means ``noise`` alone.
     fresh_noise : draw new noise every epoch (else one fixed draw per clip).
     noise_copies : noisy versions of each clip per epoch.
     validation_copies : noisy versions of each validation clip (fixed for the whole run): more make the
@@ -166,9 +205,10 @@ class TrainConfig:
         other run several times slower than one (measured by bench/bench_lstm.py).
     """
 
-    train_clips: list[str] = field(default_factory=list)
-    validation_clips: list[str] = field(default_factory=list)
-    noise: dict[str, Any] = field(default_factory=lambda: {"model": "final", "params": {}})
+    train_clips: list[str] = Field(default_factory=list)
+    validation_clips: list[str] = Field(default_factory=list)
+    noise: dict[str, Any] = Field(default_factory=lambda: {"model": "final", "params": {}})
+    noise_mix: list[dict[str, Any]] = Field(default_factory=list)
     fresh_noise: bool = False
     noise_copies: int = 1
     validation_copies: int = 1
@@ -189,15 +229,19 @@ class TrainConfig:
     seed: int = 0
     threads: int = 1
 
-    def __post_init__(self) -> None:
+    @model_validator(mode="after")
+    def _check(self) -> TrainConfig:
         for name in ("train_clips", "validation_clips"):
             clips = getattr(self, name)
             if not isinstance(clips, list) or not all(isinstance(c, str) for c in clips):
                 raise ValueError(f"{name} must be a list of clip names or paths, got {clips!r}")
-        if not isinstance(self.noise, dict) or not isinstance(self.noise.get("model"), str):
-            raise ValueError(f"noise must be a mapping with a 'model' name, got {self.noise!r}")
-        if not isinstance(self.noise.get("params", {}), dict):
-            raise ValueError(f"noise.params must be a mapping, got {self.noise.get('params')!r}")
+        if not isinstance(self.noise_mix, list):
+            raise ValueError(f"noise_mix must be a list of noise mappings, got {self.noise_mix!r}")
+        for name, spec in [("noise", self.noise)] + [(f"noise_mix[{i}]", n) for i, n in enumerate(self.noise_mix)]:
+            if not isinstance(spec, dict) or not isinstance(spec.get("model"), str):
+                raise ValueError(f"{name} must be a mapping with a 'model' name, got {spec!r}")
+            if not isinstance(spec.get("params", {}), dict):
+                raise ValueError(f"{name}.params must be a mapping, got {spec.get('params')!r}")
         if self.speed is not None:
             if not (isinstance(self.speed, list | tuple) and len(self.speed) == 2):
                 raise ValueError(f"speed must be [low, high] or null, got {self.speed!r}")
@@ -217,18 +261,15 @@ class TrainConfig:
                           ("batch_size", 1),
                           ("stride", 1), ("seed", 0), ("threads", 1)):
             _check_int(name, getattr(self, name), low)
-
-    def to_dict(self) -> dict[str, Any]:
-        d = dataclasses.asdict(self)
-        d["speed"] = list(self.speed) if self.speed is not None else None
-        return d
+        return self
 
     @classmethod
     def from_dict(cls, data: Any, where: str = "train config") -> TrainConfig:
-        return _from_dict(cls, data, where)
+        return cls._parse(data, where)
 
     def replace(self, **changes: Any) -> TrainConfig:
-        return dataclasses.replace(self, **changes)
+        """A copy with ``changes``, validated again."""
+        return TrainConfig.from_dict({**self.to_dict(), **changes}, where="train config")
 
 
 def thesis_model(seq_len: int = 5) -> ModelConfig:
@@ -261,8 +302,8 @@ def residual_train(seed: int = 0) -> TrainConfig:
                        epochs=30, patience=8, select="metrics", batch_size=32, lr=1e-3, stride=8, seed=seed)
 
 
-def default_model() -> ModelConfig:
-    """jitterlab's default: the per-joint network (:mod:`processing.smoothing.lstm.perjoint`).
+def perjoint_model() -> ModelConfig:
+    """The previous default: the per-joint network (:mod:`processing.smoothing.lstm.perjoint`).
 
     One bidirectional 2 x 32 LSTM, shared by all joints, reads each joint's unwrapped rotation vector (the
     ``"rotvec"`` representation) and the detail a Gaussian filter (sigma 2 frames) removed, over centred
@@ -274,8 +315,8 @@ def default_model() -> ModelConfig:
                        filters=[{"method": "gaussian", "params": {"sigma": 2.0}}])
 
 
-def default_train(seed: int = 0) -> TrainConfig:
-    """Training for :func:`default_model`: :func:`residual_train` with smaller batches, denser windows, 10 epochs.
+def perjoint_train(seed: int = 0) -> TrainConfig:
+    """Training for :func:`perjoint_model`: :func:`residual_train` with smaller batches, denser windows, 10 epochs.
 
     Windows every 4 frames in batches of 16 give the shared network more Adam steps per epoch; 10 epochs keep
     it within about 2.5 minutes on an idle 2-core machine.
@@ -283,10 +324,66 @@ def default_train(seed: int = 0) -> TrainConfig:
     return residual_train(seed).replace(epochs=10, batch_size=16, stride=4)
 
 
+# The training noise of the default: the final model (twice, as it is the target), jitter twice as strong,
+# distortion sd 0.5, the initial model and lost frames; each training pair draws one.
+NOISE_MIX: list[dict[str, Any]] = [
+    {"model": "final", "params": {}},
+    {"model": "final", "params": {}},
+    {"model": "final", "params": {"jitter_mean": 0.02, "jitter_sd": 0.02}},
+    {"model": "final", "params": {"distort_sd": 0.5}},
+    {"model": "initial", "params": {}},
+    {"model": "dropout", "params": {}},
+]
+
+
+def default_model() -> ModelConfig:
+    """jitterlab's default: run removal, a Gaussian filter, and a per-joint network correcting both.
+
+    The noisy pose has its detected distortion runs divided out (:mod:`processing.smoothing.lstm.destep`) and
+    is filtered by a Gaussian (sigma 2 frames); a per-joint network (weights shared by all joints, five residual
+    blocks of dilated convolutions, 32 channels, a 125-frame receptive field, :mod:`perjoint`) reads each joint's
+    noisy and filtered ``"rotvec_aligned"`` vectors (a flipped frame does not leave the angle past pi) over
+    centred 96-frame windows and corrects the filtered one by a scale and an offset per frame; the root is
+    corrected too, in the clip's heading frame. About 26 000 weights. The untrained network is run removal plus
+    the Gaussian; training keeps an epoch only where it beats that on the validation clips.
+    """
+    return ModelConfig(representation="rotvec_aligned", hidden_size=32, num_layers=5, bidirectional=True,
+                       window="centred", seq_len=96, correct_root=True, per_joint=True, heading_frame=True,
+                       temporal="conv", destep={}, filters=[{"method": "gaussian", "params": {"sigma": 2.0}}])
+
+
+def default_train(seed: int = 0, clips: tuple[list[str], list[str]] | None = None) -> TrainConfig:
+    """Training for :func:`default_model`: :func:`perjoint_train` on :data:`NOISE_MIX`, windows every 8 frames,
+    learning rate 3e-4, at most 10 epochs (within 15 minutes on the shared 2-core machine, one torch thread).
+
+    ``clips`` = (training, validation) clip names; None is the embedded clips' default split.
+    """
+    train = perjoint_train(seed).replace(noise_mix=[dict(n) for n in NOISE_MIX], stride=8, epochs=10, patience=4,
+                                         lr=3e-4)
+    if clips is not None:
+        train = train.replace(train_clips=list(clips[0]), validation_clips=list(clips[1]))
+    return train
+
+
+PRESETS = ("default", "smpl", "perjoint", "thesis")
+
+
 def preset(name: str) -> tuple[ModelConfig, TrainConfig, dict[str, Any] | None]:
-    """(model, training, post filter) of a named preset: ``"default"`` or ``"thesis"``."""
+    """(model, training, post filter) of a named preset.
+
+    ``"default"``: the DeepMimic default; ``"smpl"``: the same on the embedded clips retargeted to SMPL
+    (:mod:`processing.smoothing.lstm.smpl_data`); ``"perjoint"``: the previous default; ``"thesis"``: the
+    thesis's network (3.4).
+    """
     if name == "default":
         return default_model(), default_train(), DEFAULT_POST_FILTER
+    if name == "smpl":
+        from processing.smoothing.lstm.smpl_data import smpl_split
+
+        split = smpl_split()
+        return default_model(), default_train(clips=(split["train"], split["validation"])), DEFAULT_POST_FILTER
+    if name == "perjoint":
+        return perjoint_model(), perjoint_train(), PERJOINT_POST_FILTER
     if name == "thesis":
         return thesis_model(), TrainConfig(), None
-    raise ValueError(f"preset must be 'default' or 'thesis', got {name!r}")
+    raise ValueError(f"preset must be one of {', '.join(PRESETS)}, got {name!r}")

@@ -17,7 +17,7 @@ from processing.smoothing.lstm.config import ModelConfig, TrainConfig
 from processing.smoothing.lstm.features import encode
 from processing.smoothing.lstm.windows import cut
 
-__all__ = ["Windows", "noisy_pairs", "make_windows", "load_clips", "network_input"]
+__all__ = ["Windows", "noisy_pairs", "make_windows", "load_clips", "network_input", "heading_of", "turned_root"]
 
 
 @dataclass(frozen=True)
@@ -40,8 +40,9 @@ class Windows:
 def load_clips(names: list[str]) -> list[Motion]:
     """The clips named (embedded names or paths), all on one skeleton; a ValueError names the odd one out."""
     import processing
+    from processing.smoothing.lstm.smpl_data import PREFIX, load_smpl
 
-    clips = [processing.load(name) for name in names]
+    clips = [load_smpl(name) if name.startswith(PREFIX) else processing.load(name) for name in names]
     if not clips:
         raise ValueError("no clips given")
     first = clips[0].skeleton
@@ -69,21 +70,44 @@ def noisy_pairs(clips: list[Motion], train: TrainConfig, rng: np.random.Generato
                                 speed=tuple(train.speed) if train.speed else None,
                                 tile_seconds=train.tile_seconds)
             seed = int(rng.integers(2**31 - 1))
-            noisy = noise.apply(clean, train.noise["model"], seed=seed, **train.noise.get("params", {}))
+            # Drawn only with a mix, so that a config without one keeps its stream (and its weights).
+            spec = train.noise_mix[int(rng.integers(len(train.noise_mix)))] if augmented and train.noise_mix \
+                else train.noise
+            noisy = noise.apply(clean, spec["model"], seed=seed, **spec.get("params", {}))
             pairs.append((noisy, clean))
     return pairs
+
+
+def heading_of(motion: Motion, model: ModelConfig) -> np.ndarray:
+    """The rotation (4,) the network's root is taken relative to: the clip's mean heading, or the identity."""
+    from processing.noise import clip_heading
+
+    return clip_heading(motion.rotations[:, 0]) if model.heading_frame else rot.IDENTITY.copy()
+
+
+def turned_root(motion: Motion, turn: np.ndarray) -> Motion:
+    """``motion`` with its root rotation left-multiplied by the unit quaternion ``turn`` (4,)."""
+    q = motion.rotations.copy()
+    q[:, 0] = rot.quat_multiply(turn, q[:, 0])
+    return motion.replace(rotations=rot.normalise(q))
 
 
 def network_input(motion: Motion, model: ModelConfig) -> np.ndarray:
     """The network's input for a (noisy) motion, shape (T, C * F) float32.
 
-    Features of the time-unrolled rotations, then those of each of ``model.filters``' outputs, one block each.
+    Features of the time-unrolled rotations, then those of each of ``model.filters``' outputs, one block each;
+    with ``model.destep`` the filters see the motion with its detected distortion runs divided out.
     """
     blocks = [motion]
     if model.filters:
         from processing.smoothing import smooth
 
-        blocks += [smooth(motion, f["method"], **f.get("params", {})) for f in model.filters]
+        source = motion
+        if model.destep is not None:
+            from processing.smoothing.lstm.destep import destep
+
+            source = destep(motion, model.destep)
+        blocks += [smooth(source, f["method"], **f.get("params", {})) for f in model.filters]
     return np.concatenate([encode(rot.unroll(m.rotations, axis=0), model.representation) for m in blocks], axis=1)
 
 
@@ -96,6 +120,9 @@ def make_windows(pairs: list[tuple[Motion, Motion]], model: ModelConfig, stride:
     step = 1 if model.window == "causal" else stride
     noisy, clean = [], []
     for n, c in pairs:
+        if model.heading_frame:  # both in the noisy clip's heading frame, as at inference
+            inverse = rot.quat_conjugate(heading_of(n, model))
+            n, c = turned_root(n, inverse), turned_root(c, inverse)
         noisy.append(cut(network_input(n, model), model.seq_len, model.window, stride=step))
         clean_feats = encode(rot.unroll(c.rotations, axis=0), model.representation)
         clean.append(cut(clean_feats, model.seq_len, model.window, stride=step))

@@ -7,27 +7,44 @@ Two representations of a joint's local rotation:
 ``rotvec``
     The rotation vector unwrapped in time: from quaternions unrolled along time (no sign flips), the angle
     2 atan2(|v|, w) runs on past pi instead of jumping to the opposite axis, so a rotation vector scaled by a
-    factor (the ``final`` noise's limb distortion) stays the scaled vector. Read by the per-joint network.
+    factor (the ``final`` noise's limb distortion) stays the scaled vector. Read by the previous per-joint
+    network. One frame far off (a corrupted frame, a tracker that lost its subject) can flip the hemisphere
+    for the rest of the clip, and the angle then stays past pi: the ``initial`` noise broke that model.
+``rotvec_aligned``
+    The rotation vector of the quaternion on an anchored hemisphere (:func:`align_hemispheres`): ``w >= 0``
+    (angle in [0, pi], the noise model's own coordinates) wherever the angle is below ``NEAR_PI``; only in
+    stretches where it is above does each frame follow its predecessor, so a rotation scaled past pi stays
+    continuous there, and the first frame below ``NEAR_PI`` anchors it again: no flip outlives its stretch.
 ``rot6d``
     The first two columns of the rotation matrix, 6 numbers per joint (Zhou et al. 2019, "On the continuity of
     rotation representations"): continuous, so a small change of rotation is a small change of input; decoded
     by Gram-Schmidt, so any 6 numbers give a valid rotation.
 
-Numpy functions encode quaternions for the network; torch functions decode the network's output to rotation
-matrices, so that losses can be taken on rotations or, through forward kinematics, on joint positions.
+Numpy functions encode quaternions for the network and decode its output (:func:`decode_quats`, for torch-free
+inference); torch functions (which import torch when called) decode it to rotation matrices, so that losses can
+be taken on rotations or, through forward kinematics, on joint positions.
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import torch
 from scipy.spatial.transform import Rotation
 
 from processing import rotations
 
-__all__ = ["REPRESENTATIONS", "width", "encode", "decode_matrices", "matrices_to_quat", "forward_kinematics"]
+if TYPE_CHECKING:
+    import torch
 
-REPRESENTATIONS = {"axis_angle": 3, "rotvec": 3, "rot6d": 6}
+__all__ = ["REPRESENTATIONS", "NEAR_PI", "width", "encode", "align_hemispheres", "aligned_rotvec", "decode_matrices",
+           "decode_quats", "matrices_to_quat", "forward_kinematics"]
+
+REPRESENTATIONS = {"axis_angle": 3, "rotvec": 3, "rotvec_aligned": 3, "rot6d": 6}
+# Rotation angle (rad) above which a frame's hemisphere follows its predecessor instead of w >= 0: far enough
+# from pi that jitter (0.01 rad) never crosses it back and forth, and a distortion (beta ~ 1 +- 0.3) of a joint
+# below it rarely reaches past pi.
+NEAR_PI = 2.6
 
 
 def width(representation: str) -> int:
@@ -62,10 +79,37 @@ def encode(q: np.ndarray, representation: str) -> np.ndarray:
         feats = rotations.quat_to_rotvec(q)
     elif representation == "rotvec":
         feats = _unwrapped_rotvec(q)
+    elif representation == "rotvec_aligned":
+        feats = _unwrapped_rotvec(align_hemispheres(q))
     else:
         # Columns 0 and 1 of R, concatenated: (..., J, 3, 2) -> (..., J, 6) ordered (col0, col1).
         feats = np.swapaxes(rotations.quat_to_matrix(q)[..., :, :2], -1, -2).reshape(*q.shape[:-1], 6)
     return feats.reshape(*q.shape[:-2], q.shape[-2] * d).astype(np.float32)
+
+
+def align_hemispheres(q: np.ndarray) -> np.ndarray:
+    """Quaternions (T, ..., 4) with ``w >= 0`` except in stretches of angle above ``NEAR_PI``, which follow
+    their predecessor along axis 0 (the time axis) from the last frame below it.
+
+    The sign of a frame in such a stretch is the running product of the sign flips (dot product with the
+    previous frame < 0) since the stretch began, from one cumulative product and one running maximum of the
+    anchor index, so there is no loop over frames. A stretch at the start of the clip is anchored on frame 0.
+    """
+    q = np.asarray(q, dtype=np.float64)
+    c = np.where(q[..., 3:] < 0.0, -q, q)
+    near = c[..., 3] < np.cos(NEAR_PI / 2)
+    flips = np.ones(c.shape[:-1])
+    flips[1:] = np.where(np.sum(c[1:] * c[:-1], axis=-1) < 0.0, -1.0, 1.0)
+    running = np.cumprod(flips, axis=0)
+    frames = np.arange(c.shape[0]).reshape((-1,) + (1,) * (c.ndim - 2))
+    anchor = np.maximum.accumulate(np.where(near, 0, frames), axis=0)
+    sign = np.where(near, running * np.take_along_axis(running, anchor, axis=0), 1.0)
+    return c * sign[..., None]
+
+
+def aligned_rotvec(q: np.ndarray) -> np.ndarray:
+    """The ``"rotvec_aligned"`` rotation vectors (T, ..., 3) of quaternions (T, ..., 4), float64."""
+    return _unwrapped_rotvec(align_hemispheres(q))
 
 
 def _unwrapped_rotvec(q: np.ndarray) -> np.ndarray:
@@ -80,6 +124,8 @@ def _unwrapped_rotvec(q: np.ndarray) -> np.ndarray:
 
 def _rodrigues(r: torch.Tensor) -> torch.Tensor:
     """Rotation vectors (..., 3) to matrices (..., 3, 3), smooth at zero angle."""
+    import torch
+
     theta2 = (r * r).sum(-1, keepdim=True)[..., None]
     theta = torch.sqrt(theta2 + 1e-12)
     # Series expansions near zero keep the gradient finite where sin(t)/t is 0/0.
@@ -95,6 +141,8 @@ def _rodrigues(r: torch.Tensor) -> torch.Tensor:
 
 def _gram_schmidt(six: torch.Tensor) -> torch.Tensor:
     """6-D vectors (..., 6) to rotation matrices (..., 3, 3) whose first two columns span the same plane."""
+    import torch
+
     a1, a2 = six[..., :3], six[..., 3:]
     b1 = torch.nn.functional.normalize(a1, dim=-1, eps=1e-8)
     b2 = torch.nn.functional.normalize(a2 - (b1 * a2).sum(-1, keepdim=True) * b1, dim=-1, eps=1e-8)
@@ -107,6 +155,24 @@ def decode_matrices(feats: torch.Tensor, representation: str) -> torch.Tensor:
     d = width(representation)
     per_joint = feats.reshape(*feats.shape[:-1], feats.shape[-1] // d, d)
     return _gram_schmidt(per_joint) if representation == "rot6d" else _rodrigues(per_joint)
+
+
+def decode_quats(feats: np.ndarray, representation: str) -> np.ndarray:
+    """Network features (..., J * D) to unit quaternions (..., J, 4), in numpy (no torch).
+
+    Rotation vectors through scipy (any angle; the same rotation as :func:`decode_matrices`' Rodrigues formula),
+    6-D features through the same Gram-Schmidt step as the torch decoder.
+    """
+    d = width(representation)
+    feats = np.asarray(feats, dtype=np.float64)
+    per_joint = feats.reshape(*feats.shape[:-1], feats.shape[-1] // d, d)
+    if representation != "rot6d":
+        return rotations.rotvec_to_quat(per_joint)
+    a1, a2 = per_joint[..., :3], per_joint[..., 3:]
+    b1 = a1 / np.maximum(np.linalg.norm(a1, axis=-1, keepdims=True), 1e-8)
+    u = a2 - np.sum(b1 * a2, axis=-1, keepdims=True) * b1
+    b2 = u / np.maximum(np.linalg.norm(u, axis=-1, keepdims=True), 1e-8)
+    return matrices_to_quat(np.stack([b1, b2, np.cross(b1, b2)], axis=-1))
 
 
 def matrices_to_quat(m: np.ndarray) -> np.ndarray:
@@ -131,6 +197,8 @@ def forward_kinematics(local: torch.Tensor, parents: list[int], offsets: torch.T
     -------
     Tensor, shape (..., J, 3): positions with the root at the origin.
     """
+    import torch
+
     # One step per joint (J is 15-22), each vectorised over every window and frame.
     glob: list[torch.Tensor] = []
     pos: list[torch.Tensor] = []

@@ -1,17 +1,24 @@
-"""The ``"lstm"`` smoothing method: a Motion through a checkpoint's network (and its post filter, if any)."""
+"""The ``"lstm"`` smoothing method: a Motion through a learned smoother (and its post filter, if any).
+
+A model is an ``.onnx`` file (run with onnxruntime, no torch) or a ``.pt`` checkpoint. A ``.pt`` with an
+``.onnx`` of the same name beside it (``jitterlab train-lstm`` writes both) runs from the ``.onnx``, so that
+a build gives the same bytes with and without torch installed; only a ``.pt`` alone needs torch.
+``checkpoint="auto"`` picks the default model of the motion's skeleton (:data:`DEFAULT_MODELS`).
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 from processing.motion import Motion
-from processing.smoothing.lstm.checkpoint import load_cached
-from processing.smoothing.lstm.infer import denoise
 
-__all__ = ["smooth_with_checkpoint", "find_checkpoint"]
+__all__ = ["AUTO", "DEFAULT_MODELS", "smooth_with_checkpoint", "find_checkpoint", "resolve_model"]
 
 # The repository root, where the committed models/ live: processing/smoothing/lstm/method.py -> 3 levels up.
 _PROJECT = Path(__file__).resolve().parents[3]
+AUTO = "auto"
+# The default learned smoother of each built-in skeleton (models/README.md).
+DEFAULT_MODELS = {"deepmimic_humanoid": "models/deepmimic_lstm.onnx", "smpl22": "models/smpl_lstm.onnx"}
 
 
 def find_checkpoint(checkpoint: str | Path) -> Path:
@@ -23,13 +30,27 @@ def find_checkpoint(checkpoint: str | Path) -> Path:
     return candidate if candidate.is_file() else p
 
 
-def smooth_with_checkpoint(motion: Motion, checkpoint: str | Path) -> Motion:
-    """Smooth ``motion``'s rotations with the network in ``checkpoint``.
+def resolve_model(checkpoint: str | Path, skeleton_name: str) -> Path:
+    """The file a ``checkpoint`` parameter names: the skeleton's default for ``"auto"``, the ``.onnx`` beside
+    a ``.pt`` where there is one."""
+    if str(checkpoint) == AUTO:
+        if skeleton_name not in DEFAULT_MODELS:
+            raise ValueError(f"no default learned smoother for skeleton {skeleton_name!r}; train one with "
+                             "`jitterlab train-lstm` and pass checkpoint=<its .pt or .onnx>")
+        checkpoint = DEFAULT_MODELS[skeleton_name]
+    path = find_checkpoint(checkpoint)
+    if path.suffix == ".pt" and path.with_suffix(".onnx").is_file():
+        return path.with_suffix(".onnx")
+    return path
+
+
+def smooth_with_checkpoint(motion: Motion, checkpoint: str | Path = AUTO) -> Motion:
+    """Smooth ``motion``'s rotations with a learned smoother.
 
     Parameters
     ----------
     motion : Motion, rotations (T, J, 4), any T >= 1
-    checkpoint : path of a ``.pt`` file from ``jitterlab train-lstm``
+    checkpoint : ``"auto"``, or the path of an ``.onnx`` or ``.pt`` file from ``jitterlab train-lstm``
 
     Returns
     -------
@@ -37,13 +58,31 @@ def smooth_with_checkpoint(motion: Motion, checkpoint: str | Path) -> Motion:
 
     Raises
     ------
-    FileNotFoundError : no such checkpoint; ValueError : corrupt checkpoint, or one for another skeleton.
+    FileNotFoundError : no such model file; ValueError : corrupt file, or one for another skeleton;
+    ImportError : a ``.pt`` without its ``.onnx`` where torch is not installed.
     """
-    ckpt = load_cached(find_checkpoint(checkpoint))
-    ckpt.check_skeleton(motion.skeleton, where=f"motion {motion.clip or motion.source or ''}".rstrip())
-    out = motion.replace(rotations=denoise(ckpt.net, ckpt.model, motion))
-    if ckpt.post_filter:
+    path = resolve_model(checkpoint, motion.skeleton.name)
+    where = f"motion {motion.clip or motion.source or ''}".rstrip()
+    if path.suffix == ".onnx":
+        from processing.smoothing.lstm import runtime
+
+        model = runtime.load_cached(path)
+        model.check_skeleton(motion.skeleton, where=where)
+        out = motion.replace(rotations=runtime.denoise(model, motion))
+        post = model.post_filter
+    else:
+        try:
+            from processing.smoothing.lstm.checkpoint import load_cached
+            from processing.smoothing.lstm.infer import denoise
+        except ImportError:
+            raise ImportError(f"{path}: a .pt checkpoint without its .onnx needs torch "
+                              "(pip install 'jitterlab[train]'), or export it by training again") from None
+        ckpt = load_cached(path)
+        ckpt.check_skeleton(motion.skeleton, where=where)
+        out = motion.replace(rotations=denoise(ckpt.net, ckpt.model, motion))
+        post = ckpt.post_filter
+    if post:
         from processing.smoothing import smooth
 
-        out = smooth(out, ckpt.post_filter["method"], **ckpt.post_filter.get("params", {}))
+        out = smooth(out, post["method"], **post.get("params", {}))
     return out

@@ -21,7 +21,7 @@ import torch
 from torch import nn
 
 from processing.smoothing.lstm.config import ModelConfig
-from processing.smoothing.lstm.perjoint import PerJointNet
+from processing.smoothing.lstm.perjoint import PerJointConvNet, PerJointNet
 
 __all__ = ["SmootherNet", "Net", "build_model"]
 
@@ -74,11 +74,13 @@ class SmootherNet(nn.Module):
 
 
 # Either network: both map (B, L, C * F) to (B, L, F) and expose n_features and base().
-Net = SmootherNet | PerJointNet
+Net = SmootherNet | PerJointNet | PerJointConvNet
 
 
 def build_model(config: ModelConfig, n_joints: int) -> Net:
     """The network that ``config`` describes for a skeleton of ``n_joints`` joints."""
+    if config.per_joint and config.temporal == "conv":
+        return PerJointConvNet(n_joints, config.hidden_size, config.num_layers, config.input_copies)
     if config.per_joint:
         return PerJointNet(n_joints, config.hidden_size, config.num_layers, config.input_copies, config.dropout)
     return SmootherNet(n_joints * config.feature_width, config.hidden_size, config.num_layers,

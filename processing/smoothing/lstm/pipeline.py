@@ -1,0 +1,102 @@
+"""A trained network on a whole clip, with the network itself left out: the torch and ONNX paths share this.
+
+``denoise_with(run, config, motion)`` cuts the clip's features into windows, calls ``run`` on batches of them
+(the network: torch in :mod:`processing.smoothing.lstm.infer`, onnxruntime in
+:mod:`processing.smoothing.lstm.runtime`), puts the predictions back together and decodes them to rotations.
+Nothing here imports torch.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+
+from processing import rotations as rot
+from processing.motion import Motion
+from processing.skeletons import Skeleton
+from processing.smoothing.lstm.config import ModelConfig
+from processing.smoothing.lstm.data import heading_of, network_input, turned_root
+from processing.smoothing.lstm.features import decode_quats
+from processing.smoothing.lstm.windows import cut, stitch
+
+__all__ = ["BATCH_WINDOWS", "kept_mask", "denoise_with", "check_skeleton", "cached_loader"]
+
+T = TypeVar("T")
+
+# Windows per network call: bounds memory on long clips (a causal window per frame) without a per-frame loop.
+BATCH_WINDOWS = 4096
+
+
+def kept_mask(skeleton: Skeleton, config: ModelConfig) -> np.ndarray:
+    """(J,) bool: joints whose output is the input's last block unchanged.
+
+    Fixed joints (DeepMimic's wrists) carry no data of their own, so the network must not invent motion for them;
+    the root too unless ``config.correct_root``.
+    """
+    keep = np.array(skeleton.fixed, dtype=bool)
+    if not config.correct_root:
+        keep[0] = True
+    return keep
+
+
+def denoise_with(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, motion: Motion) -> np.ndarray:
+    """Smoothed local rotations of ``motion``.
+
+    Parameters
+    ----------
+    run : the network: (N, L, C * F) float32 windows -> (N, L, F) outputs
+    config : its ModelConfig
+    motion : Motion with rotations (T, J, 4); any T >= 1 (see :mod:`windows` for the padding)
+
+    Returns
+    -------
+    ndarray, shape (T, J, 4): unit quaternions, unrolled in time.
+    """
+    q = rot.unroll(motion.rotations, axis=0)
+    heading = heading_of(motion, config)
+    feats = network_input(turned_root(motion, rot.quat_conjugate(heading)), config)
+    stride = 1 if config.window == "causal" else 0
+    windows = np.ascontiguousarray(cut(feats, config.seq_len, config.window, stride=stride), dtype=np.float32)
+    n_features = motion.n_joints * config.feature_width
+    out = np.concatenate([run(windows[i:i + BATCH_WINDOWS]) for i in range(0, len(windows), BATCH_WINDOWS)])
+    keep = np.repeat(kept_mask(motion.skeleton, config), config.feature_width)
+    out = np.where(keep, windows[..., -n_features:], out)
+    smoothed = decode_quats(stitch(out, motion.n_frames, config.seq_len, config.window), config.representation)
+    smoothed[:, 0] = rot.quat_multiply(heading, smoothed[:, 0])
+    # Fixed joints are copied exactly, not round-tripped through the features.
+    fixed = np.asarray(motion.skeleton.fixed)
+    smoothed[:, fixed] = q[:, fixed]
+    return rot.normalise(rot.unroll(smoothed, axis=0))
+
+
+def check_skeleton(recorded: dict[str, Any], skeleton: Skeleton, path: str, where: str = "motion") -> None:
+    """ValueError unless ``skeleton`` has the joint names and parents a model was trained for (``recorded``)."""
+    names, parents = list(skeleton.joint_names), [int(p) for p in skeleton.parents]
+    if names != list(recorded["joint_names"]) or parents != [int(p) for p in recorded["parents"]]:
+        raise ValueError(
+            f"{path}: checkpoint was trained for skeleton {recorded['name']!r} "
+            f"({len(recorded['joint_names'])} joints) but the {where} uses skeleton "
+            f"{skeleton.name!r} ({len(names)} joints); train a model for it with `jitterlab train-lstm`"
+        )
+
+
+def cached_loader(load: Callable[[str], T], what: str) -> Callable[[str | Path], T]:
+    """``load`` remembering the last few files by path, modification time and size (a changed file is read
+    again); a missing file is a FileNotFoundError naming it as ``what``."""
+
+    @lru_cache(maxsize=8)
+    def cached(path: str, mtime_ns: int, size: int) -> T:
+        return load(path)
+
+    def load_cached(path: str | Path) -> T:
+        p = Path(path)
+        if not p.is_file():
+            raise FileNotFoundError(f"{p}: no such {what} file")
+        st = p.stat()
+        return cached(str(p.resolve()), st.st_mtime_ns, st.st_size)
+
+    return load_cached

@@ -1,0 +1,164 @@
+"""The default learned smoother against its targets: % of the noise's error left, with 95 % CIs, per condition.
+
+    python -m processing.smoothing.lstm.targets [--skeleton deepmimic_humanoid] [--seeds 20] [--out FILE.md]
+
+For each clip set (the test split; clips no model, tuning or selection saw: pybullet's five walker clips for
+the DeepMimic humanoid, the BEDLAM fixture when given with ``--bedlam``) and each noise condition (the final
+model, the initial model, lost frames, jitter twice as strong, distortion sd 0.5), every case is one clip and
+one noise seed (looping clips tiled to 5 s, as ``jitterlab evaluate`` does). A method's figure is the
+frame-weighted % of the noise's MPJPE (and AAE) left over all cases; its 95 % CI is the percentile bootstrap over
+cases (``scipy.stats.bootstrap``, 2000 resamples, seeded), so clips and seeds both vary. "best filter" is, per
+condition and measure, the lowest of the tuned filters (every method and weight of ``models/tune.json``), and
+"learned - best" is the paired difference (the same resampled cases for both), with its CI.
+
+Targets (the final model): MPJPE <= 75 %, AAE <= 10 %; every condition: learned - best filter <= 1 point.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from processing.evaluation.conditions import CONDITIONS
+from processing.motion import Motion
+
+__all__ = ["case_table", "summarise", "main"]
+
+_WALKER = ("0walk_forward", "turn_left0", "turn_left1", "turn_right0", "turn_right1")
+
+
+def _filters(tune_path: Path) -> dict[str, Callable[[Motion], Motion]]:
+    from processing import smooth
+
+    results = json.loads(tune_path.read_text(encoding="utf-8"))["results"]
+    out = {}
+    for method, by_weight in results.items():
+        for weight, r in by_weight.items():
+            params = r["mean_error"]["params"]
+            out[f"{method} w={weight}"] = lambda m, n=method, p=params: smooth(m, n, **p)
+    return out
+
+
+def case_table(clips: Sequence[str], seeds: Sequence[int], methods: dict[str, Callable[[Motion], Motion]],
+               model: str, params: dict[str, float]) -> dict[str, np.ndarray]:
+    """Per method, an array (cases, 4): its MPJPE and AAE, and the noise's, per case (clip-major)."""
+    from processing.evaluation.cases import make_cases, score_motion
+
+    cases = make_cases(list(clips), model, list(seeds), noise_params=params)
+    table = {}
+    for name, fn in methods.items():
+        rows = []
+        for c in cases:
+            s = score_motion(fn(c.noisy), c)
+            rows.append((s.mpjpe * s.n_frames, s.aae * (s.n_frames - 2), c.noise.mpjpe * s.n_frames,
+                         c.noise.aae * (s.n_frames - 2)))
+        table[name] = np.array(rows)
+    return table
+
+
+def _pct(rows: np.ndarray, axis: int = -1) -> np.ndarray:
+    return 100 * np.stack([rows[..., 0].sum(axis) / rows[..., 2].sum(axis),
+                           rows[..., 1].sum(axis) / rows[..., 3].sum(axis)], axis=-1)
+
+
+def _ci(stat: Callable[[np.ndarray], np.ndarray], n: int, seed: int = 0) -> np.ndarray:
+    """(2 measures, 2 bounds) percentile-bootstrap 95 % CI of ``stat`` over the case indices."""
+    from scipy.stats import bootstrap
+
+    res = bootstrap((np.arange(n),), lambda i: stat(i.astype(np.int64)).T, vectorized=False, n_resamples=2000,
+                    method="percentile", random_state=np.random.default_rng(seed))
+    return np.stack([res.confidence_interval.low, res.confidence_interval.high], axis=-1)
+
+
+def summarise(table: dict[str, np.ndarray], learned: str) -> dict[str, dict[str, object]]:
+    """Figures and CIs of ``learned`` and of the best filter per measure, and their paired difference."""
+    n = len(table[learned])
+    filters = [k for k in table if k != learned]
+    pct = {k: _pct(v[None])[0] for k, v in table.items()}
+    best = [min(filters, key=lambda k: pct[k][i]) for i in range(2)]
+    out: dict[str, dict[str, object]] = {"learned": {"pct": pct[learned],
+                                                       "ci": _ci(lambda i: _pct(table[learned][i][None])[0], n)}}
+    for i, measure in enumerate(("mpjpe", "aae")):
+        b = best[i]
+
+        def diff(idx: np.ndarray, b: str = b, i: int = i) -> np.ndarray:
+            d = _pct(table[learned][idx][None])[0] - _pct(table[b][idx][None])[0]
+            return np.array([d[i], d[i]])
+
+        out[f"best_{measure}"] = {"method": b, "pct": pct[b][i], "diff": pct[learned][i] - pct[b][i],
+                                  "diff_ci": _ci(diff, n)[0]}
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m processing.smoothing.lstm.targets", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--skeleton", default="deepmimic_humanoid", choices=["deepmimic_humanoid", "smpl22"])
+    parser.add_argument("--seeds", type=int, default=20, help="noise seeds 0 .. N-1 per clip")
+    parser.add_argument("--checkpoint", default="auto", help="the learned smoother (default: the skeleton's)")
+    parser.add_argument("--tune", type=Path, default=Path(__file__).resolve().parents[3] / "models" / "tune.json")
+    parser.add_argument("--bedlam", type=Path, help="a BEDLAM SMPL-X .npz to evaluate the SMPL model on")
+    parser.add_argument("--conditions", nargs="+", default=list(CONDITIONS), choices=list(CONDITIONS))
+    parser.add_argument("--out", type=Path, help="also write the Markdown table here")
+    args = parser.parse_args(argv)
+    from processing import smooth
+    from processing.splits import default_split
+
+    test = list(default_split()["test"])
+    sets: dict[str, list[str]] = {}
+    if args.skeleton == "deepmimic_humanoid":
+        import pybullet_data
+
+        walker = Path(pybullet_data.getDataPath()) / "motions" / "walker"
+        sets = {"test split": test, "unseen (pybullet walker)": [str(walker / f"{w}.txt") for w in _WALKER]}
+    else:
+        sets = {"test split (retargeted)": ["smpl:" + c for c in test]}
+        if args.bedlam:
+            sets["unseen (BEDLAM fixture)"] = [str(args.bedlam)]
+    methods = {"learned": lambda m: smooth(m, "lstm", checkpoint=args.checkpoint), **_filters(args.tune)}
+    lines = ["| clips | noise | learned MPJPE % [95 % CI] | learned AAE % [95 % CI] | best filter MPJPE % | "
+             "learned - best, MPJPE [CI] | best filter AAE % | learned - best, AAE [CI] |",
+             "|---|---|---:|---:|---:|---:|---:|---:|"]
+    seeds = list(range(args.seeds))
+    try:
+        for set_name, clips in sets.items():
+            for cond in args.conditions:
+                model, params = CONDITIONS[cond]
+                if set_name.startswith("test split (re"):
+                    clips = _smpl_files(clips)
+                s = summarise(case_table(clips, seeds, methods, model, params), "learned")
+                lr, ci = s["learned"]["pct"], s["learned"]["ci"]
+                bm, ba = s["best_mpjpe"], s["best_aae"]
+                line = (f"| {set_name} | {cond} | {lr[0]:.1f} [{ci[0][0]:.1f}, {ci[0][1]:.1f}] | "
+                        f"{lr[1]:.1f} [{ci[1][0]:.1f}, {ci[1][1]:.1f}] | {bm['pct']:.1f} ({bm['method']}) | "
+                        f"{bm['diff']:+.1f} [{bm['diff_ci'][0]:+.1f}, {bm['diff_ci'][1]:+.1f}] | "
+                        f"{ba['pct']:.1f} ({ba['method']}) | "
+                        f"{ba['diff']:+.1f} [{ba['diff_ci'][0]:+.1f}, {ba['diff_ci'][1]:+.1f}] |")
+                print(line if len(lines) > 2 else "\n".join([*lines, line]), flush=True)
+                lines.append(line)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"targets: error: {exc}", file=sys.stderr)
+        return 2
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return 0
+
+
+def _smpl_files(names: list[str]) -> list[str]:
+    """Retargeted clips saved as native files (make_cases loads clips by name or path), in a temporary folder."""
+    import tempfile
+
+    from processing.smoothing.lstm.smpl_data import load_smpl
+
+    folder = Path(tempfile.mkdtemp(prefix="jitterlab-smpl-"))
+    return [str(load_smpl(n).save(folder / (n.split("/")[-1] + ".npz"))) for n in names]
+
+
+if __name__ == "__main__":
+    sys.exit(main())

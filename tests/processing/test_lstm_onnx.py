@@ -1,0 +1,127 @@
+"""Torch-free inference: the exported ONNX network gives the torch network's output; processing runs without torch.
+
+Also the parts of the default smoother that the ONNX path shares: hemisphere-aligned rotation vectors, the
+heading frame, and the SMPL training motions retargeted from the embedded clips.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import torch
+
+import processing
+from processing import rotations as rot
+from processing.smoothing.lstm import checkpoint, runtime
+from processing.smoothing.lstm.config import ModelConfig, TrainConfig, default_model
+from processing.smoothing.lstm.data import turned_root
+from processing.smoothing.lstm.features import encode
+from processing.smoothing.lstm.infer import denoise
+from processing.smoothing.lstm.train import train
+
+# float32 networks evaluated by two libraries in different operation orders: quaternions agree to this.
+TOLERANCE = 1e-5
+
+
+def _tiny(temporal: str) -> ModelConfig:
+    return ModelConfig.from_dict({**default_model().to_dict(), "hidden_size": 8, "num_layers": 2, "seq_len": 32,
+                                  "temporal": temporal})
+
+
+@pytest.fixture(scope="module", params=["lstm", "conv"])
+def trained(request, tmp_path_factory):
+    model = _tiny(request.param)
+    result = train(model, TrainConfig(train_clips=["deepmimic/walk"], validation_clips=["deepmimic/kick"],
+                                      epochs=1, stride=16, position_weight=1.0, seed=1,
+                                      noise_mix=[{"model": "final"}, {"model": "initial"}]))
+    # A trained epoch may not beat the untrained network (which is its filter); scramble the head so that the
+    # comparison runs through a network that changes the pose.
+    with torch.no_grad():
+        for p in result.net.head.parameters():
+            p.copy_(0.05 * torch.randn(p.shape, generator=torch.Generator().manual_seed(0)))
+    path = checkpoint.save(tmp_path_factory.mktemp("onnx") / "tiny.pt", result,
+                           post_filter={"method": "butterworth", "params": {"cutoff": 5.0}})
+    return result, path
+
+
+def test_onnx_output_equals_torch_within_tolerance(trained):
+    result, path = trained
+    assert path.with_suffix(".onnx").is_file()
+    noisy = processing.noise.apply(processing.load("deepmimic/spinkick"), "final", seed=2)
+    by_torch = denoise(result.net, result.model, noisy)
+    by_onnx = runtime.denoise(runtime.load(path.with_suffix(".onnx")), noisy)
+    assert np.abs(by_torch - noisy.rotations).max() > 1e-3  # the network does change the pose
+    np.testing.assert_allclose(by_onnx, by_torch, atol=TOLERANCE)
+
+
+def test_method_runs_the_onnx_beside_a_pt_with_its_post_filter(trained):
+    result, path = trained
+    noisy = processing.noise.apply(processing.load("deepmimic/walk"), "final", seed=0)
+    out = processing.smooth(noisy, "lstm", checkpoint=str(path))
+    expected = processing.smooth(noisy.replace(rotations=runtime.denoise(runtime.load(path.with_suffix(".onnx")),
+                                                                         noisy)), "butterworth", cutoff=5.0)
+    np.testing.assert_array_equal(out.rotations, expected.rotations)
+
+
+def test_processing_smooths_with_torch_unavailable(trained):
+    _, path = trained
+    code = (
+        "import importlib.abc, sys\n"
+        "class NoTorch(importlib.abc.MetaPathFinder):\n"  # any `import torch` now raises ImportError
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name.split('.')[0] == 'torch':\n"
+        "            raise ImportError('torch is blocked in this test')\n"
+        "sys.meta_path.insert(0, NoTorch())\n"
+        "import processing\n"
+        "m = processing.noise.apply(processing.load('deepmimic/walk'), 'final', seed=0)\n"
+        f"out = processing.smooth(m, 'lstm', checkpoint={str(path.with_suffix('.onnx'))!r})\n"
+        "assert out.n_frames == m.n_frames and 'torch' not in sys.modules\n"
+        "print('ok')\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0 and run.stdout.strip() == "ok", run.stderr[-2000:]
+
+
+def test_foreign_onnx_and_missing_files_are_clear_errors(tmp_path):
+    bad = tmp_path / "bad.onnx"
+    bad.write_bytes(b"not a model")
+    with pytest.raises(ValueError, match="bad.onnx: not a readable ONNX model"):
+        runtime.load(bad)
+    with pytest.raises(FileNotFoundError, match="no such model file"):
+        runtime.load(tmp_path / "none.onnx")
+    with pytest.raises(ValueError, match="no default learned smoother for skeleton 'other'"):
+        from processing.smoothing.lstm.method import resolve_model
+
+        resolve_model("auto", "other")
+
+
+def test_heading_frame_makes_the_smoother_turn_with_the_clip(trained):
+    result, _ = trained
+    noisy = processing.noise.apply(processing.load("deepmimic/walk"), "final", seed=4)
+    yaw = rot.rotvec_to_quat(np.array([0.0, 2.0, 0.0]))
+    turned = denoise(result.net, result.model, turned_root(noisy, yaw))
+    expected = denoise(result.net, result.model, noisy)
+    expected[:, 0] = rot.quat_multiply(yaw, expected[:, 0])
+    np.testing.assert_allclose(np.abs(np.sum(turned * expected, axis=-1)), 1.0, atol=1e-6)
+
+
+def test_aligned_rotvec_recovers_after_a_flipped_frame_and_keeps_a_scale_past_pi():
+    axis = np.array([0.0, 0.6, 0.8])
+    # A joint turning about one axis, one corrupted frame almost orthogonal (as quaternions) to its neighbours:
+    # time-unrolling flips the hemisphere after it, for every later frame.
+    angles = np.array([0.50, 0.54, 0.58, 0.0, 0.62, 0.66, 0.70])
+    q = np.concatenate([np.sin(angles / 2)[:, None] * axis, np.cos(angles / 2)[:, None]], axis=1)
+    q[3] = np.concatenate([np.cos(0.30) * axis, [-np.sin(0.30)]])
+    q = rot.unroll(q[:, None, :], axis=0)
+    assert q[-1, 0, 3] < 0  # the unrolled chain stays on the other hemisphere
+    r = angles[:, None] * axis
+    unwrapped = encode(q, "rotvec").reshape(7, 3)
+    aligned = encode(q, "rotvec_aligned").reshape(7, 3)
+    assert np.linalg.norm(unwrapped[-1]) > np.pi  # the previous representation stays past pi
+    np.testing.assert_allclose(aligned[[0, 1, 2, 4, 5, 6]], r[[0, 1, 2, 4, 5, 6]], atol=1e-6)
+    # A joint at 2.7 rad scaled by 1.3 (a distortion run) is 3.51 rad: continuous, not flipped.
+    r = np.stack([2.7 * axis, 2.7 * axis, 3.51 * axis, 3.51 * axis, 2.5 * axis])[:, None, :]
+    np.testing.assert_allclose(encode(rot.rotvec_to_quat(r), "rotvec_aligned").reshape(5, 3), r[:, 0], atol=1e-5)
