@@ -9,3 +9,4 @@ export function startServer(opts?: { bundle?: string; surveyId?: string }): Prom
   stop: () => Promise<void>;
 }>;
 export function bundlePath(bundle?: string): string;
+export function buildAndPublish(config: string, databaseUrl: string): string;

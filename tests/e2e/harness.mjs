@@ -118,3 +118,17 @@ export async function startServer(opts = {}) {
   };
   return { baseURL, databaseUrl, surveyId, stop };
 }
+
+/**
+ * Build `config` (a survey config, relative to the repository) into build/e2e/<name> and publish it
+ * into the running suite's database; returns the survey id (the config's file name).
+ */
+export function buildAndPublish(config, databaseUrl) {
+  const name = config.split("/").pop().replace(/\.ya?ml$/, "");
+  const out = join(REPO, "build", "e2e", name);
+  const env = { ...process.env, DATABASE_URL: databaseUrl, JITTERLAB_SECRET_KEY: "e2e-only-secret" };
+  const [cmd, ...pre] = jitterlabCommand();
+  run(cmd, [...pre, "build", join(REPO, config), "--out", out], env);
+  run(cmd, [...pre, "publish", out], env);
+  return name;
+}

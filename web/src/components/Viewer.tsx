@@ -2,6 +2,7 @@
 // into the stage. Nothing here sets React state per frame; the stage reports finished loops only.
 import { useEffect, useRef, useState } from "react";
 import { texts } from "../texts";
+import type { SetBounds } from "../viewer/layout";
 import { Stage, type LaneSpec } from "../viewer/stage";
 
 export interface JitterlabHooks {
@@ -14,6 +15,9 @@ export interface JitterlabHooks {
   firstSyncedFrameAt(): number | null;
   setCharactersVisible(visible: boolean): void;
   renderer(): string;
+  framing(): { rows: number; share: number } | null;
+  screenRects(t: number): { label: string; row: number; x0: number; y0: number; x1: number; y1: number }[];
+  duration(): number | null;
 }
 
 declare global {
@@ -34,6 +38,9 @@ function exposeHooks(stage: Stage): void {
     frames: () => stage.frames,
     firstSyncedFrameAt: () => stage.firstSyncedFrameAt,
     setCharactersVisible: (v) => stage.setCharactersVisible(v),
+    framing: () => stage.framing(),
+    screenRects: (t) => stage.screenRects(t),
+    duration: () => stage.clock?.duration ?? null,
     renderer: () => {
       const gl = stage.renderer.getContext();
       const ext = gl.getExtension("WEBGL_debug_renderer_info");
@@ -44,13 +51,14 @@ function exposeHooks(stage: Stage): void {
 
 interface Props {
   lanes: LaneSpec[] | null;
+  bounds?: SetBounds | null;
   onLoop?: (loops: number) => void;
   speedMultiplier?: number;
   /** Changes when a new set starts, so the controls return to playing. */
   setKey: string;
 }
 
-export function Viewer({ lanes, onLoop, speedMultiplier = 1, setKey }: Props) {
+export function Viewer({ lanes, bounds = null, onLoop, speedMultiplier = 1, setKey }: Props) {
   const canvasRef = useRef<HTMLCanvasElement>(null);
   const stageRef = useRef<Stage | null>(null);
   const onLoopRef = useRef(onLoop);
@@ -85,11 +93,11 @@ export function Viewer({ lanes, onLoop, speedMultiplier = 1, setKey }: Props) {
     const stage = stageRef.current;
     if (!stage) return;
     stage.speedMultiplier = speedMultiplier;
-    if (lanes) stage.setLanes(lanes);
+    if (lanes) stage.setLanes(lanes, bounds);
     else stage.clearLanes();
     // Playback restarts with every set; the half-speed choice carries over.
     stage.setSpeed(halfRef.current ? 0.5 : 1);
-  }, [lanes, speedMultiplier]);
+  }, [lanes, bounds, speedMultiplier]);
 
   const togglePlay = () => {
     const next = !playing;

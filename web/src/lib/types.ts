@@ -1,3 +1,5 @@
+import type { SetBounds } from "../viewer/layout";
+
 // Shapes of the participant API (docs/contracts.md section 4) and the researcher preview API (section 5).
 
 export interface StimulusRef {
@@ -37,6 +39,8 @@ export interface SurveyInfo {
   labels: string[];
   training: AssignedSet | null;
   n_sets: number;
+  /** Per set id: where its characters ever are (the manifest's build-time bounds), metres. */
+  bounds?: Record<string, SetBounds>;
 }
 
 export interface CreatedParticipant {

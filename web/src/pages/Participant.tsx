@@ -278,6 +278,7 @@ export function Participant({ surveyId }: { surveyId: string }) {
         progress={0}
         nextSet={steps[0]?.set ?? null}
         speedMultiplier={speed}
+        bounds={survey.bounds?.[survey.training.set_id]}
         onNext={begin}
       />
     );
@@ -296,6 +297,7 @@ export function Participant({ surveyId }: { surveyId: string }) {
           progress={step.index / steps.length}
           nextSet={steps[view.index + 1]?.set ?? null}
           speedMultiplier={speed}
+          bounds={survey.bounds?.[step.set.set_id]}
           onNext={(a) => answer(step, a)}
         />
       </>

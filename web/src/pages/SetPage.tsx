@@ -8,6 +8,7 @@ import { initialRanking, isComplete, type RankingState } from "../lib/ranking";
 import type { AssignedSet } from "../lib/types";
 import { texts } from "../texts";
 import { loadSet, preloadSet } from "../viewer/loader";
+import type { SetBounds } from "../viewer/layout";
 import type { LaneSpec } from "../viewer/stage";
 
 export interface SetAnswer {
@@ -26,6 +27,7 @@ interface Props {
   speedMultiplier: number;
   onNext: (answer: SetAnswer) => void;
   note?: string;
+  bounds?: SetBounds | null;
 }
 
 interface PerSet {
@@ -106,7 +108,7 @@ export function SetPage(props: Props) {
       </header>
       <div className="set-body">
         <div className="stage-wrap">
-          <Viewer lanes={lanes} onLoop={onLoop} speedMultiplier={speedMultiplier} setKey={set.set_id} />
+          <Viewer lanes={lanes} bounds={props.bounds ?? null} onLoop={onLoop} speedMultiplier={speedMultiplier} setKey={set.set_id} />
           {!lanes && !error ? (
             <div className="stage-overlay">
               <ProgressBar value={loaded} label={texts.loadingSet(Math.round(loaded * 100))} />

@@ -3,7 +3,7 @@
 import * as THREE from "three";
 import { RoomEnvironment } from "three/examples/jsm/environments/RoomEnvironment.js";
 
-const GROUND_SIZE_M = 80;
+const GROUND_SIZE_M = 400;
 
 function gridTexture(): THREE.CanvasTexture {
   const size = 256;

@@ -6,7 +6,7 @@ import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
 import { Character, makeLabel, type Look } from "./character";
 import { SharedClock } from "./clock";
 import { buildEnvironment, fitShadow, type Environment } from "./environment";
-import { computeLayout, type Layout } from "./layout";
+import { computeLayout, LABEL_AHEAD_M, sampleAt, type Layout, type SetBounds } from "./layout";
 
 export interface LaneSpec {
   label: string;
@@ -19,6 +19,8 @@ interface Lane {
   group: THREE.Group;
   label: THREE.Sprite;
   characters: Character[];
+  /** 0 = top row. */
+  row: number;
 }
 
 export interface StageEvents {
@@ -26,7 +28,12 @@ export interface StageEvents {
   onLoop?: (loops: number) => void;
 }
 
-const PATH_SAMPLES = 33;
+const PATH_SAMPLES = 97;
+/**
+ * A long lens: the camera stands far back, so every character is seen at nearly the same scale and
+ * neighbours in a row never look as if they overlap (the layout measures this over the whole loop).
+ */
+const FOV_DEG = 5;
 
 let software: boolean | null = null;
 
@@ -44,7 +51,7 @@ export function softwareRenderer(): boolean {
 export class Stage {
   readonly renderer: THREE.WebGLRenderer;
   readonly scene = new THREE.Scene();
-  readonly camera = new THREE.PerspectiveCamera(32, 16 / 9, 0.1, 100);
+  readonly camera = new THREE.PerspectiveCamera(FOV_DEG, 16 / 9, 0.5, 800);
   readonly controls: OrbitControls;
   clock: SharedClock | null = null;
   /** Frames rendered since the stage was made (read by the benchmark). */
@@ -54,14 +61,15 @@ export class Stage {
   /** Playback-rate multiplier under every speed choice (the documented test-only `jl_speed` parameter). */
   speedMultiplier = 1;
   private userSpeed = 1;
+  private charactersVisible = true;
   private playing = true;
 
   private readonly env: Environment;
   private lanes: Lane[] = [];
-  private follow: Layout["follow"] = null;
-  private framed: THREE.Box3 | null = null;
+  private layout: Layout | null = null;
+  private bounds: SetBounds | null = null;
   /** The follow offset the camera currently has. */
-  private followAt = 0;
+  private readonly followAt = new THREE.Vector3();
   private raf = 0;
   private last = 0;
   private readonly resize: ResizeObserver;
@@ -82,18 +90,22 @@ export class Stage {
     this.env = buildEnvironment(this.scene, this.renderer);
     this.controls = new OrbitControls(this.camera, canvas);
     this.controls.maxPolarAngle = Math.PI / 2 - 0.05; // never look from under the floor
-    this.controls.minDistance = 1.5;
     this.controls.addEventListener("change", this.invalidate);
-    this.controls.maxDistance = 30;
-    this.frame(new THREE.Box3(new THREE.Vector3(-4, 0, -1), new THREE.Vector3(4, 1.8, 1)));
+    this.camera.position.set(0, 2, 9);
+    this.controls.target.set(0, 0.9, 0);
+    this.controls.update();
     this.resize = new ResizeObserver(() => this.fitCanvas());
     this.resize.observe(canvas);
     this.fitCanvas();
     this.raf = requestAnimationFrame(this.tick);
   }
 
-  /** Replace the characters. Lanes are laid out left to right in the order given. */
-  setLanes(specs: LaneSpec[]): void {
+  /**
+   * Replace the characters. Lanes are laid out left to right in the order given (row by row);
+   * `bounds` is the set's box from the manifest, over all frames of all its stimuli.
+   */
+  setLanes(specs: LaneSpec[], bounds: SetBounds | null = null): void {
+    this.bounds = bounds;
     this.clearLanes();
     let duration = 0;
     for (const spec of specs) {
@@ -107,7 +119,7 @@ export class Stage {
       const label = makeLabel(spec.label);
       group.add(label);
       this.scene.add(group);
-      this.lanes.push({ name: spec.label, sources: spec.layers.map((l) => l.source), group, label, characters });
+      this.lanes.push({ name: spec.label, sources: spec.layers.map((l) => l.source), group, label, characters, row: 0 });
     }
     this.clock = duration > 0 ? new SharedClock(duration) : null;
     this.playing = true;
@@ -126,8 +138,7 @@ export class Stage {
     }
     this.lanes = [];
     this.clock = null;
-    this.follow = null;
-    this.framed = null;
+    this.layout = null;
   }
 
   /** Current action time of every character, lane by lane (the synchronisation test reads it). */
@@ -141,6 +152,7 @@ export class Stage {
   }
 
   setCharactersVisible(visible: boolean): void {
+    this.charactersVisible = visible;
     for (const lane of this.lanes) lane.group.visible = visible;
     this.dirty = true;
   }
@@ -173,8 +185,12 @@ export class Stage {
     this.controls.reset();
     this.dirty = true;
     // The saved view belongs to the follow position at time 0; the next frame moves it along.
-    this.shiftFollow(-this.followAt + (this.follow?.a ?? 0));
-    this.followAt = this.follow?.a ?? 0;
+    this.followAt.set(0, 0, 0);
+  }
+
+  /** Rows of lanes on the canvas (1 or 2) and the projected character height over the canvas height. */
+  framing(): { rows: number; share: number } | null {
+    return this.layout ? { rows: this.layout.rows, share: this.layout.share } : null;
   }
 
   dispose(): void {
@@ -198,23 +214,7 @@ export class Stage {
     const clock = this.clock;
     if (clock) {
       const looped = clock.advance(dt);
-      const t = clock.time;
-      for (const lane of this.lanes) {
-        for (const c of lane.characters) c.setTime(t);
-        const head = lane.characters[0];
-        if (head) {
-          // The label sits on the floor just in front of the character, wherever it walks.
-          head.rootPosition(this.tmp);
-          this.tmp.set(this.tmp.x, 0.16, this.tmp.z + 0.45);
-          lane.group.worldToLocal(this.tmp);
-          lane.label.position.copy(this.tmp);
-        }
-      }
-      if (this.follow) {
-        const z = this.follow.a + this.follow.b * t;
-        this.shiftFollow(z - this.followAt);
-        this.followAt = z;
-      }
+      this.pose(clock.time);
       if (looped) this.events.onLoop?.(clock.loops);
     }
     this.controls.update();
@@ -222,10 +222,91 @@ export class Stage {
     // battery) to the rest of the page.
     if (!this.dirty && !(clock?.playing ?? false)) return;
     this.dirty = false;
-    this.renderer.render(this.scene, this.camera);
+    this.draw();
     this.frames += 1;
     if (clock && this.firstSyncedFrameAt === null && this.lanes.length) this.firstSyncedFrameAt = now;
   };
+
+  /** Pose every character, label and the camera for clip time `t` (the frame loop's one mutation). */
+  private pose(t: number): void {
+    for (const lane of this.lanes) {
+      for (const c of lane.characters) c.setTime(t);
+      const head = lane.characters[0];
+      if (head) {
+        // The label sits on the floor just in front of the character, wherever it walks.
+        head.rootPosition(this.tmp);
+        this.tmp.set(this.tmp.x, 0.16, this.tmp.z + LABEL_AHEAD_M);
+        lane.group.worldToLocal(this.tmp);
+        lane.label.position.copy(this.tmp);
+      }
+    }
+    if (this.layout) {
+      const f = this.layout.follow;
+      this.tmp.set(sampleAt(f.t, f.x, t), 0, sampleAt(f.t, f.z, t));
+      this.shiftFollow(this.tmp.x - this.followAt.x, this.tmp.z - this.followAt.z);
+      this.followAt.copy(this.tmp);
+    }
+  }
+
+  /**
+   * Where each lane's character is on the canvas at clip time `t` (CSS pixels, from its skinned
+   * vertices), for the framing test: poses the stage at `t` exactly as the frame loop does.
+   */
+  screenRects(t: number): { label: string; row: number; x0: number; y0: number; x1: number; y1: number }[] {
+    this.pose(t);
+    this.controls.update();
+    this.scene.updateMatrixWorld(true);
+    this.camera.updateMatrixWorld(true);
+    this.dirty = true;
+    const rows = this.layout?.rows ?? 1;
+    const w = this.canvas.clientWidth;
+    const h = this.canvas.clientHeight / rows;
+    const v = new THREE.Vector3();
+    return this.lanes.map((lane) => {
+      let [x0, y0, x1, y1] = [Infinity, Infinity, -Infinity, -Infinity];
+      lane.characters[0]?.root.traverse((o) => {
+        const mesh = o as THREE.SkinnedMesh;
+        if (!mesh.isSkinnedMesh) return;
+        mesh.skeleton.update();
+        const n = mesh.geometry.getAttribute("position").count;
+        for (let i = 0; i < n; i++) {
+          mesh.getVertexPosition(i, v);
+          v.applyMatrix4(mesh.matrixWorld).project(this.camera);
+          const x = ((v.x + 1) / 2) * w;
+          const y = ((1 - v.y) / 2) * h + lane.row * h;
+          x0 = Math.min(x0, x);
+          x1 = Math.max(x1, x);
+          y0 = Math.min(y0, y);
+          y1 = Math.max(y1, y);
+        }
+      });
+      return { label: lane.name, row: lane.row, x0, y0, x1, y1 };
+    });
+  }
+
+  /** Render the scene, once per row: each row gets its own band of the canvas and shows only its lanes. */
+  private draw(): void {
+    const rows = this.layout?.rows ?? 1;
+    if (rows === 1) {
+      this.renderer.setScissorTest(false);
+      this.renderer.render(this.scene, this.camera);
+      return;
+    }
+    const w = this.canvas.clientWidth || 1;
+    const h = (this.canvas.clientHeight || 1) / rows;
+    this.renderer.setScissorTest(true);
+    for (let r = 0; r < rows; r++) {
+      for (const lane of this.lanes) lane.group.visible = this.charactersVisible && lane.row === r;
+      // Viewports count from the bottom: row 0 is the top band.
+      const y = (rows - 1 - r) * h;
+      this.renderer.setViewport(0, y, w, h);
+      this.renderer.setScissor(0, y, w, h);
+      this.renderer.render(this.scene, this.camera);
+    }
+    for (const lane of this.lanes) lane.group.visible = this.charactersVisible;
+    this.renderer.setScissorTest(false);
+    this.renderer.setViewport(0, 0, w, h * rows);
+  }
 
   private fitCanvas(): void {
     const w = this.canvas.clientWidth || 1;
@@ -234,20 +315,20 @@ export class Stage {
     this.camera.aspect = w / h;
     this.camera.updateProjectionMatrix();
     this.dirty = true;
-    // A new aspect needs a new distance to keep all six in view.
-    if (this.framed) {
-      this.frame(this.framed);
-      this.shiftFollow(this.followAt - (this.follow?.a ?? 0));
-    }
+    // A new aspect can need another distance, spacing or number of rows.
+    if (this.layout) this.layOut();
   }
 
-  /** Turn, space and frame the lanes from the clip's root path (a walk or run travels). */
+  /** Turn, space and frame the lanes from the clip's root path and the set's bounds. */
   private layOut(): void {
     const clock = this.clock;
     const head = this.lanes[0]?.characters[0];
     if (!clock || !head) return;
     const path = { t: [] as number[], x: [] as number[], z: [] as number[] };
     const lane0 = this.lanes[0].group;
+    const saved = { p: lane0.position.clone(), r: lane0.rotation.y };
+    lane0.position.set(0, 0, 0);
+    lane0.rotation.y = 0;
     for (let i = 0; i < PATH_SAMPLES; i++) {
       const t = (clock.duration * i) / (PATH_SAMPLES - 1);
       head.setTime(t);
@@ -257,40 +338,45 @@ export class Stage {
       path.x.push(this.tmp.x);
       path.z.push(this.tmp.z);
     }
-    const layout = computeLayout(path, this.lanes.length);
+    lane0.position.copy(saved.p);
+    lane0.rotation.y = saved.r;
+    const w = this.canvas.clientWidth || 1;
+    const h = this.canvas.clientHeight || 1;
+    const rowsBefore = this.layout?.rows;
+    const layout = computeLayout(path, this.lanes.length, { aspect: w / h, fov: this.camera.fov, bounds: this.bounds });
     this.lanes.forEach((lane, i) => {
       lane.group.rotation.y = layout.yaw;
       lane.group.position.set(layout.lanes[i].x, 0, layout.lanes[i].z);
-      for (const c of lane.characters) c.setTime(0);
+      lane.row = layout.lanes[i].row;
+      for (const c of lane.characters) c.setTime(clock.time);
     });
-    const b = layout.box;
-    const box = new THREE.Box3(new THREE.Vector3(b.minX, 0, b.minZ), new THREE.Vector3(b.maxX, 1.9, b.maxZ));
-    this.follow = layout.follow;
-    this.followAt = layout.follow?.a ?? 0;
-    this.framed = box;
-    this.frame(box);
-    fitShadow(this.env.sun, box);
-  }
-
-  private shiftFollow(dz: number): void {
-    if (dz === 0) return;
-    this.camera.position.z += dz;
-    this.controls.target.z += dz;
-    this.env.sun.position.z += dz;
-    this.env.sun.target.position.z += dz;
-  }
-
-  private frame(box: THREE.Box3): void {
-    const center = box.getCenter(new THREE.Vector3());
-    const size = box.getSize(new THREE.Vector3());
-    const vfov = THREE.MathUtils.degToRad(this.camera.fov);
-    const aspect = Math.max(this.camera.aspect, 1);
-    const hfov = 2 * Math.atan(Math.tan(vfov / 2) * aspect);
-    const distance = Math.max((size.x / 2) / Math.tan(hfov / 2), (size.y / 2) / Math.tan(vfov / 2)) * 1.1;
-    const target = new THREE.Vector3(center.x, size.y * 0.45, center.z);
-    this.camera.position.set(target.x, target.y + distance * 0.25, target.z + size.z / 2 + distance);
-    this.controls.target.copy(target);
+    this.layout = layout;
+    this.camera.aspect = (w / h) * layout.rows;
+    this.camera.updateProjectionMatrix();
+    this.camera.position.fromArray(layout.camera.position);
+    this.controls.target.fromArray(layout.camera.target);
+    const distance = this.camera.position.distanceTo(this.controls.target);
+    this.controls.minDistance = distance * 0.3;
+    this.controls.maxDistance = distance * 3;
     this.controls.update();
     this.controls.saveState();
+    // The fog fades the far floor into the sky; it must start behind the characters.
+    if (this.scene.fog instanceof THREE.Fog) {
+      this.scene.fog.near = distance + 8;
+      this.scene.fog.far = distance + 60;
+    }
+    const b = layout.box;
+    fitShadow(this.env.sun, new THREE.Box3(new THREE.Vector3(b.minX, 0, b.minZ), new THREE.Vector3(b.maxX, 1.9, b.maxZ)));
+    // The camera, sun and saved view belong to follow offset 0; the next frame moves them along.
+    this.followAt.set(0, 0, 0);
+    if (rowsBefore !== layout.rows) this.dirty = true;
+  }
+
+  private shiftFollow(dx: number, dz: number): void {
+    if (dx === 0 && dz === 0) return;
+    for (const v of [this.camera.position, this.controls.target, this.env.sun.position, this.env.sun.target.position]) {
+      v.x += dx;
+      v.z += dz;
+    }
   }
 }
