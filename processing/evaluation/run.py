@@ -116,7 +116,7 @@ def score_all(cases: Sequence[Case] | CaseSet, variants: Sequence[tuple[str, dic
     fn: Callable[..., Scores]
     if isinstance(cases, CaseSet):
         tasks = cases.tasks(range(len(cases)))
-        work = [([cases.spec(i) for i in t], cases.noise, variants) for t in tasks]
+        work = [([cases.spec(i) for i in t], cases.noise, variants, False) for t in tasks]  # one pass: no cache
         fn = score_specs
     else:
         work = [(cases[k:k + DEFAULT_CHUNK], variants) for k in range(0, len(cases), DEFAULT_CHUNK)]

@@ -6,9 +6,12 @@ in-process): it makes the cases it is given (load, tile, noise, clean positions)
 length and frame rate together for each parameter set (one filter call over all their channels, one forward
 kinematics, one metrics call) and returns two numbers per case and parameter set.
 
-Memory: a worker holds the cases of one task (at most ``chunk`` cases) plus its case cache, which keeps the
-most recently used cases up to :data:`CACHE_BYTES` bytes (so a tune's repeated passes do not reload every
-clip); the caller keeps 16 bytes per case and parameter set scored.
+Memory: a worker holds the cases of one task (at most ``chunk`` cases) plus, for searches that pass over the
+cases again and again (``tune``), its case cache, which keeps the most recently used cases up to
+:data:`CACHE_BYTES` bytes; the caller keeps 16 bytes per case and parameter set scored (and ``evaluate`` a
+small dict per case and row for the per-case table). Measured: ``jitterlab evaluate --clips DIR`` with three
+methods, in-process, peaks at 146 MB resident on a folder of 40 SMPL clips of 150 frames and at 149 MB on
+1,000 of them.
 """
 
 from __future__ import annotations
@@ -140,10 +143,10 @@ class _Cache:
 _CACHE = _Cache(CACHE_BYTES)
 
 
-def make_case(clip: str, seed: int, spec: NoiseSpec) -> Case:
-    """Load, tile and noise one case (cached per process, see the module docstring)."""
+def make_case(clip: str, seed: int, spec: NoiseSpec, cache: bool = True) -> Case:
+    """Load, tile and noise one case (with ``cache``, kept in the process's cache; see the module docstring)."""
     key = (clip, seed, spec)
-    case = _CACHE.case(key)
+    case = _CACHE.case(key) if cache else None
     if case is not None:
         return case
     clean = prepare_clip(clip, spec.tile_seconds)
@@ -153,7 +156,8 @@ def make_case(clip: str, seed: int, spec: NoiseSpec) -> Case:
     noisy = noise.apply(clean, spec.model, seed=seed, **dict(spec.params))
     case = Case(clip=clip, seed=int(seed), clean=clean, noisy=noisy, clean_positions=positions,
                 noise=score_positions(noisy.positions(), positions))
-    _CACHE.put(key, case)
+    if cache:
+        _CACHE.put(key, case)
     return case
 
 
@@ -202,6 +206,9 @@ def score_cases(cases: Sequence[Case], variants: Sequence[tuple[str, Mapping[str
 
 
 def score_specs(specs: Sequence[tuple[str, int]], noise_spec: NoiseSpec,
-                variants: Sequence[tuple[str, Mapping[str, Any]]]) -> Scores:
-    """:func:`score_cases` on cases made from (clip, seed) pairs: the task a worker runs."""
-    return score_cases([make_case(clip, seed, noise_spec) for clip, seed in specs], variants)
+                variants: Sequence[tuple[str, Mapping[str, Any]]], cache: bool = True) -> Scores:
+    """:func:`score_cases` on cases made from (clip, seed) pairs: the task a worker runs.
+
+    ``cache=False`` for a single pass (``evaluate``): the cases are dropped as soon as they are scored.
+    """
+    return score_cases([make_case(clip, seed, noise_spec, cache) for clip, seed in specs], variants)
