@@ -3,6 +3,9 @@ per-channel loops (B-spline, Savitzky-Golay, DES) side by side with the vectoris
 
 Run: .venv/bin/python bench/bench_smoothing.py [--repeat 3] [--json bench/bench_smoothing.json]
 
+``spline`` (the B-spline's smoothing condition solved exactly by a vectorised smoothing spline) is timed
+against the B-spline's per-channel loop too, as the fast alternative to FITPACK.
+
 The clips are the embedded DeepMimic clips prepared as `jitterlab evaluate` prepares them (looping clips tiled
 to 5 s) under the `final` noise model, seed 0. Each figure is the best of `--repeat` runs. The JSON it writes
 feeds the speed sentence of docs/results.md (`make results`).
@@ -76,6 +79,17 @@ def main() -> None:
         print(f"{m:<34}{frames / t_vec:>16,.0f}{frames / t_loop:>12,.0f}{t_loop / t_vec:>8.1f}x{diff:>11.1e}")
     ratio = t_loop_total / t_vec_total
     print(f"{'all three':<34}{frames / t_vec_total:>16,.0f}{frames / t_loop_total:>12,.0f}{ratio:>8.1f}x")
+    # The exact alternative to FITPACK: the same smoothing condition solved by the vectorised smoothing spline,
+    # against the B-spline's per-channel loop (a different estimator: "max diff" is how far apart they are).
+    s = THESIS["bspline"]
+    t_spline = best_of(lambda: [smooth_channels(x, "spline", fps=f, **s) for x, f in channels], args.repeat)
+    t_bloop = frames / per_method["bspline"]["loop_fps"]
+    diff = max(float(np.abs(smooth_channels(x, "spline", fps=f, **s) - bspline_loop(x, **s)).max())
+               for x, f in channels)
+    per_method["spline"] = {"vectorised_fps": frames / t_spline, "loop_fps": frames / t_bloop,
+                            "ratio": t_bloop / t_spline}
+    print(f"{'spline vs the B-spline loop':<34}{frames / t_spline:>16,.0f}{frames / t_bloop:>12,.0f}"
+          f"{t_bloop / t_spline:>8.1f}x{diff:>11.1e}")
 
     def pipeline() -> None:
         # What `jitterlab evaluate` does per clip: noise, every method, forward kinematics, both metrics.
@@ -91,7 +105,7 @@ def main() -> None:
     print(f"vectorised B-spline + Savitzky-Golay + DES vs the per-channel loops: {ratio:.1f}x")
 
     machine = f"{platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, " \
-              f"numpy {np.__version__}, scipy {scipy.__version__}"
+              f"numpy {np.__version__}, scipy {scipy.__version__}, load average {os.getloadavg()[0]:.1f} at the end"
     out = Path(args.json)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({
