@@ -6,6 +6,9 @@
 """
 
 from processing.stimuli.bundle import BuildResult, build_bundle, stimulus_id
-from processing.stimuli.config import ConfigError, SurveyPlan, load_config, parse_config
+from processing.stimuli.config import ConfigError, ConfigErrors, SurveyPlan, load_config, parse_config
 
-__all__ = ["BuildResult", "ConfigError", "SurveyPlan", "build_bundle", "load_config", "parse_config", "stimulus_id"]
+__all__ = [
+    "BuildResult", "ConfigError", "ConfigErrors", "SurveyPlan", "build_bundle", "load_config", "parse_config",
+    "stimulus_id",
+]

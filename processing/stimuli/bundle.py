@@ -226,6 +226,8 @@ def _manifest(plan: SurveyPlan, listed: dict[str, list[dict[str, Any]]]) -> dict
                      if plan.training else None),
         "sections": [
             {"section_id": sid, "title": sections_by_id[sid].title, "criterion": sections_by_id[sid].criterion,
+             # what the report groups sections by, from the config (default: the section's id), never guessed
+             "criterion_id": sections_by_id[sid].criterion_id or sid,
              "sets": [set_entry(s.set_id) for s in sets]}
             for sid, sets in plan.sections
         ],

@@ -1,32 +1,27 @@
 """Loading a survey config: YAML -> schema -> a checked :class:`SurveyPlan` that the builder follows.
 
 Every mistake is one :class:`ConfigError` whose message names the file, the key path and what was expected, e.g.
-``demo.yaml: sections[1].sets[2].clip: unknown clip 'deepmimic/wlak' (known: deepmimic/backflip, ...)``.
+``demo.yaml: sections[1].sets[2].clip: unknown clip 'deepmimic/wlak' (known: deepmimic/backflip, ...)``;
+``all_errors=True`` (``jitterlab build --check``) gathers every mistake into one :class:`ConfigErrors`.
 """
 
 from __future__ import annotations
 
 import hashlib
-import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-from pydantic import ValidationError
-
 from processing.motion import Motion
 from processing.stimuli.schema import SPECIAL_METHODS, SetSpec, SurveyConfig, VariantSpec
+from processing.stimuli.yamlfile import ConfigError, ConfigErrors, read_yaml, validate
 
-__all__ = ["ConfigError", "SetPlan", "SurveyPlan", "VariantPlan", "load_config", "parse_config"]
+__all__ = ["ConfigError", "ConfigErrors", "MAX_VARIANTS", "MIN_VARIANTS", "SetPlan", "SurveyPlan", "VariantPlan",
+           "load_config", "parse_config"]
 
-
-class ConfigError(ValueError):
-    """A mistake in a survey config: ``FILE: KEY.PATH: problem``."""
-
-    def __init__(self, file: str, path: str, problem: str) -> None:
-        self.file, self.path, self.problem = file, path, problem
-        super().__init__(f"{file}: {path}: {problem}" if path else f"{file}: {problem}")
+# Characters on one page: the viewer lays out 2 to 8.
+MIN_VARIANTS, MAX_VARIANTS = 2, 8
 
 
 @dataclass(frozen=True)
@@ -54,7 +49,7 @@ class SetPlan:
     noise_model: str
     noise_seed: int
     noise_params: dict[str, Any]
-    priority: str
+    priority: str | None  # None: priority_rule none and no priority given (no by_priority or per-priority tune)
     variants: tuple[VariantPlan, ...]
     attention_check: bool = False
     # Real noisy input: {"file": as written, "source": absolute path, "offset", "fps": the file's}; None: noise model
@@ -76,97 +71,62 @@ class SurveyPlan:
         return out + [s for _, sets in self.sections for s in sets]
 
 
-def load_config(path: str | Path) -> SurveyPlan:
-    """Read, validate and resolve the survey config at ``path``; raises :class:`ConfigError`."""
+def load_config(path: str | Path, *, all_errors: bool = False) -> SurveyPlan:
+    """Read, validate and resolve the survey config at ``path``; raises :class:`ConfigError` (the first mistake)
+    or, with ``all_errors``, :class:`ConfigErrors` (every one found)."""
     file = str(path)
     try:
         raw = Path(path).read_bytes()
     except OSError as exc:
         raise ConfigError(file, "", f"cannot be read ({exc.strerror or exc})") from None
-    return parse_config(raw, file=file, base_dir=Path(path).resolve().parent)
+    return parse_config(raw, file=file, base_dir=Path(path).resolve().parent, all_errors=all_errors)
 
 
-def parse_config(raw: bytes, *, file: str = "config.yaml", base_dir: Path | None = None) -> SurveyPlan:
-    """Validate and resolve config bytes; relative clip paths are taken from ``base_dir`` (default: cwd)."""
-    try:
-        data = yaml.load(raw.decode("utf-8"), Loader=_UniqueKeyLoader)
-    except UnicodeDecodeError:
-        raise ConfigError(file, "", "is not UTF-8 text") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise ConfigError(file, where, f"invalid YAML: {problem}") from None
-    except (ValueError, RecursionError) as exc:  # an integer over 4300 digits; nesting deeper than Python's stack
-        raise ConfigError(file, "", f"invalid YAML: {exc}") from None
-    if not isinstance(data, dict):
-        raise ConfigError(file, "", "must be a YAML mapping (survey_id: ..., sections: ...)")
-    try:
-        config = SurveyConfig.model_validate(data)
-    except ValidationError as exc:
-        raise _first_error(file, exc) from None
-    return _Resolver(config, file, base_dir or Path.cwd()).plan(hashlib.sha256(raw).hexdigest())
+def parse_config(raw: bytes, *, file: str = "config.yaml", base_dir: Path | None = None,
+                 all_errors: bool = False) -> SurveyPlan:
+    """Validate and resolve config bytes; relative clip paths are taken from ``base_dir`` (default: cwd).
 
-
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that refuses a key given twice (PyYAML would keep the last one silently)."""
-
-
-def _construct_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict:
-    seen: set = set()
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node)
-        if key in seen:
-            mark = key_node.start_mark
-            raise yaml.constructor.ConstructorError(None, None, f"key {key!r} is given twice", mark)
-        seen.add(key)
-    return loader.construct_mapping(node)
-
-
-_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
-
-
-def _loc(parts: tuple) -> str:
-    out = ""
-    for p in parts:
-        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
-    return out
-
-
-# pydantic puts the tried member of a union into the location ("float", "dict[...]"): not a key of the file.
-_UNION_MEMBER = re.compile(r"[\[\](),-]|^(float|int|str|dict|list|bool|tuple)$")
-
-
-def _first_error(file: str, exc: ValidationError) -> ConfigError:
-    err = exc.errors(include_url=False)[0]
-    loc = tuple(p for p in err["loc"] if isinstance(p, int) or not _UNION_MEMBER.search(p))
-    kind = err["type"]
-    if kind == "missing":
-        problem = "required key is missing"
-    elif kind == "extra_forbidden":
-        problem = "unknown key"
-    else:
-        problem = err["msg"].removeprefix("Value error, ")
-    return ConfigError(file, _loc(loc), problem)
+    With ``all_errors``, every mistake found is raised at once as :class:`ConfigErrors` (the shape checks all
+    together; then, when the shape is right, each set's data checks, one set not stopping the next).
+    """
+    config = validate(read_yaml(raw, file), file, all_errors=all_errors)
+    resolver = _Resolver(config, file, base_dir or Path.cwd(), collect=all_errors)
+    plan = resolver.plan(hashlib.sha256(raw).hexdigest())
+    if resolver.errors:
+        raise ConfigErrors(resolver.errors)
+    return plan
 
 
 class _Resolver:
     """Checks that need the data, in config order, and builds the plan."""
 
-    def __init__(self, config: SurveyConfig, file: str, base_dir: Path) -> None:
+    def __init__(self, config: SurveyConfig, file: str, base_dir: Path, collect: bool = False) -> None:
         self.config, self.file, self.base_dir = config, file, base_dir
         self._clips: dict[str, tuple[str, Motion]] = {}
         self._tune_results: dict[str, dict] = {}
+        # collect: a mistake is noted and the next check runs (each set on its own), for build --check
+        self.collect = collect
+        self.errors: list[ConfigError] = []
 
     def fail(self, path: str, problem: str) -> ConfigError:
         return ConfigError(self.file, path, problem)
 
+    def attempt(self, check: Callable[..., Any], *args: Any) -> Any:
+        """``check(*args)``; when collecting, a ConfigError is noted and None returned."""
+        if not self.collect:
+            return check(*args)
+        try:
+            return check(*args)
+        except ConfigError as exc:
+            self.errors.append(exc)
+            return None
+
     def plan(self, sha: str) -> SurveyPlan:
         cfg = self.config
-        self._unique([q.id for q in cfg.feedback], "feedback", "question id")
+        self.attempt(self._unique, [q.id for q in cfg.feedback], "feedback", "question id")
         section_ids = [s.id for s in cfg.sections]
-        self._unique(section_ids, "sections", "section id")
-        self._check_variant_list(cfg.variants, "variants")
+        self.attempt(self._unique, section_ids, "sections", "section id")
+        self.attempt(self._check_variant_list, cfg.variants, "variants")
         # (section id, [(path, spec, set id)], the section copied by sets_from or None)
         specs: list[tuple[str, list[tuple[str, SetSpec, str]], str | None]] = []
         for i, section in enumerate(cfg.sections):
@@ -175,9 +135,12 @@ class _Resolver:
                 sources = [s for s in specs if s[0] == section.sets_from]
                 if not sources:
                     earlier = ", ".join(s[0] for s in specs) or "none"
-                    raise self.fail(f"{path}.sets_from", f"unknown section {section.sets_from!r} (sections before "
-                                    f"this one: {earlier})")
-                sets = [(p, spec) for p, spec, _ in sources[0][1]]
+                    error = self.fail(f"{path}.sets_from", f"unknown section {section.sets_from!r} (sections "
+                                      f"before this one: {earlier})")
+                    if not self.collect:
+                        raise error
+                    self.errors.append(error)
+                sets = [(p, spec) for p, spec, _ in sources[0][1]] if sources else []
             else:
                 sets = [(f"{path}.sets[{k}]", spec) for k, spec in enumerate(section.sets or [])]
             # A copied set gets its own id: set ids are unique across the survey.
@@ -186,33 +149,45 @@ class _Resolver:
             specs.append((section.id, ids, section.sets_from))
         check = cfg.attention_check
         if check is not None and check.section not in section_ids:
-            raise self.fail("attention_check.section",
-                            f"unknown section {check.section!r} (sections: {', '.join(section_ids)})")
-        priorities = self._priorities(specs)
+            self.attempt(self._raise, "attention_check.section",
+                         f"unknown section {check.section!r} (sections: {', '.join(section_ids)})")
+        priorities = self.attempt(self._priorities, specs) or {}
         sections = []
         set_ids: dict[str, str] = {}
+
+        def one_set(spec: SetSpec, where: str, set_id: str, section_id: str | None, priority: str | None) -> SetPlan:
+            self._claim(set_ids, set_id, where)
+            return self._set(spec, where, set_id, section_id, priority)
+
         for (section_id, sets, _), section in zip(specs, cfg.sections, strict=True):
             plans = []
             for k, (path, spec, set_id) in enumerate(sets):
                 where = path if section.sets is not None else f"sections[{section_ids.index(section_id)}]"
-                self._claim(set_ids, set_id, where)
-                plans.append(self._set(spec, where, set_id, section_id, priorities[(section_id, k)]))
+                plans.append(self.attempt(one_set, spec, where, set_id, section_id, priorities.get((section_id, k))))
             if check is not None and check.section == section_id:
-                set_id = check.id or f"{section_id}-{len(sets) + 1}"
-                self._claim(set_ids, set_id, "attention_check")
-                plans.append(self._set(check, "attention_check", set_id, section_id, check.priority or "mpjpe"))
-            sections.append((section_id, tuple(plans)))
+                check_id = check.id or f"{section_id}-{len(sets) + 1}"
+                plans.append(self.attempt(one_set, check, "attention_check", check_id, section_id,
+                                          check.priority or "mpjpe"))
+            sections.append((section_id, tuple(p for p in plans if p is not None)))
         training = None
         if cfg.training is not None:
-            set_id = cfg.training.id or "training"
-            self._claim(set_ids, set_id, "training")
-            training = self._set(cfg.training, "training", set_id, None, cfg.training.priority or "mpjpe")
+            training = self.attempt(one_set, cfg.training, "training", cfg.training.id or "training", None,
+                                    cfg.training.priority or "mpjpe")
+        if self.errors:
+            return SurveyPlan(cfg, self.file, sha, tuple(sections), training)  # not used: the caller raises
         counts = {len(p.variants) for _, ps in sections for p in ps} | ({len(training.variants)} if training else set())
         if len(counts) > 1:
             raise self.fail("variants", f"every set must show the same number of variants, found {sorted(counts)}")
+        shown = next(iter(counts))
+        if not MIN_VARIANTS <= shown <= MAX_VARIANTS:
+            raise self.fail("variants", f"a set shows {MIN_VARIANTS} to {MAX_VARIANTS} variants (the viewer lays "
+                            f"out that many), these sets show {shown}")
         return SurveyPlan(cfg, self.file, sha, tuple(sections), training)
 
     # -- pieces ------------------------------------------------------------------------------------------------
+    def _raise(self, path: str, problem: str) -> None:
+        raise self.fail(path, problem)
+
     def _unique(self, values: list[str], path: str, what: str) -> None:
         for i, v in enumerate(values):
             if v in values[:i]:
@@ -236,9 +211,13 @@ class _Resolver:
                     theirs = out[(source, k)]
                     own = ("aae" if theirs == "mpjpe" else "mpjpe") if swap else theirs
                 elif spec.priority is None:
-                    if not (swap and before):
-                        raise self.fail(f"{path}.priority", "required key is missing (mpjpe or aae)")
-                    own = "aae" if before[-1][1] == "mpjpe" else "mpjpe"
+                    if not swap:
+                        own = None  # a design without priorities
+                    elif not before:
+                        raise self.fail(f"{path}.priority", "required key is missing (mpjpe or aae); "
+                                        "priority_rule: none allows a design without priorities")
+                    else:
+                        own = "aae" if before[-1][1] == "mpjpe" else "mpjpe"
                 else:
                     own = spec.priority
                     if swap and before and before[-1][1] == own:
@@ -395,11 +374,15 @@ class _Resolver:
             if v.method_name in SPECIAL_METHODS and (v.params or v.by_priority or v.tune):
                 raise self.fail(f"{path}[{i}]", f"{v.method_name} takes no params, by_priority or tune")
 
-    def _variant(self, v: VariantSpec, path: str, priority: str, n_frames: int, fps: float) -> VariantPlan:
+    def _variant(self, v: VariantSpec, path: str, priority: str | None, n_frames: int, fps: float) -> VariantPlan:
         from processing.smoothing import get, resolve
 
         if v.method_name in SPECIAL_METHODS:
             return VariantPlan(v.name, v.method_name, {}, v.method_name)
+        if priority is None and (v.by_priority or (v.tune is not None and isinstance(v.tune.weight, dict))):
+            key = "by_priority" if v.by_priority else "tune.weight"
+            raise self.fail(f"{path}.{key}", "the set has no priority (priority_rule: none and no priority: "
+                            "given): give params, or one tune weight, or the set's priority")
         params: dict[str, Any] = {}
         if v.tune is not None:
             weight = v.tune.weight if isinstance(v.tune.weight, float) else v.tune.weight.get(priority)

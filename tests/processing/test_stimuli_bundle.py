@@ -52,6 +52,8 @@ def test_manifest_follows_the_contract(bundle):
     assert manifest["counterbalance"] == {"sections": "latin_square", "sets": "random"}
     assert manifest["labels"] == ["A", "B", "C", "D", "E", "F"]
     assert [s["section_id"] for s in manifest["sections"]] == ["jitter", "naturalness"]
+    # no criterion_id in the config: the section's id, never a guess from the criterion's words
+    assert [s["criterion_id"] for s in manifest["sections"]] == ["jitter", "naturalness"]
     assert manifest["sections"][0]["criterion"] == "Least to most jitter."
     assert manifest["training"]["set_id"] == "training"
     sets = _all_sets(manifest)
