@@ -90,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
                 extra = _conditions(args, cases, tables_spec["mpjpe"], engine, progress)
     finally:
         progress.close()
+    skipped, other_skeleton = _applicable(skipped)
     for label, reason in skipped.items():
         print(f"jitterlab evaluate: warning: {label} left out: {reason}", file=sys.stderr)
     tables = {name: ev.with_paired([rows[("noisy",)]] + [_relabelled(rows[v.key], v) for v in vs if v.key in rows])
@@ -98,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
     config = case_config(args, clips, dataset)
     config["tune"] = None if tune is None else (args.tune or DEFAULT_TUNE)
     config["left_out"] = skipped
+    config["other_skeleton"] = other_skeleton
     for name, table in tables.items():
         print(f"\n{_title(name)}\n{ev.table_text(table)}")
     out = Path(args.out)
@@ -127,6 +129,13 @@ def run(args: argparse.Namespace) -> int:
                                          scale), encoding="utf-8")
         print(f"wrote {path}")
     return 0
+
+
+def _applicable(skipped: dict[str, str]) -> tuple[dict[str, str], list[str]]:
+    """Failures to report, and the checkpoints of another skeleton (models/ holds one per skeleton), which do
+    not apply to these clips and are no failure."""
+    other = sorted(k for k, v in skipped.items() if "checkpoint was trained for skeleton" in v)
+    return {k: v for k, v in skipped.items() if k not in other}, other
 
 
 def _undistorted(args, cases, params, engine, progress):
@@ -159,7 +168,8 @@ def _conditions(args, cases, variants, engine, progress) -> dict:
         skipped: dict[str, str] = {}
         rows = ev.evaluate(cs, variants, skipped=skipped, engine=engine, progress=progress)
         table = [rows[("noisy",)]] + [_relabelled(rows[v.key], v) for v in variants if v.key in rows]
-        out[name] = {"model": model, "params": params, "rows": ev.with_paired(table), "left_out": skipped}
+        out[name] = {"model": model, "params": params, "rows": ev.with_paired(table),
+                     "left_out": _applicable(skipped)[0]}
     return out
 
 

@@ -228,6 +228,9 @@ def results_markdown(
         ]
     for label, reason in config.get("left_out", {}).items():
         lines.append(f"- Left out: {label}, which failed: {reason}")
+    if config.get("other_skeleton"):
+        lines.append(f"- Not applicable: {', '.join(config['other_skeleton'])} (trained for another skeleton than "
+                     "these clips').")
     if not any(r.method == "lstm" for rows in tables.values() for r in rows) and not config.get("left_out"):
         lines.append("- LSTM: no checkpoint (`models/*.pt`) was present, so there are no LSTM rows; `make models` "
                      "then `make results` adds them.")
