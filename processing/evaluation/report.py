@@ -63,7 +63,12 @@ def _closing(tables: Mapping[str, Sequence[Row]], bench: Mapping[str, Any] | Non
             f"{bench['loop_fps']:.0f} frames/s; per method: {per_method}); the whole evaluate pipeline runs at "
             f"{bench['pipeline_fps']:.0f} frames/s ({bench.get('machine', 'unknown machine')}). B-spline "
             "dominates both sides: with s > 0 FITPACK places each channel's knots adaptively, so it stays one "
-            "compiled call per channel in both implementations."
+            "compiled call per channel in both implementations (the call's own overhead is under a fifth of its "
+            "time, so no rearrangement of FITPACK calls can make it 20x faster)."
+            + (f" `spline`, the same smoothing condition solved exactly for all channels at once "
+               f"(`processing/smoothing/spline.py`), runs {bench['per_method']['spline']['ratio']:.1f}x the "
+               "B-spline's per-channel loop clip by clip, more on batches of clips (speed section)."
+               if "spline" in bench.get("per_method", {}) else "")
         )
     else:
         lines.append("- **Speed**: run `python bench/bench_smoothing.py` (`make bench`), then `make results` again, "
