@@ -111,6 +111,8 @@ class SurveyInfo(Out):
     bounds: dict[str, dict[str, Any]] = Field(
         default_factory=dict, description="Per set id: the manifest's build-time box of where its characters ever "
         "are ({min, max, about_root}, metres); the viewer frames the set from it")
+    min_fps: float = Field(0.0, ge=0, description="The manifest's analysis.min_fps: a browser that cannot play this "
+                           "smoothly is told so before consent (0: no check)")
 
 
 class ParticipantCreated(Out):
