@@ -15,7 +15,7 @@ from typing import Any
 
 from processing.motion import Motion
 from processing.stimuli.schema import SPECIAL_METHODS, SetSpec, SurveyConfig, VariantSpec
-from processing.stimuli.yamlfile import ConfigError, ConfigErrors, read_yaml, validate
+from processing.stimuli.yamlfile import ConfigError, ConfigErrors, read_yaml, unique, validate
 
 __all__ = ["ConfigError", "ConfigErrors", "MAX_VARIANTS", "MIN_VARIANTS", "SetPlan", "SurveyPlan", "VariantPlan",
            "load_config", "parse_config"]
@@ -93,7 +93,7 @@ def parse_config(raw: bytes, *, file: str = "config.yaml", base_dir: Path | None
     resolver = _Resolver(config, file, base_dir or Path.cwd(), collect=all_errors)
     plan = resolver.plan(hashlib.sha256(raw).hexdigest())
     if resolver.errors:
-        raise ConfigErrors(resolver.errors)
+        raise ConfigErrors(unique(resolver.errors))
     return plan
 
 
@@ -155,7 +155,8 @@ class _Resolver:
         sections = []
         set_ids: dict[str, str] = {}
 
-        def one_set(spec: SetSpec, where: str, set_id: str, section_id: str | None, priority: str | None) -> SetPlan:
+        def one_set(spec: SetSpec, where: str, set_id: str, section_id: str | None,
+                    priority: str | None) -> SetPlan | None:
             self._claim(set_ids, set_id, where)
             return self._set(spec, where, set_id, section_id, priority)
 
@@ -246,16 +247,19 @@ class _Resolver:
                 raise self.fail(path, f"cannot load clip {clip!r}: {exc.problem}") from None
         return self._clips[clip]
 
-    def _set(self, spec: SetSpec, path: str, set_id: str, section_id: str | None, priority: str) -> SetPlan:
+    def _set(self, spec: SetSpec, path: str, set_id: str, section_id: str | None,
+             priority: str | None) -> SetPlan | None:
+        """The set's plan; None when collecting and one of its checks failed (the mistakes are noted)."""
         has_truth = spec.clip is not None
         clip_path = f"{path}.clip" if has_truth else f"{path}.noisy.source"
         source, motion = self._clip(spec.clip_key, clip_path)
         cut = self._cut(spec, motion, path)
         n_frames = cut[2] - cut[1] if cut[0] == "slice" else cut[1]
-        self._check_noise(spec, path)
+        noted = len(self.errors)  # when collecting: the checks below each run, and the set is dropped after
+        self.attempt(self._check_noise, spec, path)
         noisy = None
         if spec.noisy is not None:
-            noisy = self._noisy(spec, path, motion, cut) if has_truth else {
+            noisy = self.attempt(self._noisy, spec, path, motion, cut) if has_truth else {
                 "file": spec.noisy.source, "source": source, "offset": 0, "fps": motion.fps, "resampled": None}
             if not has_truth and spec.noisy.offset:
                 raise self.fail(f"{path}.noisy.offset", "aligns the file with a clip; this set has none (give the "
@@ -264,10 +268,12 @@ class _Resolver:
         specs = spec.variants if spec.variants is not None else self.config.variants
         if spec.variants is not None:
             self._check_variant_list(spec.variants, variant_path)
-        variants = [self._variant(v, f"{variant_path}[{i}]", priority, n_frames, motion.fps)
-                    if v.source is None else self._source(v, f"{variant_path}[{i}]", spec.clip_key, motion, cut,
-                                                           n_frames)
+        variants = [self.attempt(self._variant, v, f"{variant_path}[{i}]", priority, n_frames, motion.fps)
+                    if v.source is None else self.attempt(self._source, v, f"{variant_path}[{i}]", spec.clip_key,
+                                                          motion, cut, n_frames)
                     for i, v in enumerate(specs)]
+        if len(self.errors) > noted:
+            return None
         if not has_truth:
             for i, v in enumerate(variants):
                 if v.kind == "ground_truth":

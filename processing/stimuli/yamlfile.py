@@ -10,7 +10,7 @@ from pydantic import ValidationError
 
 from processing.stimuli.schema import SurveyConfig
 
-__all__ = ["ConfigError", "ConfigErrors", "read_yaml", "validate"]
+__all__ = ["ConfigError", "ConfigErrors", "read_yaml", "unique", "validate"]
 
 
 class ConfigError(ValueError):
@@ -57,7 +57,7 @@ def validate(data: dict[str, Any], file: str, *, all_errors: bool = False) -> Su
         return SurveyConfig.model_validate(data)
     except ValidationError as exc:
         errors = [_error(file, err) for err in exc.errors(include_url=False)]
-        raise (ConfigErrors(_unique(errors)) if all_errors else errors[0]) from None
+        raise (ConfigErrors(unique(errors)) if all_errors else errors[0]) from None
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
@@ -101,8 +101,8 @@ def _error(file: str, err: Any) -> ConfigError:
     return ConfigError(file, _loc(loc), problem)
 
 
-def _unique(errors: list[ConfigError]) -> list[ConfigError]:
-    # A union's members each report the same key: say it once.
+def unique(errors: list[ConfigError]) -> list[ConfigError]:
+    """``errors`` without repeats (a union's members, or every set, reporting the same key): each said once."""
     seen: set[str] = set()
     out = []
     for e in errors:
