@@ -141,15 +141,20 @@ def thurstone_ranker(quality: Mapping[str, Mapping[str, float]], noise_sd: float
 
 
 def run_participants(client, survey_id: str, key: dict, n: int, ranker, seed: int = 0,  # type: ignore[no-untyped-def]
-                     complete: bool = True, by_set: Mapping[str, Callable] | None = None) -> list[dict]:
+                     complete: bool = True, by_set: Mapping[str, Callable] | None = None,
+                     playback: Callable[[random.Random, int, str], dict | None] | None = None,
+                     prolific_pids: Sequence[str] | None = None) -> list[dict]:
     """Drive ``n`` participants through the real API with a Flask test client; return their creation bodies.
 
-    ``by_set`` maps set ids to the ranker used for that set instead of ``ranker`` (a set nobody can judge).
+    ``by_set`` maps set ids to the ranker used for that set instead of ``ranker`` (a set nobody can judge);
+    ``playback(rng, participant_index, set_id)`` gives the ranking's playback record (fps, hidden, frames);
+    ``prolific_pids`` the participants' Prolific ids (default P0000, P0001, ...).
     """
     rng = random.Random(seed)
     created = []
     for i in range(n):
-        resp = client.post(f"/api/v1/surveys/{survey_id}/participants", json={"prolific_pid": f"P{i:04d}"})
+        pid = prolific_pids[i] if prolific_pids is not None else f"P{i:04d}"
+        resp = client.post(f"/api/v1/surveys/{survey_id}/participants", json={"prolific_pid": pid})
         if resp.status_code != 201:
             raise RuntimeError(f"creating participant {i} failed: {resp.status_code} {resp.get_data(True)}")
         body = resp.get_json()
@@ -159,9 +164,13 @@ def run_participants(client, survey_id: str, key: dict, n: int, ranker, seed: in
                 shown = [(s["label"], key["stimuli"][s["url"].rsplit("/", 1)[1][:16]]["variant"])
                          for s in st["stimuli"]]
                 ranking = (by_set or {}).get(st["set_id"], ranker)(rng, section["section_id"], shown)
+                answer = {"ranking": ranking, "seconds_on_set": round(rng.uniform(15, 60), 1),
+                          "loops_watched": rng.randint(1, 4)}
+                record = playback(rng, i, st["set_id"]) if playback else None
+                if record is not None:
+                    answer["playback"] = record
                 r = client.put(f"/api/v1/participants/{body['participant_id']}/rankings/{st['set_id']}",
-                               json={"ranking": ranking, "seconds_on_set": round(rng.uniform(15, 60), 1),
-                                     "loops_watched": rng.randint(1, 4)}, headers=headers)
+                               json=answer, headers=headers)
                 if r.status_code != 200:
                     raise RuntimeError(f"ranking failed: {r.status_code} {r.get_data(True)}")
         if complete:

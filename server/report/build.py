@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import base64
-import csv
 import io
 import zipfile
 from collections.abc import Sequence
@@ -13,9 +12,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from server.report import agreement, figures, stats
+from server.csvsafe import write_csv
+from server.report import agreement, exclusions, figures, stats
 from server.report import design as design_mod
 from server.report.design import Design
+from server.report.exclusions import Exclusions
 from server.report.tidy import to_csv
 
 # A fixed timestamp inside the zip: the same responses give a byte-identical archive.
@@ -34,6 +35,7 @@ class Report:
     notes: list[str] = field(default_factory=list)   # what the design or the data do not allow, in words
     set_agreement: list[dict] = field(default_factory=list)   # per set: Kendall's W with its CI
     consistency: list[dict] = field(default_factory=list)     # per participant: agreement with the others
+    excluded: Exclusions = field(default_factory=Exclusions)   # what was left out of the statistics, and why
     tables: dict[str, list[dict]] = field(default_factory=dict)
     figures: dict[str, bytes] = field(default_factory=dict)   # "panels.png" -> bytes
 
@@ -77,6 +79,7 @@ def _tables(rep: Report) -> None:
     rep.tables["participant_consistency"] = [{k: (_fmt(v) if isinstance(v, float) else v) for k, v in row.items()}
                                              for row in rep.consistency]
     rep.tables["notes"] = [{"note": n} for n in rep.notes]
+    rep.tables["exclusions"] = rep.excluded.table()
 
 
 def _panel_of(df: pd.DataFrame, design: Design) -> dict[str, str]:
@@ -130,13 +133,13 @@ def compute(survey_id: str, rows: Sequence[dict], n_boot: int = 2000, seed: int 
     the rows is used. ``seed`` drives the bootstrap.
     """
     design = design or design_mod.from_rows(rows)
-    df = stats.frame(rows)
+    df, excluded = exclusions.apply(rows, design.analysis)
     panels = {spec.label: stats.panel(df, spec, n_boot=n_boot, seed=seed) for spec in design.panels}
     bias = stats.position_bias(df)
     corr = stats.metric_correlation(df, design.criteria)
     n_participants = int(df["participant_id"].nunique()) if not df.empty else 0
     rep = Report(survey_id, design, len(df), n_participants, panels, bias, corr,
-                 _design_notes(design, panels, n_participants, corr))
+                 excluded.notes() + _design_notes(design, panels, n_participants, corr), excluded=excluded)
     alpha = design.analysis.alpha
     rep.set_agreement = agreement.per_set(df, _panel_of(df, design), n_boot=n_boot, seed=seed, alpha=alpha)
     rep.consistency = agreement.participant_consistency(df, alpha=alpha)
@@ -156,11 +159,7 @@ def compute(survey_id: str, rows: Sequence[dict], n_boot: int = 2000, seed: int 
 def table_csv(rows: list[dict]) -> str:
     if not rows:
         return ""
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    return buf.getvalue()
+    return write_csv(list(rows[0]), rows)
 
 
 _TEMPLATES = Path(__file__).resolve().parents[1] / "templates"

@@ -71,14 +71,6 @@ def attention_checks(rows: Sequence[dict]) -> list[dict]:
             for rec in table.sort_values("participant_id").to_dict("records")]
 
 
-def frame(rows: Sequence[dict]) -> pd.DataFrame:
-    """Rows as a DataFrame, attention-check sets removed (they test the participant, not the methods)."""
-    df = pd.DataFrame(list(rows))
-    if df.empty:
-        return df
-    return df[~df["attention_check"].astype(bool)]
-
-
 def participant_matrix(df: pd.DataFrame, by: str, value: str = "rank") -> pd.DataFrame:
     """(n_participants, k) mean ``value`` per participant and ``by``; participants missing a column dropped."""
     table = df.pivot_table(index="participant_id", columns=by, values=value, aggfunc="mean")

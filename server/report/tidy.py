@@ -14,6 +14,7 @@ from collections.abc import Iterable
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
+from server.csvsafe import restore, write_csv
 from server.models import Participant, Ranking, Survey
 from server.report.design import Design, criterion_id_of, from_bundle
 from server.surveys import docs_for
@@ -21,10 +22,22 @@ from server.surveys import docs_for
 COLUMNS = ["participant_id", "prolific_pid", "study_id", "session_id", "section_id", "criterion_id", "criterion",
            "set_id",
            "clip", "priority", "attention_check", "is_attention_check", "stimulus_id", "variant", "method",
-           "params", "rank", "label", "position", "seconds_on_set", "loops_watched", "mpjpe_mm",
-           "accel_mm_per_frame2", "answered_at", "started_at", "completed_at"]
-_INT = {"rank", "position", "loops_watched"}
-_FLOAT = {"seconds_on_set", "mpjpe_mm", "accel_mm_per_frame2"}
+           "params", "rank", "label", "position", "seconds_on_set", "loops_watched", "playback_fps", "tab_hidden",
+           "playback_frames", "mpjpe_mm", "accel_mm_per_frame2", "answered_at", "started_at", "completed_at",
+           "quality_flags"]
+_INT = {"rank", "position", "loops_watched", "playback_frames"}
+_FLOAT = {"seconds_on_set", "mpjpe_mm", "accel_mm_per_frame2", "playback_fps"}
+_BOOL = {"attention_check", "is_attention_check"}
+_OPTIONAL_BOOL = {"tab_hidden"}           # None when the browser sent no playback record
+
+
+def _flags(session: Session, survey_id: str) -> dict[str, list[str]]:
+    """participant_id -> quality flags, from the server's quality checks when they are installed."""
+    try:
+        from server.quality import participant_flags  # type: ignore[import-not-found]
+    except ImportError:
+        return {}
+    return {str(k): sorted(v) for k, v in participant_flags(session, survey_id).items()}
 
 
 def _iso(value) -> str:  # type: ignore[no-untyped-def]
@@ -48,6 +61,7 @@ def rows_from_db(session: Session, survey_id: str) -> list[dict]:
     docs = docs_for(survey)
     sections = {sec["section_id"]: sec for sec in docs.manifest["sections"]}
     labels = docs.labels
+    flags = _flags(session, survey_id)
     participants = session.scalars(select(Participant).where(Participant.survey_id == survey_id)
                                    .order_by(Participant.id)).all()
     rankings: dict[int, dict[str, Ranking]] = {}
@@ -81,19 +95,19 @@ def rows_from_db(session: Session, survey_id: str) -> list[dict]:
                         "rank": order.index(s["label"]) + 1, "label": s["label"],
                         "position": labels.index(s["label"]) + 1,
                         "seconds_on_set": r.seconds_on_set, "loops_watched": r.loops_watched,
+                        "playback_fps": getattr(r, "playback_fps", None),
+                        "tab_hidden": getattr(r, "playback_hidden", None),
+                        "playback_frames": getattr(r, "playback_frames", None),
                         "mpjpe_mm": metrics.get("mpjpe_mm"), "accel_mm_per_frame2": metrics.get("accel_mm_per_frame2"),
                         "answered_at": _iso(r.updated_at), "started_at": _iso(p.created_at),
-                        "completed_at": _iso(p.completed_at)})
+                        "completed_at": _iso(p.completed_at),
+                        "quality_flags": ";".join(flags.get(p.participant_id, []))})
     return rows
 
 
 def to_csv(rows: Iterable[dict]) -> str:
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({k: ("" if row.get(k) is None else row[k]) for k in COLUMNS})
-    return buf.getvalue()
+    """The tidy CSV; text cells a spreadsheet would run as a formula are neutralised (``server.csvsafe``)."""
+    return write_csv(COLUMNS, rows)
 
 
 def from_csv(text: str) -> list[dict]:
@@ -109,11 +123,13 @@ def from_csv(text: str) -> list[dict]:
                 row[k] = int(v) if v != "" else None
             elif k in _FLOAT:
                 row[k] = float(v) if v != "" else None
-            elif k in ("attention_check", "is_attention_check"):
+            elif k in _BOOL or (k in _OPTIONAL_BOOL and v != ""):
                 if v not in ("True", "False"):
                     raise ValueError(f"csv line {line}: {k} must be True or False, got {v!r}")
                 row[k] = v == "True"
+            elif k in _OPTIONAL_BOOL:
+                row[k] = None
             else:
-                row[k] = v
+                row[k] = restore(v)
         rows.append(row)
     return rows

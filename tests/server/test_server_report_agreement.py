@@ -39,7 +39,7 @@ def test_unjudgeable_set_and_random_participants_become_visible(app, client, mak
     careful = synthetic.thurstone_ranker(synthetic.THESIS_LIKE, noise_sd=0.3)
     # Nobody can tell the variants of one set apart: everyone ranks it at random.
     good = synthetic.run_participants(client, "agree", key, 10, careful, seed=1, by_set={UNJUDGEABLE: _random})
-    bad = synthetic.run_participants(client, "agree", key, 3, _random, seed=2)
+    bad = synthetic.run_participants(client, "agree", key, 3, _random, seed=2, prolific_pids=["R0", "R1", "R2"])
     with app.app_context():
         rows = rows_from_db(get_session(), "agree")
         found = design_from_db(get_session(), "agree")

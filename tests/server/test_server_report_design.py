@@ -78,7 +78,8 @@ def test_three_sections_four_variants_through_the_api(app, client, admin_client,
     assert rep.n_participants == 12 and rep.n_rows == 12 * 5 * 4
     assert [b["k_variants"] for b in rep.position] == [4] and rep.position[0]["positions"] == [1, 2, 3, 4]
     assert [c["criterion"] for c in rep.correlations] == ["shaking"] * 2 + ["weight"] * 2 + ["liking"] * 2
-    assert rep.notes == []
+    # The only note: the server's quality checks flag these scripted participants (they fetch no stimulus).
+    assert [n for n in rep.notes if "carry a quality flag and are kept" not in n] == []
     assert {r["criterion_id"] for r in rows} == {"shaking", "weight", "liking"}
     # The tables and the CSV name the panels of this design and nothing of the thesis's.
     assert [r["panel"] for r in rep.tables["friedman"]] == list(rep.panels)
@@ -117,11 +118,12 @@ def test_two_variants_and_one_participant_are_said_not_hidden(app, client, make_
     assert np.isnan(result.ci_low).all() and result.mean_rank.tolist() == [2.0, 1.0]
     assert any("1 participant in the statistics" in n for n in rep.notes)
     assert any("1 participant:" in n for n in result.notes)
-    synthetic.run_participants(client, "pair", key, 8, _prefer(["savgol", "noisy"]), seed=1)
+    synthetic.run_participants(client, "pair", key, 8, _prefer(["savgol", "noisy"]), seed=1,
+                               prolific_pids=[f"Q{i}" for i in range(8)])
     rep, _ = _report(app, "pair", n_boot=50, with_figures=False)
     result = rep.panels["smoothness"]
     assert any("two variants" in n and "Wilcoxon" in n for n in result.notes)
-    assert rep.notes == ["panel smoothness: " + result.notes[0] + "."]
+    assert "panel smoothness: " + result.notes[0] + "." in rep.notes
     # 9 participants all rank savgol first: the exact two-sided signed-rank p is 2 / 2**9.
     assert result.wilcoxon.loc["noisy", "savgol"] == pytest.approx(2 / 2 ** 9)
     assert result.kendall_w == pytest.approx(1.0)
