@@ -7,7 +7,7 @@ DEMO_CONFIG := survey_configs/demo.yaml
 DEMO_BUNDLE := build/demo
 PORT ?= 5000
 
-.PHONY: install python-deps node-deps system-deps web models bundle demo test test-python test-web test-e2e lint bench results
+.PHONY: install python-deps node-deps system-deps web models bundle demo test test-python test-web test-e2e test-install lint bench results
 
 install: system-deps python-deps node-deps
 
@@ -47,7 +47,7 @@ demo: install web bundle
 	@echo "Participant link: http://127.0.0.1:$(PORT)/s/demo    Admin: http://127.0.0.1:$(PORT)/admin (admin / jitterlab)"
 	$(BIN)/jitterlab serve --port $(PORT)
 
-test: install web bundle lint test-python test-web test-e2e
+test: install web bundle lint test-python test-web test-e2e test-install
 
 lint: python-deps node-deps
 	$(BIN)/ruff check .
@@ -61,6 +61,11 @@ test-web: node-deps
 
 test-e2e: web bundle
 	npm run e2e --workspace web
+
+# Each role's install alone, in fresh venvs under build/venvs: the server install serves the demo bundle, the
+# builder install (no torch) builds demo.yaml into the same bytes as build/demo.
+test-install: web bundle
+	PYTHON=$(PYTHON) bash tests/install/roles.sh
 
 bench: python-deps
 	for b in bench/bench_*.py bench/load_test.py; do $(BIN)/python $$b || exit 1; done
