@@ -9,6 +9,7 @@ section's set order in manifest order, then each set's screen positions in surve
 from __future__ import annotations
 
 import hashlib
+import math
 import random
 from collections.abc import Sequence
 from typing import TypeVar
@@ -65,6 +66,21 @@ def order(items: Sequence[T], mode: str, sequence: int, rng: random.Random) -> l
     raise ValueError(f"counterbalance mode must be fixed, random or latin_square, got {mode!r}")
 
 
+def latin_period(manifest: dict) -> int:
+    """How many rows the manifest's Latin squares repeat after (1 when no part is counterbalanced that way).
+
+    A Williams design for ``n`` conditions balances over ``n`` rows (``2 n`` for odd ``n``); sections and each
+    section's sets may use different ``n``, so the period is their least common multiple.
+    """
+    cb = manifest.get("counterbalance") or {}
+    sizes = []
+    if cb.get("sections") == "latin_square":
+        sizes.append(len(manifest["sections"]))
+    if cb.get("sets") == "latin_square":
+        sizes += [len(sec["sets"]) for sec in manifest["sections"]]
+    return math.lcm(1, *[n if n % 2 == 0 else 2 * n for n in sizes])
+
+
 def stimulus_url(stimulus_id: str) -> str:
     return f"/api/v1/stimuli/{stimulus_id}.glb"
 
@@ -94,11 +110,16 @@ def build_assignment(manifest: dict, sequence: int, seed: int) -> dict:
     return {"sections": out}
 
 
-def public_assignment(assignment: dict) -> dict:
-    """The assignment as the participant sees it: labels and urls, no stimulus ids."""
+def public_assignment(assignment: dict, participant_id: str | None = None) -> dict:
+    """The assignment as the participant sees it: labels and urls, no stimulus ids.
+
+    With ``participant_id`` each url carries ``?p=<participant_id>``, so the server can note when this participant
+    first fetched a set's files (a quality signal: a ranking sent before one loop could have played).
+    """
+    query = f"?p={participant_id}" if participant_id else ""
     return {"sections": [
         {**{k: v for k, v in sec.items() if k != "sets"},
-         "sets": [{"set_id": st["set_id"], "stimuli": [{"label": s["label"], "url": s["url"]}
+         "sets": [{"set_id": st["set_id"], "stimuli": [{"label": s["label"], "url": s["url"] + query}
                                                          for s in st["stimuli"]]} for st in sec["sets"]]}
         for sec in assignment["sections"]]}
 

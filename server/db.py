@@ -48,8 +48,8 @@ def make_engine(url: str, busy_timeout_ms: int = 15000) -> Engine:
     def _sqlite_begin(conn):  # type: ignore[no-untyped-def]
         # Requests that read only (GET: stimuli, resume, dashboards) never write, so they begin deferred and
         # run in parallel on WAL snapshots; everything else takes the write lock up front.
-        read_only = has_request_context() and (request.method in ("GET", "HEAD", "OPTIONS")
-                                               or g.get("jitterlab_read_only", False))
+        read_only = has_request_context() and not g.get("jitterlab_write", False) and (
+            request.method in ("GET", "HEAD", "OPTIONS") or g.get("jitterlab_read_only", False))
         conn.exec_driver_sql("BEGIN" if read_only else "BEGIN IMMEDIATE")
 
     return engine
@@ -85,6 +85,17 @@ def deferred() -> Iterator[None]:
         yield
     finally:
         g.jitterlab_read_only = before
+
+
+@contextlib.contextmanager
+def writing() -> Iterator[None]:
+    """Transactions begun inside the block take SQLite's write lock at BEGIN, even in a GET request (a deferred
+    transaction that reads and then writes fails at once when another worker wrote in between)."""
+    g.jitterlab_write = True
+    try:
+        yield
+    finally:
+        g.jitterlab_write = False
 
 
 @contextlib.contextmanager

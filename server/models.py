@@ -52,6 +52,7 @@ class Stimulus(Base):
 
 class Participant(Base):
     __tablename__ = "participants"
+    __table_args__ = (UniqueConstraint("survey_id", "client_key", name="uq_participants_client_key"),)
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
     participant_id: Mapped[str] = mapped_column(String(32), unique=True)
@@ -67,6 +68,22 @@ class Participant(Base):
     feedback_json: Mapped[str | None] = mapped_column(Text, nullable=True)
     created_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
     completed_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
+    # The row of the Latin square (chosen among the rows least used by participants who answered).
+    latin_row: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    # A key the client chose for its start: a retried POST returns this participant instead of a new one.
+    client_key: Mapped[str | None] = mapped_column(String(64), nullable=True)
+    # How often this participant was started: > 1 when the same Prolific id came back (a cleared browser).
+    starts: Mapped[int] = mapped_column(Integer, default=1)
+
+
+class StimulusFetch(Base):
+    """When a participant first fetched one of a set's stimuli (the quality signals compare it with the answer)."""
+
+    __tablename__ = "stimulus_fetches"
+
+    participant_pk: Mapped[int] = mapped_column(ForeignKey("participants.id", ondelete="CASCADE"), primary_key=True)
+    set_id: Mapped[str] = mapped_column(String(128), primary_key=True)
+    first_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True))
 
 
 class Ranking(Base):

@@ -8,15 +8,16 @@ import statistics
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
+from server import quality
 from server.assignment import set_ids_in_order
 from server.models import Participant, Ranking, Screenout
 from server.surveys import SurveyDocs
 
 
 def survey_counts(session: Session, docs: SurveyDocs) -> dict:
-    """``{"started", "completed", "in_progress", "screened_out": {reason: n}, "sets": [{"set_id", "section_id",
-    "answered", "dropped_here", "median_seconds"}]}``; a participant "dropped" at the first set of their own order that
-    they have not answered (only participants who have not completed)."""
+    """``{"started", "completed", "in_progress", "screened_out": {reason: n}, "flagged": {flag: participants},
+    "sets": [{"set_id", "section_id", "answered", "dropped_here", "median_seconds"}]}``; a participant "dropped"
+    at the first set of their own order that they have not answered (only participants who have not completed)."""
     participants = session.execute(select(Participant.id, Participant.assignment_json, Participant.completed_at)
                                    .where(Participant.survey_id == docs.survey_id)).all()
     answers: dict[int, dict[str, float | None]] = {}
@@ -47,5 +48,7 @@ def survey_counts(session: Session, docs: SurveyDocs) -> dict:
         rows.append(entry)
     screened = dict(session.execute(select(Screenout.reason, func.count()).where(Screenout.survey_id == docs.survey_id)
                                     .group_by(Screenout.reason).order_by(Screenout.reason)).all())
+    flagged = quality.flag_counts(quality.participant_quality(session, docs))
     return {"started": len(participants), "completed": completed,
-            "in_progress": len(participants) - completed, "screened_out": screened, "sets": rows}
+            "in_progress": len(participants) - completed, "screened_out": screened, "flagged": flagged,
+            "sets": rows}

@@ -1,5 +1,6 @@
 """Researcher downloads besides the responses: the feedback answers as a tidy CSV (one row per participant x
-question, joined to the responses by ``participant_id``). Every cell goes through :mod:`server.csvsafe`."""
+question) and the participants with their quality signals, both joined to the responses by ``participant_id``.
+Every cell goes through :mod:`server.csvsafe`."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from flask import Response, abort
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
+from server import quality
 from server import surveys as survey_store
 from server.admin import bp
 from server.csvsafe import write_csv
@@ -50,3 +52,12 @@ def export_feedback(survey_id: str):  # type: ignore[no-untyped-def]
     if survey_store.docs(session, survey_id) is None:
         abort(404)
     return _csv("feedback", survey_id, write_csv(FEEDBACK_COLUMNS, feedback_rows(session, survey_id)))
+
+
+@bp.get("/surveys/<survey_id>/participants.csv")
+def export_participants(survey_id: str):  # type: ignore[no-untyped-def]
+    session = get_session()
+    docs = survey_store.docs(session, survey_id)
+    if docs is None:
+        abort(404)
+    return _csv("participants", survey_id, write_csv(quality.COLUMNS, quality.participant_quality(session, docs)))

@@ -67,7 +67,7 @@ def get_participant(participant_id: str):  # type: ignore[no-untyped-def]
     p = _authenticate(session, participant_id)
     return reply(ParticipantState(
         participant_id=p.participant_id, survey_id=p.survey_id,
-        assignment=assignment.public_assignment(json.loads(p.assignment_json)),
+        assignment=assignment.public_assignment(json.loads(p.assignment_json), p.participant_id),
         answered=_answers(session, p), completed=p.completed_at is not None,
         feedback=json.loads(p.feedback_json) if p.feedback_json else None))
 

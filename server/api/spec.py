@@ -36,6 +36,7 @@ class Operation:
     body: type[BaseModel] | None
     ok: type[BaseModel] | None
     status: int
+    also: tuple[int, ...]  # other success statuses with the same body
     errors: tuple[int, ...]
     auth: bool
     media_type: str
@@ -45,15 +46,15 @@ OPERATIONS: list[Operation] = []
 
 
 def route(method: str, rule: str, *, operation_id: str, summary: str, ok: type[BaseModel] | None = None,
-          status: int = 200, body: type[BaseModel] | None = None, errors: tuple[int, ...] = (), auth: bool = False,
-          media_type: str = "application/json") -> Callable:
+          status: int = 200, also: tuple[int, ...] = (), body: type[BaseModel] | None = None,
+          errors: tuple[int, ...] = (), auth: bool = False, media_type: str = "application/json") -> Callable:
     """Register ``rule`` (relative to /api/v1) on the API blueprint and describe it in the OpenAPI document."""
     implied = {503}
     if body is not None:
         implied |= {400, 413}
     if auth:
         implied |= {401, 403, 404}
-    op = Operation(method.upper(), _RULE_PARAM.sub(r"{\1}", rule), operation_id, summary, body, ok, status,
+    op = Operation(method.upper(), _RULE_PARAM.sub(r"{\1}", rule), operation_id, summary, body, ok, status, also,
                    tuple(sorted(implied | set(errors))), auth, media_type)
 
     def register(view: Callable) -> Callable:
@@ -84,7 +85,7 @@ def _operation(op: Operation) -> dict:
         ok = {"description": "The file", **_content({"type": "string", "format": "binary"}, op.media_type)}
     else:
         ok = {"description": "OK", **_content({"type": "object"})}
-    responses: dict = {str(op.status): ok}
+    responses: dict = {str(status): ok for status in sorted((op.status, *op.also))}
     if op.media_type != "application/json":
         responses["206"] = {"description": "Part of the file (Range request)",
                             **_content({"type": "string", "format": "binary"}, op.media_type)}

@@ -8,7 +8,8 @@ import json
 import secrets
 
 from flask import jsonify
-from sqlalchemy import update
+from sqlalchemy import exists, func, select, update
+from sqlalchemy.orm import Session
 
 from server import assignment
 from server import surveys as survey_store
@@ -18,7 +19,7 @@ from server.api.schemas import ParticipantCreate, ParticipantCreated, SurveyInfo
 from server.api.spec import openapi_document, route
 from server.db import get_session
 from server.errors import ApiError
-from server.models import Participant, Survey
+from server.models import Participant, Ranking, Survey
 
 
 def survey_or_404(survey_id: str) -> survey_store.SurveyDocs:
@@ -48,7 +49,8 @@ def get_survey(survey_id: str):  # type: ignore[no-untyped-def]
     return reply(SurveyInfo(survey_id=docs.survey_id, title=m["title"], texts=m.get("texts") or {},
                             feedback=m.get("feedback") or [], labels=m["labels"], training=training,
                             n_sets=sum(len(sec["sets"]) for sec in m["sections"]),
-                            bounds={st["set_id"]: st["bounds"] for st in _all_sets(m) if "bounds" in st}))
+                            bounds={st["set_id"]: st["bounds"] for st in _all_sets(m) if "bounds" in st},
+                            min_fps=float((m.get("analysis") or {}).get("min_fps") or 0)))
 
 
 def _all_sets(manifest: dict) -> list[dict]:
@@ -56,28 +58,79 @@ def _all_sets(manifest: dict) -> list[dict]:
     return [st for sec in manifest["sections"] for st in sec["sets"]] + training
 
 
+def _latin_row(session: Session, survey_id: str, period: int) -> int:
+    """The Latin-square row used least by participants who answered at least one set (ties: least started).
+
+    Counting answers, not starts, keeps abandoned starts and floods of POSTs from unbalancing the design.
+    """
+    if period == 1:
+        return 0
+    answered = dict(session.execute(
+        select(Participant.latin_row, func.count()).where(
+            Participant.survey_id == survey_id, Participant.latin_row.is_not(None),
+            exists().where(Ranking.participant_pk == Participant.id)).group_by(Participant.latin_row)).all())
+    started = dict(session.execute(
+        select(Participant.latin_row, func.count()).where(Participant.survey_id == survey_id,
+                                                          Participant.latin_row.is_not(None))
+        .group_by(Participant.latin_row)).all())
+    return min(range(period), key=lambda r: (answered.get(r, 0), started.get(r, 0), r))
+
+
+def _earlier_start(session: Session, survey_id: str, body: ParticipantCreate) -> tuple[Participant, bool] | None:
+    """The participant this POST already started: by the client's key (a retry), else by the Prolific id (the same
+    person again, e.g. in a cleared browser: a restart). ``(participant, restarted)``."""
+    if body.client_key:
+        found = session.scalars(select(Participant).where(Participant.survey_id == survey_id,
+                                                          Participant.client_key == body.client_key)).first()
+        if found is not None:
+            return found, False
+    if body.prolific_pid:
+        found = session.scalars(select(Participant).where(Participant.survey_id == survey_id,
+                                                          Participant.prolific_pid == body.prolific_pid)
+                                .order_by(Participant.id)).first()
+        if found is not None:
+            return found, True
+    return None
+
+
+def _new_token() -> tuple[str, str]:
+    token = secrets.token_urlsafe(32)
+    return token, hashlib.sha256(token.encode()).hexdigest()
+
+
 @route("POST", "/surveys/<survey_id>/participants", operation_id="createParticipant",
-       summary="Start a participant: a token and a randomised assignment", ok=ParticipantCreated, status=201,
-       body=ParticipantCreate, errors=(404,))
+       summary="Start a participant (201), or resume the one this client key or Prolific id started (200)",
+       ok=ParticipantCreated, status=201, also=(200,), body=ParticipantCreate, errors=(404, 429))
 def create_participant(survey_id: str):  # type: ignore[no-untyped-def]
     body = parse_body(ParticipantCreate, allow_empty=True)
     session = get_session()
     docs = survey_or_404(survey_id)
-    # The counter row is locked by the UPDATE, so concurrent starts get distinct sequence numbers: the Latin
-    # square stays balanced with several workers.
+    # The UPDATE locks the survey row until commit, so starts of one survey are serialised: distinct sequence
+    # numbers (seeds), and two retries of one start cannot both create a participant.
     n = session.execute(update(Survey).where(Survey.survey_id == survey_id)
                         .values(n_participants=Survey.n_participants + 1)
                         .returning(Survey.n_participants)).scalar_one()
+    token, digest = _new_token()
+    earlier = _earlier_start(session, survey_id, body)
+    if earlier is not None:
+        participant, restarted = earlier
+        # Only the token's hash is stored, so the earlier token cannot be given again: a new one replaces it.
+        participant.token_sha256 = digest
+        participant.starts += int(restarted)
+        doc = json.loads(participant.assignment_json)
+        session.commit()
+        return reply(ParticipantCreated(participant_id=participant.participant_id, token=token, resumed=True,
+                                        assignment=assignment.public_assignment(doc, participant.participant_id)))
     sequence = n - 1
     seed = assignment.participant_seed(int(docs.key.get("seed", 0)), survey_id, sequence)
-    doc = assignment.build_assignment(docs.manifest, sequence, seed)
-    token = secrets.token_urlsafe(32)
+    row = _latin_row(session, survey_id, assignment.latin_period(docs.manifest))
+    doc = assignment.build_assignment(docs.manifest, row, seed)
     participant = Participant(
-        participant_id=secrets.token_hex(16), survey_id=survey_id,
-        token_sha256=hashlib.sha256(token.encode()).hexdigest(), sequence=sequence, seed=seed,
-        assignment_json=json.dumps(doc, separators=(",", ":")), created_at=dt.datetime.now(dt.UTC),
-        prolific_pid=body.prolific_pid, study_id=body.study_id, session_id=body.session_id)
+        participant_id=secrets.token_hex(16), survey_id=survey_id, token_sha256=digest, sequence=sequence,
+        seed=seed, latin_row=row, assignment_json=json.dumps(doc, separators=(",", ":")),
+        created_at=dt.datetime.now(dt.UTC), prolific_pid=body.prolific_pid, study_id=body.study_id,
+        session_id=body.session_id, client_key=body.client_key, starts=1)
     session.add(participant)
     session.commit()
-    return reply(ParticipantCreated(participant_id=participant.participant_id, token=token,
-                                    assignment=assignment.public_assignment(doc)), 201)
+    return reply(ParticipantCreated(participant_id=participant.participant_id, token=token, resumed=False,
+                                    assignment=assignment.public_assignment(doc, participant.participant_id)), 201)

@@ -51,7 +51,7 @@ def _real_participant(app, manifest) -> dict:  # type: ignore[no-untyped-def]
     client = app.test_client()
     body = client.post(f"/api/v1/surveys/{manifest['survey_id']}/participants", json={}).get_json()
     set_ids = [s["set_id"] for sec in body["assignment"]["sections"] for s in sec["sets"]]
-    stimulus = body["assignment"]["sections"][0]["sets"][0]["stimuli"][0]["url"].rsplit("/", 1)[1]
+    stimulus = body["assignment"]["sections"][0]["sets"][0]["stimuli"][0]["url"].rsplit("/", 1)[1].split("?")[0]
     return {
         "participant_id": body["participant_id"],
         "token": body["token"],

@@ -36,7 +36,7 @@ def test_create_participant_gives_a_full_assignment(client, published):
         assert sec["criterion"] and sec["title"]
         for st in sec["sets"]:
             assert [s["label"] for s in st["stimuli"]] == list("ABCDEF")
-            ids = {s["url"].rsplit("/", 1)[1][:-4] for s in st["stimuli"]}
+            ids = {s["url"].rsplit("/", 1)[1][:16] for s in st["stimuli"]}
             assert ids == {sid for sid, k in key["stimuli"].items() if k["set_id"] == st["set_id"]}
             assert set(st["stimuli"][0]) == {"label", "url"}
     assert "bspline" not in json.dumps(body)

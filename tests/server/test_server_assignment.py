@@ -49,7 +49,7 @@ def test_assignment_is_recomputable_from_the_recorded_seed(app, client, publishe
         rows = get_session().scalars(select(Participant)).all()
     assert len({p.seed for p in rows}) == 3 and [p.sequence for p in rows] == [0, 1, 2]
     for p in rows:
-        assert json.loads(p.assignment_json) == build_assignment(manifest, p.sequence, p.seed)
+        assert json.loads(p.assignment_json) == build_assignment(manifest, p.latin_row, p.seed)
 
 
 def test_counterbalancing_balanced_over_many_participants(client, published):
