@@ -253,7 +253,9 @@ def _cache_key(s: SetPlan, v: VariantPlan) -> str:
     if v.source is not None:
         parts["source"] = _file_digest(v.source)
     if isinstance(v.params.get("checkpoint"), str):
-        parts["checkpoint"] = _file_digest(v.params["checkpoint"])
+        from jitterlab.project import locate
+
+        parts["checkpoint"] = _file_digest(str(locate(v.params["checkpoint"])))  # the file the method opens
     plugin = _plugin(v)
     if plugin is not None:  # the plugin's code is not in code_version(): its version and file hash are
         parts["plugin"] = plugin

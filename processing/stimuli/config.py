@@ -411,11 +411,26 @@ class _Resolver:
         except ValueError as exc:
             raise self.fail(path, str(exc)) from None
         for spec in get(v.method_name).params:
-            # Checked now, not halfway through a build. Paths are used as given: relative to the working folder.
-            if spec.unit == "path" and not Path(resolved[spec.name]).is_file():
-                raise self.fail(path, f"{v.method_name}: {spec.name} {resolved[spec.name]!r} is not a file (relative "
-                                f"paths are taken from the folder jitterlab runs in, {Path.cwd()})")
+            # Checked now, not halfway through a build.
+            if spec.unit == "path" and resolved[spec.name] != "auto":
+                found = self._path_param(resolved[spec.name])
+                if found is None:
+                    raise self.fail(path, f"{v.method_name}: {spec.name} {resolved[spec.name]!r} is not a file "
+                                    f"(relative paths are looked up in the folder jitterlab runs in, {Path.cwd()}, "
+                                    f"the jitterlab project, then the config's folder, {self.base_dir})")
+                resolved[spec.name] = found
         return VariantPlan(v.name, v.method_name, resolved, "method")
+
+    def _path_param(self, value: str) -> str | None:
+        """A file parameter as the method will open it: as written when it is found from the working folder or
+        the project (so the key does not depend on where either is), else the config-relative file's path."""
+        from jitterlab.project import PROJECT_ROOT, portable
+
+        p = Path(value).expanduser()
+        if p.is_file() or (not p.is_absolute() and (PROJECT_ROOT / p).is_file()):
+            return value
+        near = self.base_dir / p
+        return portable(near) if not p.is_absolute() and near.is_file() else None
 
     def _no_duplicates(self, variants: list[VariantPlan], path: str) -> None:
         seen: list[tuple[str, str]] = []

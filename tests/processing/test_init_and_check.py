@@ -86,3 +86,25 @@ def test_check_reports_every_shape_problem_at_once(tmp_path):
     # without --check, the first problem alone, in one line
     single = _jitterlab("build", str(tmp_path / "bad.yaml"), "--out", str(tmp_path / "b"))
     assert single.returncode == 2 and single.stderr.count("\n") == 1
+
+
+def test_a_checkpoint_is_found_from_the_project_or_the_configs_folder_whatever_folder_we_run_in(tmp_path,
+                                                                                              monkeypatch):
+    from processing.stimuli import load_config
+
+    study = tmp_path / "study"
+    study.mkdir()
+    (study / "ckpt.pt").write_bytes((REPO / "models" / "deepmimic_lstm.pt").read_bytes())
+    text = (REPO / "tests" / "stimuli" / "three_sections.yaml").read_text().replace("../data/bvh/walk.bvh",
+                                                                                     "deepmimic/run")
+    for value in ("models/deepmimic_lstm.pt", "ckpt.pt"):
+        config = text.replace("  - name: butterworth\n    params: {cutoff: 4.0, order: 2}",
+                              f"  - name: lstm\n    params: {{checkpoint: {value}}}")
+        (study / "survey.yaml").write_text(config)
+        elsewhere = tmp_path / "elsewhere"
+        elsewhere.mkdir(exist_ok=True)
+        monkeypatch.chdir(elsewhere)
+        plan = load_config(study / "survey.yaml")
+        used = plan.all_sets()[0].variants[-1].params["checkpoint"]
+        # the project's file as written (the key does not depend on the checkout); the config's by its path
+        assert used == ("models/deepmimic_lstm.pt" if value.startswith("models") else str(study / "ckpt.pt"))
