@@ -2,8 +2,10 @@
 // Viewer benchmark: one headless Chromium run against the real server with the demo bundle.
 // Prints the frame rate of a set page with six characters playing, of the same page with the
 // same ground, lights and shadows but the characters hidden, their ratio (the figure that counts
-// under software GL, where absolute frame rates mean little), and the time from page load to the first
-// frame with all six characters posed at one shared time.
+// under software GL, where absolute frame rates mean little: compare ratios measured in one run), the
+// time from navigation to the first frame with all six characters posed at one shared time (a reload
+// that resumes at a set; and the first set after "Begin"), the share of the canvas height a character
+// fills, and the bytes of the set's .glb files.
 //
 //   node bench/viewer_fps.mjs [--seconds 6] [--rounds 2] [--width 1280] [--height 720]
 //   (JITTERLAB_E2E_BUNDLE=DIR picks another bundle than build/demo)
@@ -45,18 +47,31 @@ try {
   await page.goto(`${server.baseURL}/s/${server.surveyId}?PROLIFIC_PID=bench`);
   await page.getByRole("checkbox").check();
   await page.getByRole("button", { name: "Start" }).click();
+  const tBegin = await page.evaluate(() => performance.now());
   await page.getByRole("button", { name: "Begin the study" }).click();
   await page.waitForFunction(() => window.__jitterlab?.firstSyncedFrameAt() != null, null, { timeout: 120_000 });
+  const beginToPlaying = (await page.evaluate(() => window.__jitterlab.firstSyncedFrameAt())) - tBegin;
 
   // Load to first synchronised frame: a fresh page load that resumes at the first set
   // (app, stimuli over HTTP, parse, six clones, first frame with all six posed).
   await page.reload();
   await page.waitForFunction(() => window.__jitterlab?.firstSyncedFrameAt() != null, null, { timeout: 120_000 });
   const firstSync = await page.evaluate(() => ({
+    // performance.now() counts from the navigation's start.
     ms: window.__jitterlab.firstSyncedFrameAt(),
     times: window.__jitterlab.times(),
     renderer: window.__jitterlab.renderer(),
+    share: window.__jitterlab.framing()?.share ?? null,
+    rows: window.__jitterlab.framing()?.rows ?? null,
+    urls: window.__jitterlab.lanes().flatMap((l) => l.sources),
   }));
+  // What the set's files weigh on the wire (the server's Content-Length, compressed if it compresses).
+  firstSync.glbFiles = firstSync.urls.length;
+  firstSync.glbBytes = 0;
+  for (const u of firstSync.urls) {
+    const r = await page.request.get(new URL(u, server.baseURL).href);
+    firstSync.glbBytes += Number(r.headers()["content-length"] ?? (await r.body()).length);
+  }
   if (new Set(firstSync.times).size !== 1) throw new Error(`characters out of sync: ${firstSync.times}`);
 
   const withChars = [];
@@ -74,8 +89,15 @@ try {
   console.log(`fps, six characters playing:            ${a.toFixed(1)}  (rounds: ${withChars.map((v) => v.toFixed(1)).join(", ")})`);
   console.log(`fps, same page without characters:      ${b.toFixed(1)}  (rounds: ${without.map((v) => v.toFixed(1)).join(", ")})`);
   console.log(`ratio (with / without characters):      ${(a / b).toFixed(2)}`);
-  console.log(`page load -> first synchronised frame:  ${Math.round(firstSync.ms)} ms`);
-  console.log(JSON.stringify({ viewport, fps_with: a, fps_without: b, ratio: a / b, load_to_first_sync_ms: firstSync.ms, renderer: firstSync.renderer }));
+  console.log(`navigation -> all playing (reload):     ${Math.round(firstSync.ms)} ms  (target <= 2000)`);
+  console.log(`"Begin" click -> all playing (set 1):    ${Math.round(beginToPlaying)} ms`);
+  console.log(`character height / canvas height:       ${(firstSync.share * 100).toFixed(1)} %  (${firstSync.rows} rows; target >= 40 %)`);
+  console.log(`bytes per set (.glb, as downloaded):     ${firstSync.glbBytes} in ${firstSync.glbFiles} files`);
+  console.log(JSON.stringify({
+    viewport, fps_with: a, fps_without: b, ratio: a / b, navigation_to_playing_ms: firstSync.ms,
+    begin_to_playing_ms: beginToPlaying, height_share: firstSync.share, rows: firstSync.rows,
+    bytes_per_set: firstSync.glbBytes, renderer: firstSync.renderer,
+  }));
 } finally {
   await browser.close();
   await server.stop();

@@ -41,8 +41,8 @@ function freePort() {
   });
 }
 
-function run(cmd, args, env) {
-  const r = spawnSync(cmd, args, { cwd: REPO, env, encoding: "utf8" });
+function run(cmd, args, env, cwd = REPO) {
+  const r = spawnSync(cmd, args, { cwd, env, encoding: "utf8" });
   if (r.status !== 0) {
     throw new Error(`${[cmd, ...args].join(" ")} failed (exit ${r.status}):\n${r.stderr || r.stdout}`);
   }
@@ -74,17 +74,29 @@ export function bundlePath(bundle) {
   return resolve(REPO, bundle ?? process.env.JITTERLAB_E2E_BUNDLE ?? "build/demo");
 }
 
+/**
+ * The app as the tests and the benchmark need it: built from the current sources into
+ * web/dist-test with the test hooks (`window.__jitterlab`), which production builds leave out.
+ */
+export function buildTestApp() {
+  const out = join(REPO, "web", "dist-test");
+  const vite = join(REPO, "node_modules", ".bin", "vite");
+  run(vite, ["build", "--outDir", out, "--emptyOutDir", "--logLevel", "warn"], {
+    ...process.env,
+    VITE_TEST_HOOKS: "1",
+  }, join(REPO, "web"));
+  return out;
+}
+
 export async function startServer(opts = {}) {
   const bundle = bundlePath(opts.bundle);
   if (!existsSync(join(bundle, "manifest.json"))) {
     throw new Error(`${bundle}/manifest.json is missing: run \`make bundle\` (jitterlab build survey_configs/demo.yaml --out build/demo)`);
   }
-  if (!existsSync(join(REPO, "web", "dist", "index.html"))) {
-    throw new Error("web/dist/index.html is missing: run `make web` (npm run build --workspace web)");
-  }
+  const webDist = buildTestApp();
   const dir = mkdtempSync(join(tmpdir(), "jitterlab-e2e-"));
   const databaseUrl = `sqlite:///${join(dir, "e2e.sqlite3")}`;
-  const env = { ...process.env, DATABASE_URL: databaseUrl, JITTERLAB_SECRET_KEY: "e2e-only-secret" };
+  const env = { ...process.env, DATABASE_URL: databaseUrl, JITTERLAB_SECRET_KEY: "e2e-only-secret", JITTERLAB_WEB_DIST: webDist };
   const [cmd, ...pre] = jitterlabCommand();
   run(cmd, [...pre, "publish", bundle], env);
   run(cmd, [...pre, "admin", "create", "--username", ADMIN.username, "--password", ADMIN.password], env);

@@ -141,7 +141,7 @@ export function parseCsv(text: string): Record<string, string>[] {
 
 /** The stimulus id in a .glb URL (/api/v1/stimuli/<id>.glb). */
 export function stimulusId(url: string): string {
-  const m = url.match(/\/([0-9a-f]+)\.glb$/);
+  const m = url.match(/\/([0-9a-f]+)\.glb(\?[^/]*)?$/);
   if (!m) throw new Error(`not a stimulus URL: ${url}`);
   return m[1];
 }

@@ -46,5 +46,5 @@ test("the preview shows method names and overlays the ground truth under each va
 });
 
 test.afterEach(async ({ page }, info) => {
-  if (info.status === "passed") await page.screenshot({ path: join(REPO, "docs", "screenshots", "preview-overlay.png") });
+  if (info.status === "passed") await page.screenshot({ path: join(REPO, "build", "screenshots", "preview-overlay.png") });
 });

@@ -14,6 +14,21 @@ export const texts = {
   consentAgree: "I have read the information above and agree to take part.",
   start: "Start",
   starting: "Starting…",
+  decline: "I do not want to take part",
+  declined: "Thank you for your time. You have chosen not to take part; you can close this page.",
+  checking: "Checking that your browser can show the animations…",
+  screenedOut: {
+    no_webgl:
+      "Sorry, this study cannot run in your browser: it needs 3D graphics (WebGL), which your browser has switched " +
+      "off or does not support. Please try another browser or computer. You can close this page.",
+    small_screen:
+      "Sorry, your screen or window is too small for this study: the characters would be too small to judge. " +
+      "Please use a computer with a larger screen (or make this window bigger and reload the page).",
+    low_fps: (fps: number) =>
+      `Sorry, your computer cannot play the animations smoothly enough for this study (${fps.toFixed(0)} frames a ` +
+      "second). Judging how smooth a movement looks needs smooth playback. Please close other programs or try " +
+      "another computer. You can close this page.",
+  },
 
   instructionsHeading: "Instructions",
   instructionsDefault:

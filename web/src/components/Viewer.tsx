@@ -1,9 +1,9 @@
 // The React shell around the stage: one canvas for the lifetime of the page, controls that call
 // into the stage. Nothing here sets React state per frame; the stage reports finished loops only.
-import { useEffect, useRef, useState } from "react";
+import { useEffect, useRef, useState, type RefObject } from "react";
 import { texts } from "../texts";
 import type { SetBounds } from "../viewer/layout";
-import { Stage, type LaneSpec } from "../viewer/stage";
+import { Stage, type LaneSpec, type Playback } from "../viewer/stage";
 
 export interface JitterlabHooks {
   times(): number[];
@@ -18,6 +18,7 @@ export interface JitterlabHooks {
   framing(): { rows: number; share: number } | null;
   screenRects(t: number): { label: string; row: number; x0: number; y0: number; x1: number; y1: number }[];
   duration(): number | null;
+  playback(): Playback | null;
 }
 
 declare global {
@@ -41,6 +42,7 @@ function exposeHooks(stage: Stage): void {
     framing: () => stage.framing(),
     screenRects: (t) => stage.screenRects(t),
     duration: () => stage.clock?.duration ?? null,
+    playback: () => stage.playback(),
     renderer: () => {
       const gl = stage.renderer.getContext();
       const ext = gl.getExtension("WEBGL_debug_renderer_info");
@@ -56,9 +58,11 @@ interface Props {
   speedMultiplier?: number;
   /** Changes when a new set starts, so the controls return to playing. */
   setKey: string;
+  /** Filled with a function that reads the current set's playback record. */
+  playbackRef?: RefObject<(() => Playback) | null>;
 }
 
-export function Viewer({ lanes, bounds = null, onLoop, speedMultiplier = 1, setKey }: Props) {
+export function Viewer({ lanes, bounds = null, onLoop, speedMultiplier = 1, setKey, playbackRef }: Props) {
   const canvasRef = useRef<HTMLCanvasElement>(null);
   const stageRef = useRef<Stage | null>(null);
   const onLoopRef = useRef(onLoop);
@@ -81,13 +85,15 @@ export function Viewer({ lanes, bounds = null, onLoop, speedMultiplier = 1, setK
     if (!canvas) return;
     const stage = new Stage(canvas, { onLoop: (n) => onLoopRef.current?.(n) });
     stageRef.current = stage;
-    exposeHooks(stage);
+    if (playbackRef) playbackRef.current = () => stage.playback();
+    if (import.meta.env.VITE_TEST_HOOKS === "1") exposeHooks(stage);
     return () => {
+      if (playbackRef) playbackRef.current = null;
       stage.dispose();
       stageRef.current = null;
       delete window.__jitterlab;
     };
-  }, []);
+  }, [playbackRef]);
 
   useEffect(() => {
     const stage = stageRef.current;

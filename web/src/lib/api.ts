@@ -77,6 +77,8 @@ export const api = {
     request<ParticipantState>("GET", `/api/v1/participants/${enc(pid)}`, undefined, token),
   complete: (pid: string, token: string) =>
     request<CompletionResult>("POST", `/api/v1/participants/${enc(pid)}/complete`, {}, token),
+  screenout: (surveyId: string, body: { reason: string; fps?: number; screen?: { width: number; height: number }; prolific_pid?: string }) =>
+    request<{ stored: boolean }>("POST", `/api/v1/surveys/${enc(surveyId)}/screenouts`, body),
   preview: (surveyId: string) => request<PreviewData>("GET", `/admin/api/surveys/${enc(surveyId)}/preview`),
   rankingUrl: (pid: string, setId: string) => `/api/v1/participants/${enc(pid)}/rankings/${enc(setId)}`,
   feedbackUrl: (pid: string) => `/api/v1/participants/${enc(pid)}/feedback`,

@@ -41,6 +41,8 @@ export interface SurveyInfo {
   n_sets: number;
   /** Per set id: where its characters ever are (the manifest's build-time bounds), metres. */
   bounds?: Record<string, SetBounds>;
+  /** Frames per second below which the study cannot be shown as meant (0: no check). */
+  min_fps?: number;
 }
 
 export interface CreatedParticipant {

@@ -19,6 +19,7 @@ import {
 import { TabSync, type TabMessage } from "../lib/sync";
 import type { CompletionResult, ParticipantState, SurveyInfo } from "../lib/types";
 import { texts } from "../texts";
+import { preloadSet } from "../viewer/loader";
 import { Completion } from "./Completion";
 import { Feedback } from "./Feedback";
 import { Instructions } from "./Instructions";
@@ -62,6 +63,15 @@ export function Participant({ surveyId }: { surveyId: string }) {
   const post = useCallback((m: TabMessage) => syncRef.current?.post(m), []);
 
   const steps: SetStep[] = useMemo(() => (session ? flattenAssignment(session.assignment) : []), [session]);
+
+  // Fetch what comes next while the participant reads: the practice set and the first set download
+  // during the instructions, so they play as soon as they are opened.
+  const firstSet = steps[0]?.set ?? null;
+  useEffect(() => {
+    if (view.kind !== "instructions") return;
+    if (survey?.training) preloadSet(survey.training.stimuli.map((s) => s.url));
+    if (firstSet) preloadSet(firstSet.stimuli.map((s) => s.url));
+  }, [view.kind, survey, firstSet]);
 
   const setSession = useCallback(
     (s: StoredSession) => {

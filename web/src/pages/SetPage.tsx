@@ -9,12 +9,14 @@ import type { AssignedSet } from "../lib/types";
 import { texts } from "../texts";
 import { loadSet, preloadSet } from "../viewer/loader";
 import type { SetBounds } from "../viewer/layout";
-import type { LaneSpec } from "../viewer/stage";
+import type { LaneSpec, Playback } from "../viewer/stage";
 
 export interface SetAnswer {
   ranking: string[];
   seconds_on_set: number;
   loops_watched: number;
+  /** The frame rate the participant actually saw (jitter perception depends on it). */
+  playback?: Playback;
 }
 
 interface Props {
@@ -48,6 +50,7 @@ export function SetPage(props: Props) {
   const [loadedState, setLoaded] = useState<{ setId: string; fraction: number }>({ setId: "", fraction: 0 });
   const [attempt, setAttempt] = useState(0);
   const shownAt = useRef(0);
+  const playbackRef = useRef<(() => Playback) | null>(null);
 
   // A new set resets the ranking during render, so the old set's answer is never shown with it.
   let current = perSet;
@@ -95,6 +98,7 @@ export function SetPage(props: Props) {
       ranking: [...current.ranking.ranked],
       seconds_on_set: Math.round((performance.now() - shownAt.current) / 100) / 10,
       loops_watched: current.loops,
+      playback: playbackRef.current?.() ?? undefined,
     });
   };
 
@@ -108,7 +112,7 @@ export function SetPage(props: Props) {
       </header>
       <div className="set-body">
         <div className="stage-wrap">
-          <Viewer lanes={lanes} bounds={props.bounds ?? null} onLoop={onLoop} speedMultiplier={speedMultiplier} setKey={set.set_id} />
+          <Viewer lanes={lanes} bounds={props.bounds ?? null} onLoop={onLoop} speedMultiplier={speedMultiplier} setKey={set.set_id} playbackRef={playbackRef} />
           {!lanes && !error ? (
             <div className="stage-overlay">
               <ProgressBar value={loaded} label={texts.loadingSet(Math.round(loaded * 100))} />

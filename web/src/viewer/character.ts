@@ -29,7 +29,7 @@ export class Character {
       mesh.receiveShadow = false;
       // Skinned meshes move far from their bind-pose bounds; culling them would make them vanish.
       mesh.frustumCulled = false;
-      if (look !== "default") mesh.material = this.overlayMaterial(look);
+      mesh.material = look === "default" ? this.plainMaterial(mesh.material) : this.overlayMaterial(look);
     });
     if (!bone) throw new Error(`${source}: the file holds no skeleton`);
     this.rootBone = bone;
@@ -38,13 +38,24 @@ export class Character {
     this.action.play();
   }
 
+  /**
+   * The file's matte vertex-coloured material as Lambert shading: no image-based lighting and no
+   * specular term, so a software renderer spends far less per character pixel (measured in
+   * bench/viewer_fps.mjs).
+   */
+  private plainMaterial(from: THREE.Material | THREE.Material[]): THREE.Material {
+    const src = (Array.isArray(from) ? from[0] : from) as THREE.MeshStandardMaterial;
+    const m = new THREE.MeshLambertMaterial({ color: src.color ?? 0xffffff, vertexColors: src.vertexColors });
+    this.ownMaterials.push(m);
+    return m;
+  }
+
   private overlayMaterial(look: "truth" | "variant"): THREE.Material {
     const m =
       look === "truth"
-        ? new THREE.MeshStandardMaterial({ color: "#2e9d46", roughness: 0.6 })
-        : new THREE.MeshStandardMaterial({
+        ? new THREE.MeshLambertMaterial({ color: "#2e9d46" })
+        : new THREE.MeshLambertMaterial({
             color: "#d93a2b",
-            roughness: 0.6,
             transparent: true,
             opacity: 0.55,
             depthWrite: false,

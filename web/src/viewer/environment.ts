@@ -1,7 +1,6 @@
 // The world the characters stand in: a gridded floor that shows contact and foot sliding, soft
 // shadows and even, neutral light (the thesis's participants found a white void tiring).
 import * as THREE from "three";
-import { RoomEnvironment } from "three/examples/jsm/environments/RoomEnvironment.js";
 
 const GROUND_SIZE_M = 400;
 
@@ -42,20 +41,15 @@ export interface Environment {
   dispose(): void;
 }
 
-export function buildEnvironment(scene: THREE.Scene, renderer: THREE.WebGLRenderer): Environment {
+export function buildEnvironment(scene: THREE.Scene): Environment {
   const background = new THREE.Color("#e4e7eb");
   scene.background = background;
   scene.fog = new THREE.Fog(background, 18, 45);
 
-  const pmrem = new THREE.PMREMGenerator(renderer);
-  const room = new RoomEnvironment();
-  const envMap = pmrem.fromScene(room, 0.04).texture;
-  scene.environment = envMap;
-  scene.environmentIntensity = 0.6;
-  room.dispose();
-  pmrem.dispose();
-
-  const hemi = new THREE.HemisphereLight("#ffffff", "#8a8f96", 1.2);
+  // No environment map: prefiltering one (PMREMGenerator.fromScene) took 4-5 s of the cold start
+  // under software GL before any download began, and matte Lambert characters do not need it.
+  // A sky/ground hemisphere gives the same even, neutral fill.
+  const hemi = new THREE.HemisphereLight("#ffffff", "#8a8f96", 2.0);
   scene.add(hemi);
 
   const sun = new THREE.DirectionalLight("#ffffff", 2.2);
@@ -80,7 +74,6 @@ export function buildEnvironment(scene: THREE.Scene, renderer: THREE.WebGLRender
     sun,
     ground,
     dispose() {
-      envMap.dispose();
       groundTex.dispose();
       groundMat.dispose();
       ground.geometry.dispose();

@@ -23,6 +23,19 @@ interface Lane {
   row: number;
 }
 
+/** What the participant's screen actually played during the current set (sent with the ranking). */
+export interface Playback {
+  /** Frames drawn per second while the animation played in a visible tab. */
+  fps: number;
+  /** Whether the tab was hidden at some point during the set. */
+  hidden: boolean;
+  /** Frames drawn while playing. */
+  frames: number;
+}
+
+/** A gap between frames longer than this is a hidden or frozen tab, not a slow frame. */
+const MAX_FRAME_GAP_S = 1;
+
 export interface StageEvents {
   /** Called once per finished loop, never per frame. */
   onLoop?: (loops: number) => void;
@@ -62,6 +75,9 @@ export class Stage {
   speedMultiplier = 1;
   private userSpeed = 1;
   private charactersVisible = true;
+  private playedFrames = 0;
+  private playedSeconds = 0;
+  private hiddenDuringSet = false;
   private playing = true;
 
   private readonly env: Environment;
@@ -87,7 +103,7 @@ export class Stage {
     this.renderer.shadowMap.enabled = true;
     this.renderer.shadowMap.type = THREE.PCFShadowMap;
     this.renderer.toneMapping = THREE.ACESFilmicToneMapping;
-    this.env = buildEnvironment(this.scene, this.renderer);
+    this.env = buildEnvironment(this.scene);
     this.controls = new OrbitControls(this.camera, canvas);
     this.controls.maxPolarAngle = Math.PI / 2 - 0.05; // never look from under the floor
     this.controls.addEventListener("change", this.invalidate);
@@ -96,6 +112,7 @@ export class Stage {
     this.controls.update();
     this.resize = new ResizeObserver(() => this.fitCanvas());
     this.resize.observe(canvas);
+    document.addEventListener("visibilitychange", this.onVisibility);
     this.fitCanvas();
     this.raf = requestAnimationFrame(this.tick);
   }
@@ -125,6 +142,9 @@ export class Stage {
     this.playing = true;
     this.applyClockSettings();
     this.firstSyncedFrameAt = null;
+    this.playedFrames = 0;
+    this.playedSeconds = 0;
+    this.hiddenDuringSet = document.visibilityState === "hidden";
     this.layOut();
     this.dirty = true;
   }
@@ -193,13 +213,27 @@ export class Stage {
     return this.layout ? { rows: this.layout.rows, share: this.layout.share } : null;
   }
 
+  /** Frame rate and visibility of the current set so far. */
+  playback(): Playback {
+    const fps = this.playedSeconds > 0 ? this.playedFrames / this.playedSeconds : 0;
+    return { fps: Math.round(Math.min(fps, 1000) * 100) / 100, hidden: this.hiddenDuringSet, frames: this.playedFrames };
+  }
+
+  private readonly onVisibility = (): void => {
+    if (document.visibilityState === "hidden") this.hiddenDuringSet = true;
+  };
+
   dispose(): void {
     cancelAnimationFrame(this.raf);
+    document.removeEventListener("visibilitychange", this.onVisibility);
     this.resize.disconnect();
     this.clearLanes();
     this.controls.dispose();
     this.env.dispose();
     this.renderer.dispose();
+    // Free the WebGL context now, not whenever the garbage collector gets to the canvas: the
+    // practice page's context must not live on beside the survey's (browsers cap their number).
+    this.renderer.forceContextLoss();
   }
 
   private readonly invalidate = (): void => {
@@ -209,7 +243,8 @@ export class Stage {
   private readonly tick = (now: number): void => {
     this.raf = requestAnimationFrame(this.tick);
     // A hidden tab gets no frames; do not count that gap as watched animation.
-    const dt = this.last ? Math.min((now - this.last) / 1000, 0.5) : 0;
+    const gap = this.last ? (now - this.last) / 1000 : 0;
+    const dt = Math.min(gap, 0.5);
     this.last = now;
     const clock = this.clock;
     if (clock) {
@@ -224,6 +259,10 @@ export class Stage {
     this.dirty = false;
     this.draw();
     this.frames += 1;
+    if (clock?.playing && this.lanes.length && gap > 0 && gap < MAX_FRAME_GAP_S && document.visibilityState === "visible") {
+      this.playedFrames += 1;
+      this.playedSeconds += gap;
+    }
     if (clock && this.firstSyncedFrameAt === null && this.lanes.length) this.firstSyncedFrameAt = now;
   };
 
