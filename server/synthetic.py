@@ -13,6 +13,7 @@ import json
 import random
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 VARIANTS = ("ground_truth", "noisy", "bspline", "savgol", "des", "lstm")
 LABELS = ["A", "B", "C", "D", "E", "F"]
@@ -87,7 +88,7 @@ def make_bundle(survey_id: str = "synthetic", sets_per_panel: int = 2, seed: int
                          "stimuli": stimuli_for(section_id, "jitter-check", variants[:-1] + ("broken",))})
         section_docs.append({"section_id": section_id, "title": title,
                          "criterion": f"Rank the characters by {title.lower()}, best first.", "sets": sets})
-    manifest = {
+    manifest: dict[str, Any] = {
         "format": "jitterlab-bundle/1", "survey_id": survey_id, "title": "Synthetic survey",
         "texts": {"welcome": "Welcome", "consent": "Consent", "instructions": "Instructions",
                   "completion": "Thank you"},
@@ -140,7 +141,7 @@ def thurstone_ranker(quality: Mapping[str, Mapping[str, float]], noise_sd: float
     return rank
 
 
-def run_participants(client, survey_id: str, key: dict, n: int, ranker, seed: int = 0,  # type: ignore[no-untyped-def]
+def run_participants(client, survey_id: str, key: dict, n: int, ranker, seed: int = 0,
                      complete: bool = True, by_set: Mapping[str, Callable] | None = None,
                      playback: Callable[[random.Random, int, str], dict | None] | None = None,
                      prolific_pids: Sequence[str] | None = None) -> list[dict]:

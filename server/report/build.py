@@ -120,6 +120,9 @@ def _design_notes(design: Design, panels: dict[str, stats.PanelResult | None], n
         if c["spearman_rho"] != c["spearman_rho"] and c["metric"] == stats.METRICS[0][0]:
             notes.append(f"metric correlation for {c['criterion']}: {c['n_stimuli']} stimuli with metrics and "
                          "varying ranks (Spearman's rho needs at least three).")
+    if design.no_truth:
+        notes.append(f"{len(design.no_truth)} sets have real noise and no ground truth ({', '.join(design.no_truth)}):"
+                     " no metrics, so they are left out of the metric-rank correlation.")
     if design.source == "responses":
         notes.append("design read from the responses alone (no bundle): panels in alphabetical order.")
     return notes

@@ -65,6 +65,7 @@ class Design:
     panels: tuple[PanelSpec, ...]
     analysis: Analysis = field(default_factory=Analysis)
     source: str = "manifest"           # "manifest" or "responses" (a CSV without its bundle)
+    no_truth: tuple[str, ...] = ()     # sets with real noise and no ground truth: no metrics
 
     @property
     def criteria(self) -> list[str]:
@@ -107,6 +108,7 @@ def from_bundle(manifest: Mapping[str, Any], key: Mapping[str, Any]) -> Design:
     for stim in key["stimuli"].values():
         variants_of.setdefault(stim["set_id"], set()).add(stim["variant"])
     entries = []
+    no_truth = tuple(sorted(sid for sid, kset in key["sets"].items() if kset.get("ground_truth") is False))
     for sec in manifest["sections"]:
         cid = criterion_id_of(sec)
         for st in sec["sets"]:
@@ -115,7 +117,7 @@ def from_bundle(manifest: Mapping[str, Any], key: Mapping[str, Any]) -> Design:
                 continue
             entries.append((cid, kset.get("priority") or "", tuple(sorted(variants_of.get(st["set_id"], ()))),
                             str(sec.get("title") or cid), str(sec.get("criterion", ""))))
-    return Design(_panels(entries), Analysis.from_manifest(manifest))
+    return Design(_panels(entries), Analysis.from_manifest(manifest), no_truth=no_truth)
 
 
 def from_rows(rows: Sequence[Mapping[str, Any]], analysis: Analysis | None = None) -> Design:

@@ -13,8 +13,6 @@ from server.report.design import PanelSpec
 from server.report.stats import METRICS, PanelResult
 
 PRIORITY_TITLES = {"mpjpe": "MPJPE", "aae": "AAE"}
-# Fixed metadata and SVG ids: the same responses give byte-identical files.
-_RC = {"svg.hashsalt": "jitterlab", "svg.fonttype": "none"}
 
 
 def _grid(n: int) -> tuple[int, int]:
@@ -112,6 +110,7 @@ def render(fig: Figure, fmt: str) -> bytes:
         raise ValueError(f"fmt must be 'png' or 'svg', got {fmt!r}")
     buf = io.BytesIO()
     metadata = {"Software": None} if fmt == "png" else {"Date": None, "Creator": None}
-    with rc_context(_RC):
+    # Fixed metadata and SVG ids: the same responses give byte-identical files.
+    with rc_context({"svg.hashsalt": "jitterlab", "svg.fonttype": "none"}):
         fig.savefig(buf, format=fmt, dpi=110, metadata=metadata)
     return buf.getvalue()

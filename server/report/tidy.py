@@ -34,13 +34,13 @@ _OPTIONAL_BOOL = {"tab_hidden"}           # None when the browser sent no playba
 def _flags(session: Session, survey_id: str) -> dict[str, list[str]]:
     """participant_id -> quality flags, from the server's quality checks when they are installed."""
     try:
-        from server.quality import participant_flags  # type: ignore[import-not-found]
+        from server.quality import participant_flags
     except ImportError:
         return {}
     return {str(k): sorted(v) for k, v in participant_flags(session, survey_id).items()}
 
 
-def _iso(value) -> str:  # type: ignore[no-untyped-def]
+def _iso(value) -> str:
     return value.isoformat() if value is not None else ""
 
 
@@ -72,10 +72,10 @@ def rows_from_db(session: Session, survey_id: str) -> list[dict]:
         answered = rankings.get(p.id, {})
         for sec in json.loads(p.assignment_json)["sections"]:
             for st in sec["sets"]:
-                r = answered.get(st["set_id"])
-                if r is None:
+                answer = answered.get(st["set_id"])
+                if answer is None:
                     continue
-                order = json.loads(r.ranking_json)
+                order = json.loads(answer.ranking_json)
                 kset = docs.key["sets"].get(st["set_id"], {})
                 for s in st["stimuli"]:
                     kstim = docs.key["stimuli"][s["stimulus_id"]]
@@ -94,12 +94,12 @@ def rows_from_db(session: Session, survey_id: str) -> list[dict]:
                         "params": json.dumps(kstim.get("params") or {}, sort_keys=True),
                         "rank": order.index(s["label"]) + 1, "label": s["label"],
                         "position": labels.index(s["label"]) + 1,
-                        "seconds_on_set": r.seconds_on_set, "loops_watched": r.loops_watched,
-                        "playback_fps": getattr(r, "playback_fps", None),
-                        "tab_hidden": getattr(r, "playback_hidden", None),
-                        "playback_frames": getattr(r, "playback_frames", None),
+                        "seconds_on_set": answer.seconds_on_set, "loops_watched": answer.loops_watched,
+                        "playback_fps": answer.playback_fps,
+                        "tab_hidden": answer.playback_hidden,
+                        "playback_frames": answer.playback_frames,
                         "mpjpe_mm": metrics.get("mpjpe_mm"), "accel_mm_per_frame2": metrics.get("accel_mm_per_frame2"),
-                        "answered_at": _iso(r.updated_at), "started_at": _iso(p.created_at),
+                        "answered_at": _iso(answer.updated_at), "started_at": _iso(p.created_at),
                         "completed_at": _iso(p.completed_at),
                         "quality_flags": ";".join(flags.get(p.participant_id, []))})
     return rows

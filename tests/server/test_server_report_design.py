@@ -154,3 +154,16 @@ def test_design_of_the_thesis_has_its_four_panels():
         ("jitter", "mpjpe"), ("jitter", "aae"), ("naturalness", "mpjpe"), ("naturalness", "aae")]
     assert all(p.variants == tuple(sorted(synthetic.VARIANTS)) for p in found.panels)  # the check set left out
     assert found.analysis == design.Analysis()
+
+
+def test_sets_without_ground_truth_are_said_to_have_no_metrics():
+    manifest, key, _ = synthetic.make_bundle(sets_per_panel=1)
+    key["sets"]["naturalness-aae-1"]["ground_truth"] = False
+    for k in key["stimuli"].values():
+        if k["set_id"] == "naturalness-aae-1":
+            k["metrics"] = None
+    found = design.from_bundle(manifest, key)
+    assert found.no_truth == ("naturalness-aae-1",)
+    rep = build.compute("synthetic", [], design=found, n_boot=10, with_figures=False)
+    assert any(n.startswith("1 sets have real noise and no ground truth (naturalness-aae-1): no metrics")
+               for n in rep.notes)
