@@ -41,6 +41,9 @@ def test_commands_run_from_an_empty_folder(tmp_path):
     (study / "small.yaml").write_text(config.replace("  - name: des\n    params: {alpha: 0.6, beta: 0.07}\n", tuned))
     check = _jitterlab(tmp_path, "build", "study/small.yaml", "--check")
     assert check.returncode == 0, check.stderr
+    # The demo names its tune result relative to itself and its model as a project file.
+    demo = _jitterlab(tmp_path, "build", str(REPO / "survey_configs" / "demo.yaml"), "--check")
+    assert demo.returncode == 0, demo.stderr
 
     # The server's state goes to the instance folder of the settings, nothing into the current folder.
     publish = _jitterlab(tmp_path, "admin", "create", "--username", "r", "--password", "a long passphrase 42 x")

@@ -51,7 +51,8 @@ cd "$ROOT"
 # -- process: the builder without torch builds the demo survey, byte for byte the bundle of the full install -------
 fresh_venv process "$ROOT[process]"
 absent process torch
-# Run from the project folder: the config names the model file relative to it.
+# Run in the project folder: the config names the model as a project file (models/...), which an installed
+# (not editable) package finds from the working folder; the dev install finds it from anywhere.
 "$VENVS/process/bin/jitterlab" build "$ROOT/survey_configs/demo.yaml" --out "$WORK/demo" --quiet
 "$VENVS/process/bin/python" - "${REFERENCE_BUNDLE:-$ROOT/build/demo}" "$WORK/demo" <<'PY'
 # The learned smoother runs from its ONNX export in both installs, so every file must be the same, not just close.
