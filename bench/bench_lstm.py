@@ -1,10 +1,14 @@
-"""LSTM smoother speed on CPU: training windows per second and inference frames per second.
+"""Learned smoother speed on CPU: training windows per second, inference frames per second, beside Butterworth.
 
     .venv/bin/python bench/bench_lstm.py [--seconds 3] [--threads 1 2]
 
-For the thesis's model (causal, 2 x 330, seq_len 5) and jitterlab's default (bidirectional, centred windows),
+For the thesis's model (causal, 2 x 330, seq_len 5) and jitterlab's default (per-joint, centred windows),
 it times Adam steps on random windows of the real input width, and ``denoise`` on a 60 s noisy clip (the
 embedded walk tiled), with 1 and 2 torch threads. The ratio shows what a second thread buys on this machine.
+
+Then, in the same run, whole smoothers on the same clip, as the stimulus builder calls them: the committed
+default (``processing.smooth(clip, "lstm")``: run removal, Gaussian, the network through onnxruntime with one
+thread, Butterworth), the same network through torch, and Butterworth alone, in frames per second.
 """
 
 from __future__ import annotations
@@ -71,6 +75,34 @@ def main() -> None:
             print(f"{name:8s} ratio {rows[-1]['threads']}/{rows[0]['threads']} threads: training "
                   f"{rows[-1]['train_windows_per_s'] / rows[0]['train_windows_per_s']:.2f}x, inference "
                   f"{rows[-1]['infer_frames_per_s'] / rows[0]['infer_frames_per_s']:.2f}x")
+
+
+    smoothers(clip, args.seconds)
+
+
+def smoothers(clip: processing.Motion, seconds: float) -> None:
+    """Frames per second of whole smoothers on ``clip``, one thread each, measured one after the other."""
+    from processing.smoothing.lstm.checkpoint import load
+    from processing.smoothing.lstm.method import resolve_model
+
+    torch.set_num_threads(1)
+    ckpt = load(resolve_model("auto", clip.skeleton.name).with_suffix(".pt"))
+    post = ckpt.post_filter or {"method": "butterworth", "params": {}}
+
+    def by_torch() -> processing.Motion:
+        out = clip.replace(rotations=denoise(ckpt.net, ckpt.model, clip))
+        return processing.smooth(out, post["method"], **post.get("params", {}))
+
+    rates = {
+        "default smoother, onnxruntime (the `lstm` method)": _timed(lambda: processing.smooth(clip, "lstm"), seconds),
+        "default smoother, torch": _timed(by_torch, seconds),
+        f"{post['method']} {post.get('params', {})} alone": _timed(
+            lambda: processing.smooth(clip, post["method"], **post.get("params", {})), seconds),
+    }
+    print(f"\nwhole smoothers on the same {clip.n_frames}-frame clip, one thread, same run:")
+    base = list(rates.values())[-1]
+    for name, rate in rates.items():
+        print(f"{name:58s} {rate * clip.n_frames:12.0f} frames/s  ({rate / base:.3f} x Butterworth)")
 
 
 if __name__ == "__main__":

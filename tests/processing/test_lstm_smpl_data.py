@@ -51,3 +51,21 @@ def test_split_and_bad_input():
         retarget(load_smpl("smpl:deepmimic/walk"))
     with pytest.raises(ValueError, match="start with 'smpl:'"):
         load_smpl("deepmimic/walk")
+
+
+def test_default_smpl_model_smooths_smpl_motion(bedlam_path):
+    # The committed SMPL default (trained on retargeted clips only) runs on SMPL-X files: a generated one (random
+    # motion, nothing to compare) and the BEDLAM fixture when it is present, where it must leave less error
+    # than the noise it is given (about 60 % of the MPJPE and 7 % of the AAE over these seeds when written).
+    from processing import metrics
+
+    clean = processing.load(bedlam_path)
+    errors = []
+    for seed in range(3):
+        noisy = processing.noise.apply(clean, "final", seed=seed)
+        out = processing.smooth(noisy, "lstm")  # checkpoint "auto": models/smpl_lstm.onnx for smpl22
+        assert out.rotations.shape == clean.rotations.shape
+        errors.append((metrics.mpjpe(out, clean), metrics.mpjpe(noisy, clean)))
+    smoothed, noise = np.sum(errors, axis=0)
+    if bedlam_path.name == "bedlam_smplx_animation.npz":
+        assert smoothed < 0.8 * noise

@@ -344,12 +344,17 @@ def default_model() -> ModelConfig:
     blocks of dilated convolutions, 32 channels, a 125-frame receptive field, :mod:`perjoint`) reads each joint's
     noisy and filtered ``"rotvec_aligned"`` vectors (a flipped frame does not leave the angle past pi) over
     centred 96-frame windows and corrects the filtered one by a scale and an offset per frame; the root is
-    corrected too, in the clip's heading frame. About 26 000 weights. The untrained network is run removal plus
+    corrected too, in the clip's heading frame. The run removal's thresholds are written out (the defaults of
+    :class:`processing.smoothing.lstm.destep.DestepParams`), so that a checkpoint keeps them. About 26 000
+    weights. The untrained network is run removal plus
     the Gaussian; training keeps an epoch only where it beats that on the validation clips.
     """
+    from processing.smoothing.lstm.destep import DestepParams
+
     return ModelConfig(representation="rotvec_aligned", hidden_size=32, num_layers=5, bidirectional=True,
                        window="centred", seq_len=96, correct_root=True, per_joint=True, heading_frame=True,
-                       temporal="conv", destep={}, filters=[{"method": "gaussian", "params": {"sigma": 2.0}}])
+                       temporal="conv", destep=DestepParams().to_dict(),
+                       filters=[{"method": "gaussian", "params": {"sigma": 2.0}}])
 
 
 def default_train(seed: int = 0, clips: tuple[list[str], list[str]] | None = None) -> TrainConfig:

@@ -15,6 +15,9 @@ root in the clip's heading frame, as the noise has it):
    ``tolerance`` of the larger; the run's factor is ``exp((s_start - s_end) / 2)``, the mean of both ends'
    estimates, and the run's frames are divided by it. An edge that finds no partner changes nothing.
 
+Before that, frames whose rotation is far (``outlier`` rad) from both neighbours', the ``initial`` model's
+corrupted frames, are replaced by interpolating their joint's nearest good frames.
+
 Every operation is vectorised over frames and joints; the run edges of all joints are paired in one pass over
 the flattened list. The parameters were chosen on the training split (models/README.md).
 """
@@ -31,10 +34,11 @@ from processing.motion import Motion
 from processing.noise import clip_heading
 from processing.smoothing.lstm.features import aligned_rotvec, decode_quats
 
-__all__ = ["DestepParams", "run_levels", "destep"]
+__all__ = ["DestepParams", "run_levels", "replace_outliers", "destep"]
 
 # Frames of the median that estimates the motion's own step around each frame.
 TREND_FRAMES = 7
+
 
 
 @dataclass(frozen=True)
@@ -47,6 +51,10 @@ class DestepParams:
     jitter: float = 0.01  # rad: the jitter's sigma per component (the noise model's mean)
     ratio: float = 0.3  # largest tangential / radial step of an edge
     tolerance: float = 0.25  # how well the two edges of a run must cancel
+    outlier: float = 1.0  # rad: a frame this far from both neighbours' rotations is an outlier (0: off)
+
+    def to_dict(self) -> dict[str, float]:
+        return {name: float(getattr(self, name)) for name in self.__dataclass_fields__}
 
     @classmethod
     def from_dict(cls, data: dict[str, float] | None) -> DestepParams:
@@ -109,6 +117,34 @@ def run_levels(r: np.ndarray, p: DestepParams) -> np.ndarray:
     return np.cumsum(delta, axis=0)[:n_frames]
 
 
+def replace_outliers(q: np.ndarray, r: np.ndarray, limit: float) -> np.ndarray:
+    """``r`` (T, J, 3) with outlier frames replaced by the linear interpolation of their joint's nearest good
+    frames.
+
+    A frame is an outlier when its rotation ``q`` (T, J, 4) is more than ``limit`` rad from both neighbours'
+    (the ``initial`` model's corrupted frames, each off by about 1.6 rad on its own): a motion moves less than
+    that in one frame, a distortion run changes a joint once at each edge, and the angle between rotations
+    does not see the jump of a rotation vector whose hemisphere anchors again near pi.
+    """
+    n_frames = r.shape[0]
+    if limit <= 0 or n_frames < 3:
+        return r
+    angle = 2.0 * np.arccos(np.clip(np.abs(np.sum(q[1:] * q[:-1], axis=-1)), 0.0, 1.0))  # (T - 1, J)
+    far = angle > limit
+    bad = np.zeros(r.shape[:2], dtype=bool)
+    bad[1:-1] = far[:-1] & far[1:]
+    bad[0], bad[-1] = far[0] & bad[1], far[-1] & bad[-2]  # an end frame only as part of a corrupted stretch
+    frames = np.arange(n_frames)[:, None]
+    before = np.maximum.accumulate(np.where(bad, -1, frames), axis=0)
+    after = np.flip(np.minimum.accumulate(np.flip(np.where(bad, n_frames, frames), 0), axis=0), 0)
+    lo, hi = np.where(before < 0, after, before), np.where(after >= n_frames, before, after)
+    lo, hi = np.clip(lo, 0, n_frames - 1), np.clip(hi, 0, n_frames - 1)
+    w = np.where(hi > lo, (frames - lo) / np.maximum(hi - lo, 1), 0.0)[..., None]
+    joints = np.arange(r.shape[1])[None, :]
+    fill = r[lo, joints] * (1 - w) + r[hi, joints] * w
+    return np.where(bad[..., None], fill, r)
+
+
 def destep(motion: Motion, params: dict[str, float] | None = None) -> Motion:
     """``motion`` with its detected distortion runs divided out (root in the clip's heading frame).
 
@@ -125,7 +161,7 @@ def destep(motion: Motion, params: dict[str, float] | None = None) -> Motion:
     heading = clip_heading(motion.rotations[:, 0])
     q = motion.rotations.copy()
     q[:, 0] = rot.quat_multiply(rot.quat_conjugate(heading), q[:, 0])
-    r = aligned_rotvec(q)
+    r = replace_outliers(q, aligned_rotvec(q), p.outlier)
     moving = ~np.asarray(motion.skeleton.fixed)
     levels = np.zeros(r.shape[:2])
     levels[:, moving] = run_levels(r[:, moving], p)
