@@ -174,7 +174,8 @@ def apply_with_mask(motion: Motion, model: str, seed: int, **params: float | str
     seed : int
         Seed of the generator; recorded by every caller that writes results.
     **params
-        Overrides of :class:`NoiseParams` fields, e.g. ``distort_sd=0.5``.
+        Overrides of :class:`NoiseParams` fields, e.g. ``distort_sd=0.5``; ``preset="3dpw-spin"`` starts from a
+        preset's fitted parameters (:mod:`processing.noise_presets`, final model only), the others override it.
 
     Returns
     -------
@@ -186,6 +187,10 @@ def apply_with_mask(motion: Motion, model: str, seed: int, **params: float | str
         raise ValueError(f"model must be one of {', '.join(MODELS)}, got {model!r}")
     if not isinstance(seed, int | np.integer) or isinstance(seed, bool) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    if "preset" in params:
+        from processing.noise_presets import preset_params
+
+        params = {**preset_params(str(params.pop("preset")), model), **params}
     unknown = sorted(set(params) - set(NoiseParams.__dataclass_fields__))
     if unknown:
         raise ValueError(f"unknown noise parameter(s) {unknown}; known: {sorted(NoiseParams.__dataclass_fields__)}")
