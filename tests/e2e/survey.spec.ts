@@ -53,8 +53,8 @@ test("a mouse participant completes the survey and every ranking is stored with 
     if (i === 0) {
       await page.setViewportSize({ width: 1280, height: 720 });
       await page.waitForTimeout(1500);
-      mkdirSync(join(REPO, "docs", "screenshots"), { recursive: true });
-      await page.screenshot({ path: join(REPO, "docs", "screenshots", "set-page.png") });
+      mkdirSync(join(REPO, "build", "screenshots"), { recursive: true });
+      await page.screenshot({ path: join(REPO, "build", "screenshots", "set-page.png") });
       await page.setViewportSize({ width: 960, height: 600 });
     }
     // Software GL makes every input event wait for a frame: watch one loop, then pause (as a
@@ -87,6 +87,10 @@ test("a mouse participant completes the survey and every ranking is stored with 
       expect(Number(row?.rank)).toBe(ranking.indexOf(lane.label) + 1);
       expect(Number(row?.position)).toBe("ABCDEF".indexOf(lane.label) + 1);
       expect(Number(row?.loops_watched)).toBeGreaterThanOrEqual(1);
+      // The frame rate the participant saw, measured by the stage while the set played.
+      expect(Number(row?.playback_fps), `${shown.setId} playback_fps`).toBeGreaterThan(0);
+      expect(Number(row?.playback_frames), `${shown.setId} playback_frames`).toBeGreaterThanOrEqual(1);
+      expect(["false", "False", "0"]).toContain(row?.tab_hidden);
     }
   }
 });
