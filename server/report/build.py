@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from server.csvsafe import write_csv
-from server.report import agreement, exclusions, figures, stats
+from server.report import agreement, exclusions, figures, plan_check, stats
 from server.report import design as design_mod
 from server.report.design import Design
 from server.report.exclusions import Exclusions
@@ -147,6 +147,7 @@ def compute(survey_id: str, rows: Sequence[dict], n_boot: int = 2000, seed: int 
     rep.set_agreement = agreement.per_set(df, _panel_of(df, design), n_boot=n_boot, seed=seed, alpha=alpha)
     rep.consistency = agreement.participant_consistency(df, alpha=alpha)
     rep.notes.extend(_agreement_notes(rep))
+    plan_check.add_to(rep)  # the recorded plan against what ran, and the power line
     _tables(rep)
     rep.tables["attention_checks"] = stats.attention_checks(rows)
     if with_figures:

@@ -66,6 +66,7 @@ class Design:
     analysis: Analysis = field(default_factory=Analysis)
     source: str = "manifest"           # "manifest" or "responses" (a CSV without its bundle)
     no_truth: tuple[str, ...] = ()     # sets with real noise and no ground truth: no metrics
+    record: Mapping[str, Any] | None = field(default=None, compare=False)  # the bundle's study record
 
     @property
     def criteria(self) -> list[str]:
@@ -117,7 +118,7 @@ def from_bundle(manifest: Mapping[str, Any], key: Mapping[str, Any]) -> Design:
                 continue
             entries.append((cid, kset.get("priority") or "", tuple(sorted(variants_of.get(st["set_id"], ()))),
                             str(sec.get("title") or cid), str(sec.get("criterion", ""))))
-    return Design(_panels(entries), Analysis.from_manifest(manifest), no_truth=no_truth)
+    return Design(_panels(entries), Analysis.from_manifest(manifest), no_truth=no_truth, record=key.get("record"))
 
 
 def from_rows(rows: Sequence[Mapping[str, Any]], analysis: Analysis | None = None) -> Design:
