@@ -18,13 +18,41 @@ __all__ = ["FK_BLOCK_FRAMES", "Motion", "forward_kinematics", "forward_kinematic
 _UNIT_TOLERANCE = 1e-6
 
 
+# Frames per block of forward kinematics: every frame is independent, and blocks of this size stay in the
+# CPU's cache (measured: 3.0 to 3.4 us a frame of 22 joints up to this size, 4.4 us at 9,600 frames).
+FK_BLOCK_FRAMES = 2048
+
+
+def _fk_block(skeleton: Skeleton, rotations: np.ndarray, translation: np.ndarray) -> np.ndarray:
+    """Forward kinematics of (N, J, 4) rotations in a joint-major layout: (J, 3, 3, N) matrices, so that every
+    step is one operation over all N frames of some joints (long inner loops) rather than over axes of 3."""
+    n, n_joints = rotations.shape[:2]
+    local = np.ascontiguousarray(rot.quat_to_matrix(rotations).transpose(1, 2, 3, 0))  # (J, 3, 3, N)
+    world = np.empty_like(local)
+    positions = np.empty((n_joints, 3, n))
+    world[0] = local[0]
+    positions[0] = translation.T
+    for d in range(1, int(skeleton.depth.max()) + 1):
+        js = np.flatnonzero(skeleton.depth == d)
+        ps = skeleton.parents[js]
+        pw = world[ps]  # (k, 3, 3, N)
+        lj = local[js]
+        # Each entry of the 3x3 product: its three products summed in index order.
+        world[js] = pw[:, :, 0:1] * lj[:, 0:1] + pw[:, :, 1:2] * lj[:, 1:2] + pw[:, :, 2:3] * lj[:, 2:3]
+        o = skeleton.offsets[js][:, None, :, None]  # (k, 1, 3, 1)
+        positions[js] = positions[ps] + (pw[:, :, 0] * o[:, :, 0] + pw[:, :, 1] * o[:, :, 1]
+                                         + pw[:, :, 2] * o[:, :, 2])
+    return positions.transpose(2, 0, 1)
+
+
 def forward_kinematics(skeleton: Skeleton, rotations: np.ndarray, translation: np.ndarray) -> np.ndarray:
     """Joint positions from local rotations.
 
     Global rotation of joint j = global rotation of its parent * local rotation of j; its position = parent's
     position + parent's global rotation applied to the rest offset. Joints of equal depth are computed together,
-    so the Python loop runs over the depth of the tree (at most 9 here), never over frames or joints. Only
-    elementwise float64 products and sums are used (no BLAS), so the result is the same on every machine.
+    so the Python loop runs over the depth of the tree (at most 9 here), never over frames or joints, for each
+    block of :data:`FK_BLOCK_FRAMES` frames. Only elementwise float64 products and sums are used (no BLAS), so
+    the result is the same on every machine.
 
     Parameters
     ----------
@@ -40,42 +68,23 @@ def forward_kinematics(skeleton: Skeleton, rotations: np.ndarray, translation: n
     """
     rotations = np.asarray(rotations, dtype=np.float64)
     translation = np.asarray(translation, dtype=np.float64)
-    n_frames, n_joints = rotations.shape[:2]
+    n_frames = rotations.shape[0] if rotations.ndim else 0
     if rotations.shape != (n_frames, skeleton.n_joints, 4) or translation.shape != (n_frames, 3):
         raise ValueError(
             f"rotations must be (T, {skeleton.n_joints}, 4) and translation (T, 3); "
             f"got {rotations.shape} and {translation.shape}"
         )
-    local = rot.quat_to_matrix(rotations)  # (T, J, 3, 3)
-    world = np.empty_like(local)
-    positions = np.empty((n_frames, n_joints, 3))
-    world[:, 0] = local[:, 0]
-    positions[:, 0] = translation
-    for d in range(1, int(skeleton.depth.max()) + 1):
-        js = np.flatnonzero(skeleton.depth == d)
-        ps = skeleton.parents[js]
-        pw = world[:, ps]  # (T, k, 3, 3)
-        lj = local[:, js]
-        # The three products of each 3x3 entry summed in index order, written out: the same arithmetic as a
-        # sum over that axis, without numpy's slow reduction over an axis of length 3.
-        world[:, js] = (pw[..., :, 0:1] * lj[..., 0:1, :] + pw[..., :, 1:2] * lj[..., 1:2, :]
-                        + pw[..., :, 2:3] * lj[..., 2:3, :])
-        o = skeleton.offsets[js][None]
-        positions[:, js] = positions[:, ps] + (pw[..., 0] * o[..., 0:1] + pw[..., 1] * o[..., 1:2]
-                                               + pw[..., 2] * o[..., 2:3])
+    positions = np.empty((n_frames, skeleton.n_joints, 3))
+    for k in range(0, n_frames, FK_BLOCK_FRAMES):  # a few blocks for a long clip, each vectorised
+        positions[k:k + FK_BLOCK_FRAMES] = _fk_block(skeleton, rotations[k:k + FK_BLOCK_FRAMES],
+                                                     translation[k:k + FK_BLOCK_FRAMES])
     return positions
-
-
-# Frames per forward-kinematics block: every frame is independent, and blocks of this size stay in the CPU's
-# cache (measured: 100 clips of 150 frames of 22 joints take half the time in blocks as in one call).
-FK_BLOCK_FRAMES = 2048
 
 
 def forward_kinematics_batch(skeleton: Skeleton, rotations: np.ndarray, translation: np.ndarray) -> np.ndarray:
     """Joint positions of B clips of T frames in one call, bit for bit those of :func:`forward_kinematics`.
 
-    Every frame is independent, so the B T frames are computed as blocks of :data:`FK_BLOCK_FRAMES` frames,
-    each one :func:`forward_kinematics` call with the same elementwise arithmetic.
+    Every frame is independent, so the batch is :func:`forward_kinematics` over its B T frames.
 
     Parameters
     ----------
@@ -93,13 +102,8 @@ def forward_kinematics_batch(skeleton: Skeleton, rotations: np.ndarray, translat
         raise ValueError(f"rotations must be (B, T, J, 4) and translation (B, T, 3); got {rotations.shape} and "
                          f"{translation.shape}")
     b, t = rotations.shape[:2]
-    flat_q = rotations.reshape((b * t,) + rotations.shape[2:])
-    flat_t = translation.reshape(-1, 3)
-    out = np.empty(flat_q.shape[:2] + (3,))
-    for k in range(0, b * t, FK_BLOCK_FRAMES):  # a few blocks per batch, each vectorised over its frames
-        out[k:k + FK_BLOCK_FRAMES] = forward_kinematics(skeleton, flat_q[k:k + FK_BLOCK_FRAMES],
-                                                        flat_t[k:k + FK_BLOCK_FRAMES])
-    return out.reshape(b, t, -1, 3)
+    flat = forward_kinematics(skeleton, rotations.reshape((b * t,) + rotations.shape[2:]), translation.reshape(-1, 3))
+    return flat.reshape(b, t, -1, 3)
 
 
 @dataclass(frozen=True, eq=False)
