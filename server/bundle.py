@@ -161,6 +161,10 @@ def read_bundle(path: str | Path) -> Bundle:
     key, key_bytes = _load_json(root / "key.json")
     stim_sets = _check_manifest(manifest, str(root / "manifest.json"))
     _check_key(key, manifest, stim_sets, str(root / "key.json"))
+    if (root / "record.json").is_file():  # the study record: kept with the key, which the database stores
+        record, _ = _load_json(root / "record.json")
+        _require(record == key.get("record"), str(root / "record.json"),
+                 "differs from the key's 'record' (the bundle was changed after its build)")
     declared = {s["stimulus_id"]: s for sec in manifest["sections"] for st in sec["sets"] for s in st["stimuli"]}
     if manifest.get("training"):
         declared.update({s["stimulus_id"]: s for s in manifest["training"]["stimuli"]})

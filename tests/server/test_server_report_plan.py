@@ -89,3 +89,21 @@ def test_bundle_without_record_says_so_and_stimuli_are_checked(built):
     key["stimuli"][sid]["params"] = {**key["stimuli"][sid]["params"], "polyorder": 2}
     assert plan_check.check(record, ran, key)[1] == [
         "stimuli whose method or parameters differ from the record: jitter-1/savgol"]
+
+
+def test_publish_keeps_the_record_and_refuses_one_that_differs(app, built, tmp_path):
+    from server.bundle import BundleError
+    from server.models import Survey
+
+    with app.app_context():
+        publish(get_session(), read_bundle(built))
+        get_session().commit()
+        stored = json.loads(get_session().get(Survey, "small").key_json)["record"]
+    assert stored == json.loads((built / "record.json").read_text())
+    edited = tmp_path / "edited"
+    shutil.copytree(built, edited)
+    record = json.loads((edited / "record.json").read_text())
+    record["analysis"]["alpha"] = 0.2
+    (edited / "record.json").write_text(json.dumps(record))
+    with pytest.raises(BundleError, match=r"record\.json: differs from the key's 'record'"):
+        read_bundle(edited)
