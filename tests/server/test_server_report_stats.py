@@ -20,8 +20,8 @@ def _tied_matrix(n: int, k: int, seed: int) -> np.ndarray:
 @pytest.mark.parametrize("n", [6, 9, 13, 20])
 def test_signed_rank_p_is_scipys_wilcoxon(n):
     """The same p-values as scipy.stats.wilcoxon's default: exact/permutation up to 13 pairs, then its own."""
-    m = _tied_matrix(n, 4, seed=n)
-    i, j = np.triu_indices(4, 1)
+    m = _tied_matrix(n, 3, seed=n)   # three pairs: scipy's own small-sample path takes seconds per pair
+    i, j = np.triu_indices(3, 1)
     d = (m[:, i] - m[:, j]).T
     ours = stats.signed_rank_p(d)
     for row, p in zip(d, ours, strict=True):
