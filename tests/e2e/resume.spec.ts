@@ -1,7 +1,7 @@
 // Reloading mid-survey resumes at the same set with the same screen order, and a second tab of
 // the same survey follows the first instead of starting or duplicating anything.
 import { expect, test } from "@playwright/test";
-import { orderFor, participantUrl, serverAnswers, session, totalSets, waitForSet } from "./helpers";
+import { orderFor, participantUrl, rankedOrder, serverAnswers, session, totalSets, waitForSet } from "./helpers";
 import { answerByClicks, consentAndBegin } from "./participant";
 
 test("a reload mid-survey resumes at the same set, same positions, answers kept", async ({ page, context }) => {
@@ -35,4 +35,34 @@ test("a reload mid-survey resumes at the same set, same positions, answers kept"
     [first.setId]: orderFor(0),
     [second.setId]: orderFor(1),
   });
+});
+
+test("a partial ranking survives a reload and is shared with a second tab, which says it is one", async ({ page, context }) => {
+  const total = totalSets();
+  await page.goto(participantUrl(`partial-${Date.now()}`));
+  await consentAndBegin(page);
+  const shown = await waitForSet(page, 1, total);
+  await page.getByRole("button", { name: "Pause" }).click();
+  for (const label of ["C", "A", "F"]) await page.getByTestId(`pool-${label}`).click();
+  await expect.poll(() => rankedOrder(page)).toEqual(["C", "A", "F"]);
+
+  await page.reload();
+  const again = await waitForSet(page, 1, total);
+  expect(again.setId).toBe(shown.setId);
+  await expect.poll(() => rankedOrder(page)).toEqual(["C", "A", "F"]);
+  await expect(page.getByTestId("pool-B")).toBeVisible();
+
+  const tab2 = await context.newPage();
+  await tab2.goto(participantUrl("ignored-second-tab"));
+  await waitForSet(tab2, 1, total);
+  await expect.poll(() => rankedOrder(tab2)).toEqual(["C", "A", "F"]);
+  // Both tabs know about each other.
+  await expect(tab2.getByTestId("other-tab")).toBeVisible();
+  await expect(page.getByTestId("other-tab")).toBeVisible();
+  // A label placed in one tab shows in the other.
+  await tab2.getByRole("button", { name: "Pause" }).click();
+  await tab2.getByTestId("pool-B").click();
+  await expect.poll(() => rankedOrder(page)).toEqual(["C", "A", "F", "B"]);
+  // Nothing was sent: the set is not answered yet.
+  expect(await serverAnswers(page)).toEqual({});
 });

@@ -1,5 +1,5 @@
 import { describe, expect, it } from "vitest";
-import { fromRanking, initialRanking, isComplete, moveTo, place, unplace } from "./ranking";
+import { fromRanking, initialRanking, isComplete, moveTo, place, restoreRanking, unplace } from "./ranking";
 
 const L = ["A", "B", "C", "D", "E", "F"];
 
@@ -50,5 +50,16 @@ describe("ranking state", () => {
     expect(() => initialRanking(["A", "A"])).toThrow(/unique/);
     expect(() => fromRanking(L, ["A", "B", "C", "D", "E", "E"])).toThrow(/not a permutation/);
     expect(fromRanking(L, ["F", "E", "D", "C", "B", "A"]).ranked[0]).toBe("F");
+  });
+});
+
+describe("a stored partial ranking", () => {
+  it("comes back as it was, the rest unranked in screen order", () => {
+    const r = restoreRanking(["A", "B", "C", "D"], ["C", "A"]);
+    expect(r.ranked).toEqual(["C", "A"]);
+    expect(r.unranked).toEqual(["B", "D"]);
+  });
+  it("drops what this set does not have and repeats", () => {
+    expect(restoreRanking(["A", "B"], ["B", "Z", 3, "B", null]).ranked).toEqual(["B"]);
   });
 });

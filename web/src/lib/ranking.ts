@@ -70,3 +70,12 @@ function clampIndex(index: number, length: number): number {
   if (!Number.isInteger(index)) throw new Error(`index must be an integer, got ${index}`);
   return Math.max(0, Math.min(index, length));
 }
+
+/**
+ * A partial ranking as stored while the participant works (reload, second tab): labels the set
+ * does not have are dropped, duplicates kept once, the rest unranked in screen order.
+ */
+export function restoreRanking(labels: readonly string[], ranked: readonly unknown[]): RankingState {
+  const keep = [...new Set(ranked.filter((l): l is string => typeof l === "string" && labels.includes(l)))];
+  return { ranked: keep, unranked: labels.filter((l) => !keep.includes(l)), labels: [...labels] };
+}

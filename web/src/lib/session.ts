@@ -50,6 +50,11 @@ export function rankingKey(participantId: string, setId: string): string {
   return `${participantId}/rankings/${setId}`;
 }
 
+/** Where a set's ranking in progress is kept (localStorage), so a reload or a second tab keeps it. */
+export function partialKey(surveyId: string, participantId: string, setId: string): string {
+  return `jitterlab:partial:${surveyId}:${participantId}:${setId}`;
+}
+
 export function feedbackKey(participantId: string): string {
   return `${participantId}/feedback`;
 }

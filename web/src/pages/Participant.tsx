@@ -10,6 +10,7 @@ import { RetryQueue } from "../lib/queue";
 import {
   feedbackKey,
   loadSession,
+  partialKey,
   rankingKey,
   resumeStage,
   saveSession,
@@ -53,6 +54,7 @@ export function Participant({ surveyId }: { surveyId: string }) {
   const [pending, setPending] = useState(() => queue.pending().length);
   const [rejected, setRejected] = useState<string | null>(null);
   const [online, setOnline] = useState(navigator.onLine);
+  const [otherTab, setOtherTab] = useState(false);
   const viewRef = useRef(view);
   useEffect(() => {
     viewRef.current = view;
@@ -161,8 +163,14 @@ export function Participant({ surveyId }: { surveyId: string }) {
     onTabMessageRef.current = onTabMessage;
   }, [onTabMessage]);
   useEffect(() => {
-    const sync = new TabSync(surveyId, () => onTabMessageRef.current());
+    const sync = new TabSync(surveyId, (m) => {
+      // Another tab of this survey is open: say so, and answer a newcomer so it knows too.
+      if (m.type === "hello" || m.type === "here") setOtherTab(true);
+      if (m.type === "hello") sync.post({ type: "here" });
+      if (m.type === "progress" || m.type === "completed") onTabMessageRef.current();
+    });
     syncRef.current = sync;
+    sync.post({ type: "hello" });
     return () => {
       sync.close();
       syncRef.current = null;
@@ -237,6 +245,11 @@ export function Participant({ surveyId }: { surveyId: string }) {
 
   const banner = (
     <>
+      {otherTab ? (
+        <p className="banner subtle" role="status" data-testid="other-tab">
+          {texts.otherTab}
+        </p>
+      ) : null}
       {!online ? (
         <p className="banner" role="status">
           {texts.offline}
@@ -279,7 +292,9 @@ export function Participant({ surveyId }: { surveyId: string }) {
   if (view.kind === "training" && survey.training) {
     const criterion = steps[0]?.criterion ?? "";
     return (
-      <SetPage
+      <>
+        {banner}
+        <SetPage
         set={survey.training}
         heading={texts.trainingHeading}
         criterion={criterion}
@@ -288,9 +303,11 @@ export function Participant({ surveyId }: { surveyId: string }) {
         progress={0}
         nextSet={steps[0]?.set ?? null}
         speedMultiplier={speed}
+        storageKey={session ? partialKey(surveyId, session.participantId, survey.training.set_id) : null}
         bounds={survey.bounds?.[survey.training.set_id]}
         onNext={begin}
       />
+      </>
     );
   }
   if (view.kind === "set") {
@@ -307,6 +324,7 @@ export function Participant({ surveyId }: { surveyId: string }) {
           progress={step.index / steps.length}
           nextSet={steps[view.index + 1]?.set ?? null}
           speedMultiplier={speed}
+          storageKey={session ? partialKey(surveyId, session.participantId, step.set.set_id) : null}
           bounds={survey.bounds?.[step.set.set_id]}
           onNext={(a) => answer(step, a)}
         />

@@ -4,7 +4,7 @@ import { useCallback, useEffect, useRef, useState } from "react";
 import { ProgressBar } from "../components/ProgressBar";
 import { RankingBoard } from "../components/RankingBoard";
 import { Viewer } from "../components/Viewer";
-import { initialRanking, isComplete, type RankingState } from "../lib/ranking";
+import { initialRanking, isComplete, restoreRanking, type RankingState } from "../lib/ranking";
 import type { AssignedSet } from "../lib/types";
 import { texts } from "../texts";
 import { loadSet, preloadSet } from "../viewer/loader";
@@ -30,6 +30,8 @@ interface Props {
   onNext: (answer: SetAnswer) => void;
   note?: string;
   bounds?: SetBounds | null;
+  /** localStorage key for the ranking in progress (kept across a reload and shared with a second tab). */
+  storageKey?: string | null;
 }
 
 interface PerSet {
@@ -38,13 +40,42 @@ interface PerSet {
   loops: number;
 }
 
-function fresh(set: AssignedSet): PerSet {
-  return { setId: set.set_id, ranking: initialRanking(set.stimuli.map((s) => s.label)), loops: 0 };
+function fresh(set: AssignedSet, key: string | null): PerSet {
+  const labels = set.stimuli.map((s) => s.label);
+  const stored = key ? readPartial(key) : null;
+  // Loops are not restored: what counts is watching in this page, and a reload restarts the animation.
+  return { setId: set.set_id, ranking: stored ? restoreRanking(labels, stored) : initialRanking(labels), loops: 0 };
+}
+
+function readPartial(key: string): unknown[] | null {
+  try {
+    const v = JSON.parse(localStorage.getItem(key) ?? "null") as { ranked?: unknown } | null;
+    return v && Array.isArray(v.ranked) ? v.ranked : null;
+  } catch {
+    return null;
+  }
+}
+
+function writePartial(key: string | null, ranking: RankingState): void {
+  if (!key) return;
+  try {
+    localStorage.setItem(key, JSON.stringify({ ranked: ranking.ranked }));
+  } catch {
+    // A full or blocked storage only costs the reload safety net, never the answer itself.
+  }
 }
 
 export function SetPage(props: Props) {
   const { set, nextSet, speedMultiplier, onNext } = props;
-  const [perSet, setPerSet] = useState<PerSet>(() => fresh(set));
+  const key = props.storageKey ?? null;
+  const [perSet, setPerSet] = useState<PerSet>(() => fresh(set, key));
+  // Each change the participant makes is written through (never a change that came from the
+  // other tab, which would echo back and forth), so a reload or a second tab finds the ranking.
+  const rank = (ranking: RankingState) => {
+    setPerSet({ ...current, ranking });
+    writePartial(key, ranking);
+  };
+
   // Results are tagged with their set id, so nothing from the previous set shows while the next loads.
   const [result, setResult] = useState<{ setId: string; lanes?: LaneSpec[]; error?: string } | null>(null);
   const [loadedState, setLoaded] = useState<{ setId: string; fraction: number }>({ setId: "", fraction: 0 });
@@ -55,9 +86,22 @@ export function SetPage(props: Props) {
   // A new set resets the ranking during render, so the old set's answer is never shown with it.
   let current = perSet;
   if (perSet.setId !== set.set_id) {
-    current = fresh(set);
+    current = fresh(set, key);
     setPerSet(current);
   }
+
+  // The same set ranked in another tab: follow it.
+  useEffect(() => {
+    if (!key) return;
+    const onStorage = (e: StorageEvent) => {
+      if (e.key !== key || e.newValue === null) return;
+      const stored = readPartial(key);
+      if (!stored) return;
+      setPerSet((p) => (p.setId === set.set_id ? { ...p, ranking: restoreRanking(p.ranking.labels, stored) } : p));
+    };
+    window.addEventListener("storage", onStorage);
+    return () => window.removeEventListener("storage", onStorage);
+  }, [key, set.set_id]);
 
   useEffect(() => {
     let cancelled = false;
@@ -94,6 +138,8 @@ export function SetPage(props: Props) {
   const complete = isComplete(current.ranking);
   const watched = current.loops >= 1;
   const submit = () => {
+    // The answer goes to the retry queue (kept there until the server has it); the draft can go.
+    if (key) localStorage.removeItem(key);
     onNext({
       ranking: [...current.ranking.ranked],
       seconds_on_set: Math.round((performance.now() - shownAt.current) / 100) / 10,
@@ -136,7 +182,7 @@ export function SetPage(props: Props) {
           ) : null}
         </div>
         <aside className="side">
-          <RankingBoard state={current.ranking} onChange={(ranking) => setPerSet({ ...current, ranking })} />
+          <RankingBoard state={current.ranking} onChange={rank} />
           <p className="status" aria-live="polite" data-testid="loops">
             {watched ? texts.loopsWatched(current.loops) : texts.watchOnce}
           </p>
