@@ -122,6 +122,11 @@ def test_csv_round_trip_gives_the_same_report(app, client, admin_client, publish
     a = _report(app, rows=parsed, n_boot=200, seed=4, with_figures=False)
     b = _report(app, n_boot=200, seed=4, with_figures=False)
     assert build.files(a) == build.files(b)  # byte-identical tables (figures: see the zip test)
+    # Without its bundle a CSV still gives the same panels (criteria in alphabetical order) and says so.
+    alone = build.compute("synthetic", parsed, n_boot=200, seed=4, with_figures=False)
+    assert list(alone.panels) == list(a.panels)
+    assert alone.tables["mean_ranks"] == a.tables["mean_ranks"]
+    assert any("design read from the responses alone" in n for n in alone.notes)
 
 
 def test_from_csv_names_the_problem():
