@@ -15,12 +15,16 @@ import sys
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from processing.stimuli.bounds import add_bounds
 from processing.stimuli.config import SetPlan, SurveyPlan, VariantPlan
 from processing.stimuli.gltf import stamp
 from processing.stimuli.record import write_record
+
+if TYPE_CHECKING:
+    from processing.motion import Motion
+    from processing.stimuli.character import CharacterMesh
 
 __all__ = ["BuildResult", "build_bundle", "stimulus_id"]
 
@@ -122,7 +126,9 @@ class _SetBuilder:
 
     def __init__(self, plan: SetPlan, clip: Any) -> None:
         self.plan, self.clip = plan, clip
-        self._truth = self._noisy = self._mesh = None
+        self._truth: Motion | None = None
+        self._noisy: Motion | None = None
+        self._mesh: CharacterMesh | None = None
 
     def mesh(self):
         if self._mesh is None:

@@ -14,7 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from processing.motion import Motion
-from processing.stimuli.schema import SPECIAL_METHODS, SetSpec, SurveyConfig, VariantSpec
+from processing.stimuli.schema import SetSpec, SurveyConfig
+from processing.stimuli.variant_plan import VariantChecks, VariantPlan
 from processing.stimuli.yamlfile import ConfigError, ConfigErrors, read_yaml, unique, validate
 
 __all__ = ["ConfigError", "ConfigErrors", "MAX_VARIANTS", "MIN_VARIANTS", "SetPlan", "SurveyPlan", "VariantPlan",
@@ -25,23 +26,12 @@ MIN_VARIANTS, MAX_VARIANTS = 2, 8
 
 
 @dataclass(frozen=True)
-class VariantPlan:
-    """A variant with its concrete parameters. ``kind``: ground_truth, noisy, method, source (a file) or broken."""
-
-    name: str
-    method: str
-    params: dict[str, Any]
-    kind: str
-    source: str | None = None  # kind source: the file's absolute path
-
-
-@dataclass(frozen=True)
 class SetPlan:
     """One set, resolved: where its clip is, which frames, which noise, which variants with which parameters."""
 
     set_id: str
     section_id: str | None  # None for the training set
-    clip: str  # as written in the config
+    clip: str | None  # as written in the config; None: real noise without a clip
     source: str  # embedded name or absolute path
     cut: tuple[str, int, int]  # ("slice", start, stop) or ("tile", n_frames, 0)
     n_frames: int
@@ -97,7 +87,7 @@ def parse_config(raw: bytes, *, file: str = "config.yaml", base_dir: Path | None
     return plan
 
 
-class _Resolver:
+class _Resolver(VariantChecks):
     """Checks that need the data, in config order, and builds the plan."""
 
     def __init__(self, config: SurveyConfig, file: str, base_dir: Path, collect: bool = False) -> None:
@@ -200,10 +190,10 @@ class _Resolver:
                             "across the whole survey")
         seen[set_id] = path
 
-    def _priorities(self, specs: list) -> dict[tuple[str, int], str]:
+    def _priorities(self, specs: list) -> dict[tuple[str, int], str | None]:
         """Each set's priority; with priority_rule swap, a clip's priority alternates between sections."""
-        out: dict[tuple[str, int], str] = {}
-        shown: dict[str, list[tuple[str, str, str]]] = {}  # clip -> [(section, priority, path)]
+        out: dict[tuple[str, int], str | None] = {}
+        shown: dict[str, list[tuple[str, str | None, str]]] = {}  # clip -> [(section, priority, path)]
         swap = self.config.priority_rule == "swap"
         for section_id, sets, source in specs:
             for k, (path, spec, _) in enumerate(sets):
@@ -313,18 +303,6 @@ class _Resolver:
         return {"file": spec.noisy.source, "source": file, "offset": spec.noisy.offset, "fps": noisy.fps,
                 "resampled": how}
 
-    def _source(self, v: VariantSpec, path: str, clip: str, motion: Motion, cut: tuple[str, int, int],
-                n_frames: int) -> VariantPlan:
-        from processing.stimuli.sources import source_frames
-
-        assert v.source is not None  # the caller checks
-        file, output = self._clip(v.source, f"{path}.source")
-        try:
-            start, stop = source_frames(v.source, output, clip, motion, cut, n_frames, v.frames)
-        except ValueError as exc:
-            raise self.fail(f"{path}.source", str(exc)) from None
-        return VariantPlan(v.name, "precomputed", {"file": v.source, "frames": [start, stop]}, "source", source=file)
-
     def _cut(self, spec: SetSpec, motion: Motion, path: str) -> tuple[str, int, int]:
         t, fps, clip = motion.n_frames, motion.fps, spec.clip
         length = f"{t} frames, {(t - 1) / fps:.2f} s at {fps:g} fps"
@@ -357,87 +335,3 @@ class _Resolver:
         except (TypeError, ValueError) as exc:
             raise self.fail(f"{path}.noise.params", str(exc)) from None
 
-    def _check_variant_list(self, variants: list[VariantSpec], path: str) -> None:
-        from processing.smoothing import get, names
-
-        if not variants:
-            raise self.fail(path, "at least one variant is needed")
-        self._unique([v.name for v in variants], path, "variant name")
-        known = set(names()) | set(SPECIAL_METHODS)
-        for i, v in enumerate(variants):
-            if v.name == "broken" or v.method_name == "broken":
-                raise self.fail(f"{path}[{i}]", "'broken' is reserved for the attention check's variant")
-            if v.source is not None:
-                continue  # a file: checked against each set's clip
-            key = "method" if v.method else "name"
-            if v.method_name not in SPECIAL_METHODS and (v.method_name not in known or ":" in v.method_name):
-                try:
-                    get(v.method_name)  # a plugin: loaded now, so that a broken one fails here, not mid-build
-                except ValueError as exc:
-                    problem = str(exc) if ":" in v.method_name or v.method_name in known else (
-                        f"unknown method {v.method_name!r} (known: {', '.join(sorted(known))})")
-                    raise self.fail(f"{path}[{i}].{key}", problem) from None
-            if v.method_name in SPECIAL_METHODS and (v.params or v.by_priority or v.tune):
-                raise self.fail(f"{path}[{i}]", f"{v.method_name} takes no params, by_priority or tune")
-
-    def _variant(self, v: VariantSpec, path: str, priority: str | None, n_frames: int, fps: float) -> VariantPlan:
-        from processing.smoothing import get, resolve
-
-        if v.method_name in SPECIAL_METHODS:
-            return VariantPlan(v.name, v.method_name, {}, v.method_name)
-        if priority is None and (v.by_priority or (v.tune is not None and isinstance(v.tune.weight, dict))):
-            key = "by_priority" if v.by_priority else "tune.weight"
-            raise self.fail(f"{path}.{key}", "the set has no priority (priority_rule: none and no priority: "
-                            "given): give params, or one tune weight, or the set's priority")
-        params: dict[str, Any] = {}
-        if v.tune is not None:
-            weight = v.tune.weight if isinstance(v.tune.weight, float) else v.tune.weight.get(priority)
-            if weight is None:
-                raise self.fail(f"{path}.tune.weight", f"no weight for priority {priority!r}")
-            # processing.evaluation first: importing processing.tuning alone hits a circular import there
-            import processing.evaluation  # noqa: F401
-            from processing.tuning.run import load_result, tuned_params
-
-            try:
-                result = self._tune_results.get(v.tune.file) or load_result(self.base_dir / v.tune.file)
-                self._tune_results[v.tune.file] = result
-                params.update(tuned_params(result, v.method_name, weight, v.tune.strategy))
-            except ValueError as exc:
-                raise self.fail(f"{path}.tune", str(exc)) from None
-        params.update(v.params)
-        params.update(v.by_priority.get(priority, {}))
-        try:
-            resolved = resolve(v.method_name, params, n_frames=n_frames, fps=fps)
-        except ValueError as exc:
-            raise self.fail(path, str(exc)) from None
-        for spec in get(v.method_name).params:
-            # Checked now, not halfway through a build.
-            if spec.unit == "path" and resolved[spec.name] != "auto":
-                found = self._path_param(resolved[spec.name])
-                if found is None:
-                    raise self.fail(path, f"{v.method_name}: {spec.name} {resolved[spec.name]!r} is not a file "
-                                    f"(relative paths are looked up in the folder jitterlab runs in, {Path.cwd()}, "
-                                    f"the jitterlab project, then the config's folder, {self.base_dir})")
-                resolved[spec.name] = found
-        return VariantPlan(v.name, v.method_name, resolved, "method")
-
-    def _path_param(self, value: str) -> str | None:
-        """A file parameter as the method will open it: as written when it is found from the working folder or
-        the project (so the key does not depend on where either is), else the config-relative file's path."""
-        from jitterlab.project import PROJECT_ROOT, portable
-
-        p = Path(value).expanduser()
-        if p.is_file() or (not p.is_absolute() and (PROJECT_ROOT / p).is_file()):
-            return value
-        near = self.base_dir / p
-        return portable(near) if not p.is_absolute() and near.is_file() else None
-
-    def _no_duplicates(self, variants: list[VariantPlan], path: str) -> None:
-        seen: list[tuple[str, str]] = []
-        for i, v in enumerate(variants):
-            key = (v.method, repr(sorted(v.params.items())))
-            if key in seen:
-                j = seen.index(key)
-                raise self.fail(f"{path}[{i}]", f"variant {v.name!r} is a duplicate of {variants[j].name!r} "
-                                f"({path}[{j}]): same method {v.method!r} with the same parameters")
-            seen.append(key)

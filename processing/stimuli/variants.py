@@ -57,7 +57,7 @@ def real_noisy(plan: SetPlan, clip: Motion, mesh: CharacterMesh) -> Motion:
         return _lifted(cut, lowest)
     info = plan.noisy or {}
     start, stop = cut_frames(plan.cut, clip.n_frames) or (0, 0)
-    aligned, _ = align_noisy(info["file"], load(info["source"]), plan.clip, clip, info["offset"], start, stop)
+    aligned, _ = align_noisy(info["file"], load(info["source"]), plan.clip or "", clip, info["offset"], start, stop)
     return _lifted(aligned.replace(source=cut.source, clip=cut.clip), lowest)
 
 
@@ -66,6 +66,8 @@ def from_file(variant: VariantPlan, plan: SetPlan, clip: Motion, mesh: Character
     from processing.datasets import load
 
     start, stop = variant.params["frames"]
+    if variant.source is None:
+        raise ValueError(f"variant {variant.name!r} has no source file")
     return _lifted(load(variant.source).slice(start, stop), lowest_point(set_frames(plan, clip), mesh))
 
 

@@ -173,8 +173,8 @@ def test_the_cli_reports_a_bad_file_in_one_line_with_exit_2(tmp_path):
     path = _write(tmp_path, WALK.read_text().replace("Frames: 61", "Frames: 60"), "bad.bvh")
     config = CONFIG.read_text().replace("../data/bvh/walk.bvh", str(path))
     (tmp_path / "survey.yaml").write_text(config)
-    proc = subprocess.run([sys.executable, "-m", "jitterlab", "build", str(tmp_path / "survey.yaml"), "--check"],
-                          cwd=REPO, capture_output=True, text=True, timeout=120)
+    proc = subprocess.run([sys.executable, "-m", "jitterlab", "build", str(tmp_path / "survey.yaml"), "--out",
+                           str(tmp_path / "b")], cwd=REPO, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and f"{path}': line " in proc.stderr and "'Frames: 60'" in proc.stderr
 

@@ -1,0 +1,143 @@
+"""The variants of a set, resolved: methods with their concrete parameters, files checked against the clip.
+
+:class:`VariantChecks` is the part of the config resolver (:mod:`processing.stimuli.config`) that handles the
+``variants`` lists; it uses the resolver's ``fail``, ``base_dir``, ``_clip`` and ``_tune_results``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from processing.motion import Motion
+from processing.stimuli.schema import SPECIAL_METHODS, VariantSpec
+from processing.stimuli.yamlfile import ConfigError
+
+__all__ = ["VariantChecks", "VariantPlan"]
+
+
+@dataclass(frozen=True)
+class VariantPlan:
+    """A variant with its concrete parameters. ``kind``: ground_truth, noisy, method, source (a file) or broken."""
+
+    name: str
+    method: str
+    params: dict[str, Any]
+    kind: str
+    source: str | None = None  # kind source: the file's absolute path
+
+
+
+class VariantChecks:
+    """Variant-list checks of the config resolver (a mixin: the resolver provides ``fail`` and the rest)."""
+
+    base_dir: Path
+    _tune_results: dict[str, dict]
+
+    def fail(self, path: str, problem: str) -> ConfigError:
+        raise NotImplementedError  # the resolver's
+
+    def _clip(self, clip: str, path: str) -> tuple[str, Motion]:
+        raise NotImplementedError  # the resolver's
+
+    def _unique(self, values: list[str], path: str, what: str) -> None:
+        raise NotImplementedError  # the resolver's
+
+    def _source(self, v: VariantSpec, path: str, clip: str, motion: Motion, cut: tuple[str, int, int],
+                n_frames: int) -> VariantPlan:
+        from processing.stimuli.sources import source_frames
+
+        assert v.source is not None  # the caller checks
+        file, output = self._clip(v.source, f"{path}.source")
+        try:
+            start, stop = source_frames(v.source, output, clip, motion, cut, n_frames, v.frames)
+        except ValueError as exc:
+            raise self.fail(f"{path}.source", str(exc)) from None
+        return VariantPlan(v.name, "precomputed", {"file": v.source, "frames": [start, stop]}, "source", source=file)
+
+    def _check_variant_list(self, variants: list[VariantSpec], path: str) -> None:
+        from processing.smoothing import get, names
+
+        if not variants:
+            raise self.fail(path, "at least one variant is needed")
+        self._unique([v.name for v in variants], path, "variant name")
+        known = set(names()) | set(SPECIAL_METHODS)
+        for i, v in enumerate(variants):
+            if v.name == "broken" or v.method_name == "broken":
+                raise self.fail(f"{path}[{i}]", "'broken' is reserved for the attention check's variant")
+            if v.source is not None:
+                continue  # a file: checked against each set's clip
+            key = "method" if v.method else "name"
+            if v.method_name not in SPECIAL_METHODS and (v.method_name not in known or ":" in v.method_name):
+                try:
+                    get(v.method_name)  # a plugin: loaded now, so that a broken one fails here, not mid-build
+                except ValueError as exc:
+                    problem = str(exc) if ":" in v.method_name or v.method_name in known else (
+                        f"unknown method {v.method_name!r} (known: {', '.join(sorted(known))})")
+                    raise self.fail(f"{path}[{i}].{key}", problem) from None
+            if v.method_name in SPECIAL_METHODS and (v.params or v.by_priority or v.tune):
+                raise self.fail(f"{path}[{i}]", f"{v.method_name} takes no params, by_priority or tune")
+
+    def _variant(self, v: VariantSpec, path: str, priority: str | None, n_frames: int, fps: float) -> VariantPlan:
+        from processing.smoothing import get, resolve
+
+        if v.method_name in SPECIAL_METHODS:
+            return VariantPlan(v.name, v.method_name, {}, v.method_name)
+        if priority is None and (v.by_priority or (v.tune is not None and isinstance(v.tune.weight, dict))):
+            key = "by_priority" if v.by_priority else "tune.weight"
+            raise self.fail(f"{path}.{key}", "the set has no priority (priority_rule: none and no priority: "
+                            "given): give params, or one tune weight, or the set's priority")
+        params: dict[str, Any] = {}
+        if v.tune is not None:
+            by_priority = {} if isinstance(v.tune.weight, float) else {str(k): w for k, w in v.tune.weight.items()}
+            weight = v.tune.weight if isinstance(v.tune.weight, float) else by_priority.get(priority or "")
+            if weight is None:
+                raise self.fail(f"{path}.tune.weight", f"no weight for priority {priority!r}")
+            # processing.evaluation first: importing processing.tuning alone hits a circular import there
+            import processing.evaluation  # noqa: F401
+            from processing.tuning.run import load_result, tuned_params
+
+            try:
+                result = self._tune_results.get(v.tune.file) or load_result(self.base_dir / v.tune.file)
+                self._tune_results[v.tune.file] = result
+                params.update(tuned_params(result, v.method_name, weight, v.tune.strategy))
+            except ValueError as exc:
+                raise self.fail(f"{path}.tune", str(exc)) from None
+        params.update(v.params)
+        params.update({str(k): p for k, p in v.by_priority.items()}.get(priority or "", {}))
+        try:
+            resolved = resolve(v.method_name, params, n_frames=n_frames, fps=fps)
+        except ValueError as exc:
+            raise self.fail(path, str(exc)) from None
+        for spec in get(v.method_name).params:
+            # Checked now, not halfway through a build.
+            if spec.unit == "path" and resolved[spec.name] != "auto":
+                found = self._path_param(resolved[spec.name])
+                if found is None:
+                    raise self.fail(path, f"{v.method_name}: {spec.name} {resolved[spec.name]!r} is not a file "
+                                    f"(relative paths are looked up in the folder jitterlab runs in, {Path.cwd()}, "
+                                    f"the jitterlab project, then the config's folder, {self.base_dir})")
+                resolved[spec.name] = found
+        return VariantPlan(v.name, v.method_name, resolved, "method")
+
+    def _path_param(self, value: str) -> str | None:
+        """A file parameter as the method will open it: as written when it is found from the working folder or
+        the project (so the key does not depend on where either is), else the config-relative file's path."""
+        from jitterlab.project import PROJECT_ROOT, portable
+
+        p = Path(value).expanduser()
+        if p.is_file() or (not p.is_absolute() and (PROJECT_ROOT / p).is_file()):
+            return value
+        near = self.base_dir / p
+        return portable(near) if not p.is_absolute() and near.is_file() else None
+
+    def _no_duplicates(self, variants: list[VariantPlan], path: str) -> None:
+        seen: list[tuple[str, str]] = []
+        for i, v in enumerate(variants):
+            key = (v.method, repr(sorted(v.params.items())))
+            if key in seen:
+                j = seen.index(key)
+                raise self.fail(f"{path}[{i}]", f"variant {v.name!r} is a duplicate of {variants[j].name!r} "
+                                f"({path}[{j}]): same method {v.method!r} with the same parameters")
+            seen.append(key)
