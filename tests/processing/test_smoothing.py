@@ -265,7 +265,8 @@ def test_importing_the_package_does_not_load_torch_and_lists_lstm() -> None:
 # -- properties over the whole parameter space --------------------------------------------------------------
 
 _RANGES = {
-    "bspline": {"s": (0.0, 1.0)}, "spline": {"s": (0.0, 1.0)}, "des": {"alpha": (1e-3, 1.0), "beta": (0.0, 1.0), "horizon": (0.0, 10.0)},
+    "bspline": {"s": (0.0, 1.0)}, "spline": {"s": (0.0, 1.0)},
+    "des": {"alpha": (1e-3, 1.0), "beta": (0.0, 1.0), "horizon": (0.0, 10.0)},
     "savgol": {}, "gaussian": {"sigma": (0.1, 20.0)},
     "one_euro": {"min_cutoff": (0.01, 30.0), "beta": (0.0, 100.0), "d_cutoff": (0.01, 30.0)},
     "butterworth": {"cutoff": (0.1, 14.9)},

@@ -181,7 +181,8 @@ def test_thesis_config_without_the_data_names_the_missing_file():
         ("{clip: deepmimic/walk, cycles: 2,", "{clip: data/missing.npz, cycles: 2,",
          "demo.yaml: sections[0].sets[0].clip: cannot load clip 'data/missing.npz': no such file"),
         ("    method: gaussian", "    method: lstm\n    params: {checkpoint: models/none.pt}",
-         "demo.yaml: variants[5]: lstm: checkpoint 'models/none.pt' is not a file (relative paths are looked up in the folder "),
+         "demo.yaml: variants[5]: lstm: checkpoint 'models/none.pt' is not a file "
+         "(relative paths are looked up in the folder "),
         ("redirect_url: \"https:", "redirect_url: \"ftp:", "demo.yaml: completion.redirect_url: String should match"),
         ("broken: {replaces: noisy,", "broken: {replaces: nosy,",
          "demo.yaml: attention_check.broken.replaces: no variant 'nosy' (variants: ground_truth, noisy, "),
