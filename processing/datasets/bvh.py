@@ -18,6 +18,7 @@ A bad file is one :class:`processing.errors.MotionError` naming the file and the
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
 import warnings
@@ -110,7 +111,7 @@ def _check_layout(path: Path, lines: list[str]) -> int:
             raise MotionError(path, f"line {i + 1}: '}}' without a matching '{{'")
     if depth != 0:
         raise MotionError(path, f"line {motion_at + 1}: MOTION follows a hierarchy with {depth} unclosed '{{'")
-    header = [line.split() for line in lines[motion_at + 1:] if line.strip()][:2]
+    header = list(itertools.islice((line.split() for line in lines[motion_at + 1:] if line.strip()), 2))
     if len(header) < 2 or header[0][:1] != ["Frames:"] or header[1][:2] != ["Frame", "Time:"]:
         raise MotionError(path, f"line {motion_at + 2}: MOTION must be followed by 'Frames: N' and 'Frame Time: S'")
     return motion_at
