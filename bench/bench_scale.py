@@ -157,7 +157,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=5.0, help="seconds per clip (5)")
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="worker counts to time (1 2)")
     parser.add_argument("--sample", type=int, default=8, help="clips for the loop and FITPACK comparison (8)")
-    parser.add_argument("--chunk", type=int, default=50, help="clips per task (50)")
+    parser.add_argument("--chunk", type=int, default=8, help="clips per task (8)")
     parser.add_argument("--json", default="bench/bench_scale.json", help="where to write the figures")
     args = parser.parse_args()
     if args.clips < 1 or args.sample < 1 or args.chunk < 1 or min(args.workers) < 1:

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from processing import metrics, noise
+from processing import metrics, noise, rotations
 from processing.evaluation.cases import DEFAULT_TILE_SECONDS, Case, prepare_clip, score_positions
 from processing.motion import forward_kinematics_batch
 from processing.smoothing import get, resolve, smooth
@@ -33,7 +33,7 @@ __all__ = ["CACHE_BYTES", "DEFAULT_CHUNK", "CaseSet", "NoiseSpec", "Scores", "ma
            "score_specs"]
 
 CACHE_BYTES = 256 * 2**20  # per process; a case of 150 frames of 22 joints takes about 0.3 MB
-DEFAULT_CHUNK = 32  # cases per task: large enough to amortise the per-call cost, small enough to balance
+DEFAULT_CHUNK = 16  # cases per task: large enough to amortise the per-call cost, small enough to balance
 
 
 @dataclass(frozen=True)
@@ -168,24 +168,37 @@ def _groups(cases: Sequence[Case]) -> dict[tuple, list[int]]:
     return groups
 
 
-def _score_group(cases: Sequence[Case], method: str, params: Mapping[str, Any]) -> np.ndarray:
-    """(B, 2) errors of one parameter set on cases of one length, rate and skeleton; ValueError if invalid."""
-    first = cases[0].noisy
+@dataclass
+class _Group:
+    """Cases of one length, frame rate and skeleton, stacked once for all parameter sets."""
+
+    cases: list[Case]
+    unrolled: np.ndarray  # (B, T, J, 4) noisy rotations, unrolled along frames
+    translation: np.ndarray  # (B, T, 3)
+    reference: np.ndarray  # (B, T, J, 3) clean positions
+
+    @classmethod
+    def of(cls, cases: list[Case]) -> _Group:
+        return cls(cases, rotations.unroll(np.stack([c.noisy.rotations for c in cases]), axis=1),
+                   np.stack([c.noisy.translation for c in cases]), np.stack([c.clean_positions for c in cases]))
+
+
+def _score_group(g: _Group, method: str, params: Mapping[str, Any]) -> np.ndarray:
+    """(B, 2) errors of one parameter set on a group; ValueError if the parameters are invalid for it."""
+    first = g.cases[0].noisy
     m = get(method)
     params = dict(params)
     translation = bool(params.pop("translation", False))
     if m.filter is None:  # a whole-motion method (the LSTM): clip by clip
-        smoothed = [smooth(c.noisy, method, translation=translation, **params) for c in cases]
+        smoothed = [smooth(c.noisy, method, translation=translation, **params) for c in g.cases]
         rot = np.stack([s.rotations for s in smoothed])
         trans = np.stack([s.translation for s in smoothed])
     else:
         used = resolve(m, params, n_frames=first.n_frames, fps=first.fps)
-        rot = smooth_rotations_batch(np.stack([c.noisy.rotations for c in cases]), first.fps, m, used)
-        trans = np.stack([c.noisy.translation for c in cases])
-        if translation:
-            trans = smooth_translation_batch(trans, first.fps, m, used)
+        rot = smooth_rotations_batch(g.unrolled, first.fps, m, used, unrolled=True)
+        trans = smooth_translation_batch(g.translation, first.fps, m, used) if translation else g.translation
     positions = forward_kinematics_batch(first.skeleton, rot, trans)
-    mpjpe, aae = metrics.batch_errors(positions, np.stack([c.clean_positions for c in cases]))
+    mpjpe, aae = metrics.batch_errors(positions, g.reference)
     return np.column_stack([mpjpe, aae])
 
 
@@ -194,12 +207,12 @@ def score_cases(cases: Sequence[Case], variants: Sequence[tuple[str, Mapping[str
     errors = np.full((len(cases), len(variants), 2), np.nan)
     rejected: dict[int, str] = {}
     for idx in _groups(cases).values():
-        group = [cases[k] for k in idx]
+        group = _Group.of([cases[k] for k in idx])
         for p, (method, params) in enumerate(variants):
             try:
                 errors[idx, p] = _score_group(group, method, params)
             except ValueError as exc:
-                rejected.setdefault(p, f"{group[0].label}: {exc}")
+                rejected.setdefault(p, f"{group.cases[0].label}: {exc}")
     noise_errors = np.array([[c.noise.mpjpe, c.noise.aae] for c in cases]).reshape(-1, 2)
     frames = np.array([c.noisy.n_frames for c in cases], dtype=np.int64)
     return Scores(errors, noise_errors, frames, np.array([c.noisy.fps for c in cases]), rejected)

@@ -24,7 +24,8 @@ def _filter(m: Method, x: np.ndarray, fps: float, used: dict[str, Any]) -> np.nd
     return np.moveaxis(out.reshape((t, b) + x.shape[2:]), 0, 1)
 
 
-def smooth_rotations_batch(q: np.ndarray, fps: float, method: str | Method, used: dict[str, Any]) -> np.ndarray:
+def smooth_rotations_batch(q: np.ndarray, fps: float, method: str | Method, used: dict[str, Any], *,
+                           unrolled: bool = False) -> np.ndarray:
     """Smooth the rotations of B clips of T frames with a channel filter, as ``smooth`` does clip by clip.
 
     Parameters
@@ -37,6 +38,9 @@ def smooth_rotations_batch(q: np.ndarray, fps: float, method: str | Method, used
         A channel-filter method (not an ``apply`` method such as the LSTM).
     used : dict
         Parameters already validated by :func:`processing.smoothing.resolve` for T frames at ``fps``.
+    unrolled : bool
+        ``q`` is already unrolled along frames (``rotations.unroll(q, axis=1)``): many parameter sets on the
+        same clips unroll them once.
 
     Returns
     -------
@@ -53,7 +57,7 @@ def smooth_rotations_batch(q: np.ndarray, fps: float, method: str | Method, used
     q = np.asarray(q, dtype=np.float64)
     if q.ndim != 4 or q.shape[-1] != 4:
         raise ValueError(f"q must have shape (B, T, J, 4), got {q.shape}")
-    filtered = _filter(m, rotations.unroll(q, axis=1), fps, used)
+    filtered = _filter(m, q if unrolled else rotations.unroll(q, axis=1), fps, used)
     norms = np.linalg.norm(filtered, axis=-1)
     bad = ~np.isfinite(norms) | (norms < 1e-8)
     if bad.any():
