@@ -32,7 +32,6 @@ from scipy.ndimage import median_filter
 from processing import rotations as rot
 from processing.motion import Motion
 from processing.noise import clip_heading
-from processing.smoothing.lstm.features import aligned_rotvec, decode_quats
 
 __all__ = ["DestepParams", "run_levels", "replace_outliers", "destep"]
 
@@ -75,7 +74,7 @@ def run_levels(r: np.ndarray, p: DestepParams) -> np.ndarray:
     Parameters
     ----------
     r : ndarray, shape (T, J, 3)
-        Rotation vectors, continuous in time (``rotvec_aligned``).
+        Rotation vectors, angle in [0, pi] (the noise model's coordinates).
     p : DestepParams
 
     Returns
@@ -161,11 +160,13 @@ def destep(motion: Motion, params: dict[str, float] | None = None) -> Motion:
     heading = clip_heading(motion.rotations[:, 0])
     q = motion.rotations.copy()
     q[:, 0] = rot.quat_multiply(rot.quat_conjugate(heading), q[:, 0])
-    r = replace_outliers(q, aligned_rotvec(q), p.outlier)
+    # The noise's own coordinates: canonical rotation vectors (angle in [0, pi]), where a run is an exact scale.
+    # (The hemisphere-aligned vectors re-anchor near pi with a jump of the length, which would pass for an edge.)
+    r = replace_outliers(q, rot.quat_to_rotvec(q), p.outlier)
     moving = ~np.asarray(motion.skeleton.fixed)
     levels = np.zeros(r.shape[:2])
     levels[:, moving] = run_levels(r[:, moving], p)
-    out = decode_quats((r * np.exp(-levels)[..., None]).reshape(motion.n_frames, -1), "rotvec_aligned")
+    out = rot.rotvec_to_quat(r * np.exp(-levels)[..., None])
     out[:, 0] = rot.quat_multiply(heading, out[:, 0])
     out[:, ~moving] = motion.rotations[:, ~moving]
     return motion.replace(rotations=rot.normalise(rot.unroll(out, axis=0)))
