@@ -76,12 +76,13 @@ def _row(label: str, method: str, params: dict, group: str, errors: np.ndarray, 
          frames: np.ndarray, specs: Sequence[tuple[str, int]]) -> Row:
     clips = [c for c, _ in specs]
     weights = _weights(frames)
-    (mpjpe, *m_ci), (aae, *a_ci) = (stratified_mean_ci(errors[:, k], clips, weights[k]) for k in range(2))
+    mpjpe, m_low, m_high = stratified_mean_ci(errors[:, 0], clips, weights[0])
+    aae, a_low, a_high = stratified_mean_ci(errors[:, 1], clips, weights[1])
     noise_mpjpe, noise_aae = (stratified_mean_ci(noise[:, k], clips, weights[k])[0] for k in range(2))
     per_case = tuple({"clip": c, "seed": s, "mpjpe_mm": round(float(m), 4), "aae_mm_per_frame2": round(float(a), 4)}
                      for (c, s), (m, a) in zip(specs, errors, strict=True))
     return Row(label, method, params, group, mpjpe, 100 * mpjpe / noise_mpjpe, aae, 100 * aae / noise_aae, per_case,
-               tuple(m_ci), tuple(a_ci), None, errors, frames, (noise_mpjpe, noise_aae))
+               (m_low, m_high), (a_low, a_high), None, errors, frames, (noise_mpjpe, noise_aae))
 
 
 def with_paired(rows: Sequence[Row]) -> list[Row]:
@@ -93,14 +94,16 @@ def with_paired(rows: Sequence[Row]) -> list[Row]:
     filters = [r for r in rows if r.method != "noisy" and r.group != "learned" and r.errors is not None]
     if not filters:
         return list(rows)
+    bests = {"mpjpe": min(filters, key=lambda f: f.mpjpe), "aae": min(filters, key=lambda f: f.aae)}
     out = []
     for r in rows:
-        if r.method == "noisy" or r.errors is None:
+        if r.method == "noisy" or r.errors is None or r.frames is None:
             out.append(r)
             continue
         paired = {}
-        for k, (metric, attr) in enumerate((("mpjpe", "mpjpe"), ("aae", "aae"))):
-            best = min(filters, key=lambda f, attr=attr: getattr(f, attr))
+        for k, metric in enumerate(("mpjpe", "aae")):
+            best = bests[metric]
+            assert best.errors is not None  # internal invariant: filters were chosen with errors
             clips = [c["clip"] for c in r.per_case]
             diff, low, high = stratified_mean_ci(r.errors[:, k] - best.errors[:, k], clips, _weights(r.frames)[k])
             paired[metric] = {"reference": best.label, "diff": diff, "ci": (low, high),
