@@ -76,7 +76,7 @@ def build_bundle(plan: SurveyPlan, out: str | Path, *, progress: bool = False, c
                file=sys.stderr, disable=not progress)
     with bar:
         for s in sets:
-            builder = _SetBuilder(s, load(s.source))
+            builder = _SetBuilder(s, load(s.source, **s.load_options))
             key_sets[s.set_id] = _set_key(s)
             entries = []
             for v in s.variants:
@@ -201,6 +201,8 @@ def _set_key(s: SetPlan) -> dict[str, Any]:
         info = s.noisy
         key["noise"] = {"source": info["file"], "sha256": _file_digest(info["source"]), "offset": info["offset"],
                         "fps": info["fps"], "resampled": info["resampled"]}
+    if s.load_options:
+        key["bvh"] = s.load_options  # how the clip was read
     if not s.has_truth:
         key["ground_truth"] = False
         key["metrics"] = "none: real noise without a clip has no ground truth, so no variant is measured"
@@ -258,6 +260,8 @@ def _cache_key(s: SetPlan, v: VariantPlan) -> str:
         parts["noisy"] = [s.noisy["file"], _file_digest(s.noisy["source"]), s.noisy["offset"], s.has_truth]
     if v.source is not None:
         parts["source"] = _file_digest(v.source)
+    if s.load_options:
+        parts["load"] = s.load_options
     if isinstance(v.params.get("checkpoint"), str):
         from jitterlab.project import locate
 

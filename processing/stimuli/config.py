@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -45,6 +45,7 @@ class SetPlan:
     # Real noisy input: {"file": as written, "source": absolute path, "offset", "fps": the file's}; None: noise model
     noisy: dict[str, Any] | None = None
     has_truth: bool = True  # False: real noise without a clip, so no ground truth and no metrics
+    load_options: dict[str, Any] = field(default_factory=dict)  # processing.load(source, **these): a BVH's units, up
 
 
 @dataclass(frozen=True)
@@ -220,8 +221,9 @@ class _Resolver(VariantChecks):
                 shown.setdefault(spec.clip_key, []).append((section_id, own, path))
         return out
 
-    def _clip(self, clip: str, path: str) -> tuple[str, Motion]:
-        if clip not in self._clips:
+    def _clip(self, clip: str, path: str, options: dict[str, Any] | None = None) -> tuple[str, Motion]:
+        key = f"{clip}\x1f{sorted((options or {}).items())}"
+        if key not in self._clips:
             from processing.datasets import EMBEDDED_PREFIX, embedded_clips, load
             from processing.errors import MotionError
 
@@ -232,17 +234,20 @@ class _Resolver(VariantChecks):
             else:
                 source = str((self.base_dir / clip).resolve())
             try:
-                self._clips[clip] = (source, load(source))
+                self._clips[key] = (source, load(source, **(options or {})))
             except MotionError as exc:
                 raise self.fail(path, f"cannot load clip {clip!r}: {exc.problem}") from None
-        return self._clips[clip]
+        return self._clips[key]
 
     def _set(self, spec: SetSpec, path: str, set_id: str, section_id: str | None,
              priority: str | None) -> SetPlan | None:
         """The set's plan; None when collecting and one of its checks failed (the mistakes are noted)."""
         has_truth = spec.clip is not None
         clip_path = f"{path}.clip" if has_truth else f"{path}.noisy.source"
-        source, motion = self._clip(spec.clip_key, clip_path)
+        options = spec.bvh.model_dump() if spec.bvh is not None else {}
+        if options and not spec.clip_key.lower().endswith(".bvh"):
+            raise self.fail(f"{path}.bvh", f"belongs to a BVH clip; {spec.clip_key!r} is not a .bvh file")
+        source, motion = self._clip(spec.clip_key, clip_path, options)
         cut = self._cut(spec, motion, path)
         n_frames = cut[2] - cut[1] if cut[0] == "slice" else cut[1]
         noted = len(self.errors)  # when collecting: the checks below each run, and the set is dropped after
@@ -284,7 +289,7 @@ class _Resolver(VariantChecks):
             set_id=set_id, section_id=section_id, clip=spec.clip, source=source, cut=cut, n_frames=n_frames,
             fps=motion.fps, noise_model=spec.noise.model, noise_seed=spec.noise.seed,
             noise_params=dict(spec.noise.params), priority=priority, variants=tuple(variants),
-            attention_check=check is not None, noisy=noisy, has_truth=has_truth,
+            attention_check=check is not None, noisy=noisy, has_truth=has_truth, load_options=options,
         )
 
     def _noisy(self, spec: SetSpec, path: str, motion: Motion, cut: tuple[str, int, int]) -> dict[str, Any]:

@@ -11,9 +11,9 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 __all__ = [
-    "AnalysisSpec", "AttentionCheckSpec", "BrokenSpec", "CompletionSpec", "CounterbalanceSpec", "FeedbackQuestion",
-    "NoiseSpec", "NoisySourceSpec", "SectionSpec", "SetSpec", "SurveyConfig", "TextsSpec", "TuneSpec", "VariantSpec",
-    "PRIORITIES", "SPECIAL_METHODS", "THESIS_VARIANTS",
+    "AnalysisSpec", "AttentionCheckSpec", "BrokenSpec", "BvhSpec", "CompletionSpec", "CounterbalanceSpec",
+    "FeedbackQuestion", "NoiseSpec", "NoisySourceSpec", "SectionSpec", "SetSpec", "SurveyConfig", "TextsSpec",
+    "TuneSpec", "VariantSpec", "PRIORITIES", "SPECIAL_METHODS", "THESIS_VARIANTS",
 ]
 
 PRIORITIES = ("mpjpe", "aae")
@@ -94,6 +94,14 @@ class VariantSpec(_Strict):
         return self.method or self.name
 
 
+class BvhSpec(_Strict):
+    """How to read a BVH clip, which states neither: its length unit (a name, or metres per file unit; "auto"
+    takes whichever of m, cm, mm, inch makes the body about 1.7 m tall) and its up axis."""
+
+    units: Literal["auto", "m", "cm", "mm", "inch"] | Annotated[float, Field(gt=0.0)] = "auto"
+    up: Literal["y", "z"] = "y"
+
+
 class NoisySourceSpec(_Strict):
     """Real noisy input: an estimator's output (a motion file, relative to the config). Frame ``offset`` of the
     file (counted at its own fps) shows the clip's frame 0; a different fps is resampled by slerp."""
@@ -118,6 +126,7 @@ class SetSpec(_Strict):
     priority: Priority | None = None
     variants: list[VariantSpec] | None = None
     noisy: NoisySourceSpec | None = None
+    bvh: BvhSpec | None = None  # how to read the clip when it is a BVH file
 
     @property
     def clip_key(self) -> str:

@@ -14,8 +14,9 @@ import pytest
 
 import processing
 from processing.errors import MotionError
-from processing.stimuli import build_bundle, load_config
+from processing.stimuli import build_bundle, load_config, parse_config
 from processing.stimuli.character import SHOES, build_character
+from processing.stimuli.config import ConfigError
 from processing.stimuli.readback import read_glb
 
 with warnings.catch_warnings():  # PyGLM's notice about its own import name
@@ -217,3 +218,24 @@ def test_a_bvh_survey_builds_and_its_ground_truth_reads_back(tmp_path):
     savgol = next(v for v in key["stimuli"].values() if v["set_id"] == "jitter-1" and v["variant"] == "savgol")
     noisy = next(v for v in key["stimuli"].values() if v["set_id"] == "jitter-1" and v["is_noisy"])
     assert savgol["metrics"]["mpjpe_mm"] < noisy["metrics"]["mpjpe_mm"]
+
+
+def test_a_config_says_how_to_read_a_bvh_clip(tmp_path):
+    config = CONFIG.read_text().replace("../data/bvh/walk.bvh", str(WALK)).replace(
+        f"{{clip: {WALK}, duration_s: 2,", f"{{clip: {WALK}, bvh: {{units: 0.02}}, duration_s: 2,")
+    assert "bvh: {units: 0.02}" in config
+    (tmp_path / "units.yaml").write_text(config)
+    build_bundle(load_config(tmp_path / "units.yaml"), tmp_path / "b", cache=False)
+    key = json.loads((tmp_path / "b" / "key.json").read_text())
+    assert key["sets"]["jitter-1"]["bvh"] == {"units": 0.02, "up": "y"} and "bvh" not in key["sets"]["jitter-2"]
+    sizes = {}
+    for set_id in ("jitter-1", "jitter-2"):
+        truth = next(k for k, v in key["stimuli"].items() if v["set_id"] == set_id and v["is_ground_truth"])
+        glb = read_glb(tmp_path / "b" / "stimuli" / f"{truth}.glb")
+        sizes[set_id] = float(np.ptp(glb.translation[:, 2]))  # metres walked along z in the set
+    # 2 cm a unit instead of the 1 cm that auto chose: the same steps cover twice the distance per frame
+    per_frame = {k: v / n for (k, v), n in zip(sizes.items(), (60, 39), strict=True)}
+    assert per_frame["jitter-1"] == pytest.approx(2 * per_frame["jitter-2"], rel=1e-4)
+    bad = config.replace(f"{WALK}, bvh:", "deepmimic/walk, bvh:")
+    with pytest.raises(ConfigError, match=r"sections\[0\]\.sets\[0\]\.bvh: belongs to a BVH clip; 'deepmimic/walk'"):
+        parse_config(bad.encode(), file="x.yaml", base_dir=CONFIG.parent)
