@@ -15,7 +15,7 @@ from scipy.signal import lfilter, savgol_filter
 
 from processing.smoothing.registry import Method, Param, register
 
-__all__ = ["bspline", "des", "des_coefficients", "savgol", "savgol_max_polyorder"]
+__all__ = ["SMOOTHING_CONDITION", "bspline", "des", "des_coefficients", "savgol", "savgol_max_polyorder"]
 
 SPLINE_DEGREE = 3  # scipy's default, which the thesis kept
 
@@ -165,10 +165,13 @@ def _check_bspline(p: dict[str, Any], n_frames: int, fps: float) -> None:
         raise ValueError(f"bspline: the clip needs more than {SPLINE_DEGREE} frames, got {n_frames}")
 
 
+# The smoothing condition of the thesis's B-spline (table 4.7's value as default); `spline` shares it.
+SMOOTHING_CONDITION = Param("s", float, default=0.0041, low=0.0, help="max sum of squared residuals per channel")
+
 register(Method(
     name="bspline",
     summary="smoothing cubic B-spline per channel (thesis 3.3, scipy splrep/splev)",
-    params=(Param("s", float, default=0.0041, low=0.0, help="max sum of squared residuals per channel"),),
+    params=(SMOOTHING_CONDITION,),
     filter=bspline,
     check=_check_bspline,
 ))

@@ -25,7 +25,8 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize.elementwise import find_root
 
-from processing.smoothing.registry import Method, Param, register
+from processing.smoothing.classical import SMOOTHING_CONDITION
+from processing.smoothing.registry import Method, register
 
 __all__ = ["MAX_FRAMES", "demmler_reinsch", "smoothing_spline", "smoothing_spline_lam"]
 
@@ -135,7 +136,7 @@ def _check(p: dict, n_frames: int, fps: float) -> None:
 register(Method(
     name="spline",
     summary="cubic smoothing spline with the B-spline's condition sum((g - y)^2) <= s, vectorised (Reinsch)",
-    params=(Param("s", float, default=0.0041, low=0.0, help="max sum of squared residuals per channel"),),
+    params=(SMOOTHING_CONDITION,),
     filter=smoothing_spline,
     check=_check,
 ))
