@@ -40,14 +40,21 @@ def _env(database_url: str, extra: dict[str, str] | None = None) -> dict[str, st
     }
 
 
+# The documented production recipe (server/README.md): threaded workers, so a slow or half-sent request holds one
+# thread, not a whole worker process.
+RECIPE = ("--worker-class", "gthread", "--threads", "32")
+
+
 class Server:
     """The production server command in its own process group, so that a crash can be simulated by SIGKILL."""
 
     def __init__(self, database_url: str, workdir: Path, workers: int = 4, port: int | None = None,
-                 env: dict[str, str] | None = None, args: tuple[str, ...] = ()) -> None:
-        """``env``: extra environment (settings); ``args``: extra gunicorn options (e.g. a worker class)."""
+                 env: dict[str, str] | None = None, args: tuple[str, ...] = RECIPE,
+                 app: str = "server:create_app()") -> None:
+        """``env``: extra environment (settings); ``args``: gunicorn options (default: the recipe's workers);
+        ``app``: the WSGI application (a bare one for comparisons)."""
         self.database_url, self.workdir, self.workers = database_url, Path(workdir), workers
-        self.env, self.args = env or {}, tuple(args)
+        self.env, self.args, self.app = env or {}, tuple(args), app
         self.port = port or free_port()
         self.base = f"http://127.0.0.1:{self.port}"
         self.log = self.workdir / "gunicorn.log"
@@ -68,7 +75,7 @@ class Server:
             "--graceful-timeout",
             "5",
             *self.args,
-            "server:create_app()",
+            self.app,
         ]
         with self.log.open("ab") as log:
             self.proc = subprocess.Popen(
@@ -84,11 +91,25 @@ class Server:
             if self.proc.poll() is not None:
                 raise RuntimeError(f"gunicorn exited with {self.proc.returncode}:\n{self.log_tail()}")
             with contextlib.suppress(requests.RequestException):
-                if requests.get(self.base + "/api/v1/openapi.json", timeout=2).status_code == 200:
+                if requests.get(self.base + "/api/v1/openapi.json", timeout=2).status_code in (200, 404):
                     return self
             time.sleep(0.1)
         self.stop()
         raise RuntimeError(f"gunicorn did not answer within {timeout} s:\n{self.log_tail()}")
+
+    def cpu_seconds(self) -> float:
+        """User + system CPU time of the master and every live worker (the process group), in seconds."""
+        if self.proc is None:
+            return 0.0
+        total, tick = 0, os.sysconf("SC_CLK_TCK")
+        for stat in Path("/proc").glob("[0-9]*/stat"):
+            try:
+                fields = stat.read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[2]) == self.proc.pid:  # pgrp
+                total += int(fields[11]) + int(fields[12])  # utime, stime
+        return total / tick
 
     def log_tail(self, chars: int = 3000) -> str:
         return self.log.read_text(errors="replace")[-chars:] if self.log.exists() else ""
@@ -136,9 +157,9 @@ def cli(database_url: str, workdir: Path, *args: str, env: dict[str, str] | None
     return result.stdout
 
 
-def publish(bundle: Path, database_url: str, workdir: Path) -> str:
+def publish(bundle: Path, database_url: str, workdir: Path, env: dict[str, str] | None = None) -> str:
     """``jitterlab publish BUNDLE`` into ``database_url``; returns the survey id."""
-    cli(database_url, workdir, "publish", str(bundle))
+    cli(database_url, workdir, "publish", str(bundle), env=env)
     return json.loads((bundle / "manifest.json").read_text())["survey_id"]
 
 
@@ -161,13 +182,14 @@ def count_sets(bundle: Path) -> int:
 
 
 @contextlib.contextmanager
-def database(kind: str, workdir: Path) -> Iterator[str]:
-    """A fresh database URL: a SQLite file in workdir, or a new PostgreSQL cluster (tests/server/pg_cluster.py)."""
+def database(kind: str, workdir: Path, fsync: bool = False) -> Iterator[str]:
+    """A fresh database URL: a SQLite file in workdir, or a new PostgreSQL cluster (tests/server/pg_cluster.py;
+    ``fsync`` on as a production server has it, off as a throwaway test cluster)."""
     if kind == "sqlite":
         yield f"sqlite:///{workdir / 'load.sqlite3'}"
         return
     sys.path.insert(0, str(REPO / "tests" / "server"))
-    from pg_cluster import Cluster
+    from pg_cluster import Cluster  # type: ignore[import-not-found]
 
-    with Cluster() as cluster:
+    with Cluster(fsync=fsync) as cluster:
         yield cluster.url

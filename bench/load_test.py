@@ -61,15 +61,20 @@ class GaveUp(Exception):
 class Participant:
     """One simulated participant: a requests session, a seeded rng and a deadline."""
 
-    def __init__(self, base: str, survey_id: str, seed: int, stats: Stats, deadline: float, stimuli: bool) -> None:
+    def __init__(self, base: str, survey_id: str, seed: int, stats: Stats, deadline: float, stimuli: bool,
+                 think: tuple[float, float] | None = None, start_delay: float = 0.0) -> None:
+        """``think``: seconds (low, high) spent on each set before its ranking (paced mode); ``start_delay``: seconds
+        before the first request (participants arrive over a ramp)."""
         self.base, self.survey_id, self.stats, self.deadline = base, survey_id, stats, deadline
+        self.think, self.start_delay = think, start_delay
         self.rng = random.Random(seed)
         self.http = requests.Session()
         # each participant from its own address (the server trusts one proxy hop): rate limits are per address
         self.http.headers["X-Forwarded-For"] = f"10.{seed >> 16 & 255}.{seed >> 8 & 255}.{seed & 255}"
         self.fetch_stimuli = stimuli
 
-    def call(self, method: str, endpoint: str, path: str, expect: int = 200, **kw: object) -> requests.Response:
+    def call(self, method: str, endpoint: str, path: str, expect: int | tuple[int, ...] = 200,
+             **kw: object) -> requests.Response:
         """One API call, retried on connection errors and 502/503/504 until the deadline."""
         attempt = 0
         while True:
@@ -81,7 +86,7 @@ class Participant:
             else:
                 with self.stats.lock:
                     self.stats.latencies[endpoint].append(time.perf_counter() - start)
-                if resp.status_code == expect:
+                if resp.status_code in ((expect,) if isinstance(expect, int) else expect):
                     return resp
                 if resp.status_code not in RETRY_STATUS:
                     with self.stats.lock:
@@ -96,12 +101,13 @@ class Participant:
             time.sleep(min(1.0, 0.05 * 2**attempt) * (0.5 + self.rng.random()))
 
     def run(self) -> None:
+        time.sleep(self.start_delay)
         self.call("GET", "GET survey", f"/api/v1/surveys/{self.survey_id}")
         start = self.call(
             "POST",
             "POST participants",
             f"/api/v1/surveys/{self.survey_id}/participants",
-            expect=201,
+            expect=(200, 201),  # 200: a retry after a lost 201 resumes the participant it made
             json={"prolific_pid": f"load-{self.rng.getrandbits(32):08x}"},
         ).json()
         pid, auth = start["participant_id"], {"Authorization": f"Bearer {start['token']}"}
@@ -111,6 +117,8 @@ class Participant:
                 if self.fetch_stimuli:
                     for stim in s["stimuli"]:
                         self.call("GET", "GET stimulus", stim["url"])
+                if self.think:
+                    time.sleep(self.rng.uniform(*self.think))
                 ranking = [st["label"] for st in s["stimuli"]]
                 self.rng.shuffle(ranking)
                 body = {"ranking": ranking, "seconds_on_set": round(self.rng.uniform(5, 60), 1), "loops_watched": 2}
@@ -141,11 +149,15 @@ def run_load(
     timeout: float = 600.0,
     stimuli: bool = True,
     stats: Stats | None = None,
+    think: tuple[float, float] | None = None,
+    ramp: float = 0.0,
 ) -> tuple[Stats, float]:
-    """All participants at once (one thread each); returns the client-side stats and the wall time in s."""
+    """All participants at once (one thread each; paced: arriving evenly over ``ramp`` s and thinking ``think`` s
+    per set); returns the client-side stats and the wall time in s."""
     stats = stats or Stats()
     deadline = time.monotonic() + timeout
-    clients = [Participant(base, survey_id, seed * 100_003 + i, stats, deadline, stimuli) for i in range(participants)]
+    clients = [Participant(base, survey_id, seed * 100_003 + i, stats, deadline, stimuli, think,
+                           ramp * i / max(1, participants)) for i in range(participants)]
     start = time.perf_counter()
     with ThreadPoolExecutor(max_workers=participants) as pool:
         list(pool.map(lambda c: c.run_safely(), clients))
@@ -287,6 +299,15 @@ def main(argv: list[str] | None = None) -> int:
         metavar="FRACTION",
         help="SIGKILL the server once this fraction of the rankings is acknowledged, then restart it",
     )
+    parser.add_argument("--paced", action="store_true",
+                        help="paced mode (bench/load_paced.py): think time, PUT p99 with and without stimulus "
+                             "downloads, CPU per PUT against a bare route; PostgreSQL with fsync=on")
+    parser.add_argument("--think", type=float, nargs=2, default=(2.0, 6.0), metavar=("LOW", "HIGH"),
+                        help="paced mode: seconds spent on each set (uniform, default 2 6)")
+    parser.add_argument("--ramp", type=float, default=20.0, help="paced mode: participants arrive over this many s")
+    parser.add_argument("--cpu-puts", type=int, default=300, help="paced mode: PUTs for the CPU measurement")
+    parser.add_argument("--stimuli-files", action="store_true",
+                        help="paced mode: serve stimuli from exported immutable files (JITTERLAB_STIMULI_DIR)")
     args = parser.parse_args(argv)
     kinds = [k.strip() for k in args.db.split(",") if k.strip()]
     unknown = sorted(set(kinds) - {"sqlite", "postgres"})
@@ -296,6 +317,10 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--participants and --workers must be at least 1")
     if args.kill_at is not None and not 0 < args.kill_at < 1:
         parser.error(f"--kill-at must be a fraction between 0 and 1, got {args.kill_at}")
+    if args.paced:
+        from bench.load_paced import paced
+
+        return 0 if all([paced(kind, args) for kind in kinds]) else 1
     return 0 if all([bench(kind, args) for kind in kinds]) else 1
 
 

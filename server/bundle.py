@@ -10,6 +10,7 @@ import json
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from sqlalchemy import delete, func, select
 from sqlalchemy.orm import Session
@@ -68,7 +69,7 @@ def _require(cond: bool, where: str, message: str) -> None:
         raise BundleError(f"{where}: {message}")
 
 
-def _check_stimuli(stimuli: object, where: str, set_id: str, n_labels: int | None,
+def _check_stimuli(stimuli: Any, where: str, set_id: str, n_labels: int | None,
                    seen: dict[str, str]) -> list[dict]:
     _require(isinstance(stimuli, list) and bool(stimuli), where, "'stimuli' must be a non-empty list")
     if n_labels is not None:
@@ -92,7 +93,7 @@ def _check_manifest(m: dict, where: str) -> dict[str, str]:
     _require(isinstance(sid, str) and bool(SURVEY_ID.match(sid)), where,
              "'survey_id' must be 1-64 letters, digits, '_', '.', '-'")
     _require(isinstance(m.get("title"), str), where, "'title' must be a string")
-    labels = m.get("labels")
+    labels: Any = m.get("labels")
     _require(isinstance(labels, list) and len(labels) >= 2 and all(isinstance(x, str) for x in labels)
              and len(set(labels)) == len(labels), where, "'labels' must be a list of distinct strings")
     cb = m.get("counterbalance") or {}
@@ -109,12 +110,12 @@ def _check_manifest(m: dict, where: str) -> dict[str, str]:
                      f"{where}.feedback[{i}]", "a scale needs integer 'min' < 'max'")
     seen: dict[str, str] = {}
     set_ids: set[str] = set()
-    sections = m.get("sections")
+    sections: Any = m.get("sections")
     _require(isinstance(sections, list) and bool(sections), where, "'sections' must be a non-empty list")
     for i, sec in enumerate(sections):
         w = f"{where}.sections[{i}]"
         _require(isinstance(sec, dict) and isinstance(sec.get("section_id"), str), w, "needs a 'section_id'")
-        sets = sec.get("sets")
+        sets: Any = sec.get("sets")
         _require(isinstance(sets, list) and bool(sets), w, "'sets' must be a non-empty list")
         for j, st in enumerate(sets):
             ws = f"{w}.sets[{j}]"
@@ -135,7 +136,8 @@ def _check_key(key: dict, manifest: dict, stimuli: dict[str, str], where: str) -
     _require(key.get("format") == KEY_FORMAT, where, f"'format' must be {KEY_FORMAT!r}")
     _require(key.get("survey_id") == manifest["survey_id"], where,
              f"'survey_id' {key.get('survey_id')!r} differs from the manifest's {manifest['survey_id']!r}")
-    ksets, kstim = key.get("sets"), key.get("stimuli")
+    ksets: Any = key.get("sets")
+    kstim: Any = key.get("stimuli")
     _require(isinstance(ksets, dict) and isinstance(kstim, dict), where, "'sets' and 'stimuli' must be objects")
     for sec in manifest["sections"]:
         for st in sec["sets"]:

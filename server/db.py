@@ -27,13 +27,16 @@ def make_engine(url: str, busy_timeout_ms: int = 15000) -> Engine:
     """An engine for ``url``; SQLite files get their directory created and the pragmas set on every connection."""
     parsed = make_url(url)
     if parsed.get_backend_name() != "sqlite":
-        return create_engine(url, pool_pre_ping=True, future=True)
+        # No pool_pre_ping: it costs a round trip on every request. A connection that died with a restarted server
+        # fails its request with a disconnect error (503, retried by the client), and SQLAlchemy then discards
+        # every pooled connection of that generation, so the next requests get fresh ones.
+        return create_engine(url, future=True)
     if parsed.database and parsed.database != ":memory:":
         Path(parsed.database).parent.mkdir(parents=True, exist_ok=True)
     engine = create_engine(url, connect_args={"timeout": busy_timeout_ms / 1000}, future=True)
 
     @event.listens_for(engine, "connect")
-    def _sqlite_pragmas(dbapi_conn, _record):  # type: ignore[no-untyped-def]
+    def _sqlite_pragmas(dbapi_conn, _record):
         # Let us issue BEGIN ourselves (pysqlite's implicit BEGIN is deferred and cannot be made IMMEDIATE).
         dbapi_conn.isolation_level = None
         cur = dbapi_conn.cursor()
@@ -45,7 +48,7 @@ def make_engine(url: str, busy_timeout_ms: int = 15000) -> Engine:
         cur.close()
 
     @event.listens_for(engine, "begin")
-    def _sqlite_begin(conn):  # type: ignore[no-untyped-def]
+    def _sqlite_begin(conn):
         # Requests that read only (GET: stimuli, resume, dashboards) never write, so they begin deferred and
         # run in parallel on WAL snapshots; everything else takes the write lock up front.
         read_only = has_request_context() and not g.get("jitterlab_write", False) and (

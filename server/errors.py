@@ -46,7 +46,7 @@ def init_app(app: Flask) -> None:
         return json_error(exc.status, exc.code, exc.message, **exc.extra)
 
     @app.errorhandler(HTTPException)
-    def _http_error(exc: HTTPException):  # type: ignore[no-untyped-def]
+    def _http_error(exc: HTTPException):
         if not _wants_json():
             return exc
         status = exc.code or 500
@@ -61,7 +61,7 @@ def init_app(app: Flask) -> None:
 
     @app.errorhandler(OperationalError)
     @app.errorhandler(DBAPIError)
-    def _database_error(exc: DBAPIError):  # type: ignore[no-untyped-def]
+    def _database_error(exc: DBAPIError):
         # A read-only directory, a full disk, a lock held too long or a database restart: the client should
         # keep its answer and retry; the next request gets a fresh connection (pool_pre_ping / rollback).
         app.logger.error("database error on %s %s: %s", request.method, request.path, exc.orig)
@@ -76,7 +76,7 @@ def init_app(app: Flask) -> None:
         return resp
 
     @app.errorhandler(Exception)
-    def _unexpected(exc: Exception):  # type: ignore[no-untyped-def]
+    def _unexpected(exc: Exception):
         app.logger.exception("unhandled error on %s %s", request.method, request.path)
         _rollback()
         if _wants_json():

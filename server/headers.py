@@ -25,18 +25,18 @@ def init_app(app: Flask) -> None:
     ancestors = " ".join(str(cfg["FRAME_ANCESTORS"]).replace(",", " ").split()) or "'none'"
     csp = CSP.format(ancestors=ancestors)
 
+    fixed = [("Content-Security-Policy", csp), ("X-Content-Type-Options", "nosniff"),
+             ("Referrer-Policy", "no-referrer"), ("Cross-Origin-Opener-Policy", "same-origin"),
+             ("Permissions-Policy", "camera=(), microphone=(), geolocation=(), payment=()")]
+    if ancestors == "'none'":
+        fixed.append(("X-Frame-Options", "DENY"))  # for browsers without CSP frame-ancestors
+    if cfg.get("SESSION_COOKIE_SECURE"):
+        fixed.append(("Strict-Transport-Security", HSTS))
+
     @app.after_request
     def _security_headers(resp: Response) -> Response:
         h = resp.headers
-        h.setdefault("Content-Security-Policy", csp)
-        h.setdefault("X-Content-Type-Options", "nosniff")
-        h.setdefault("Referrer-Policy", "no-referrer")
-        h.setdefault("Cross-Origin-Opener-Policy", "same-origin")
-        h.setdefault("Permissions-Policy", "camera=(), microphone=(), geolocation=(), payment=()")
-        if ancestors == "'none'":
-            h.setdefault("X-Frame-Options", "DENY")  # for browsers without CSP frame-ancestors
-        if cfg.get("SESSION_COOKIE_SECURE"):
-            h.setdefault("Strict-Transport-Security", HSTS)
+        h.extend(fixed)  # no view sets these
         if request.path.startswith("/admin"):
             # Researcher pages show responses: never kept in a shared cache or the browser's history cache.
             h.setdefault("Cache-Control", "no-store")

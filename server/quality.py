@@ -27,7 +27,7 @@ COLUMNS = ["participant_id", "prolific_pid", "study_id", "session_id", "started_
            "quality_flags"]
 
 
-def _seconds(later, earlier) -> float:  # type: ignore[no-untyped-def]
+def _seconds(later, earlier) -> float:
     # SQLite gives naive datetimes, PostgreSQL aware ones; both columns come from the same database.
     return (later - earlier).total_seconds()
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import time
+from typing import Any
 
 from flask import Flask, current_app, request
 from flask_limiter import Limiter
@@ -39,7 +40,7 @@ class SqlStorage(Storage):
     STORAGE_SCHEME = ["jitterlab-sql"]
 
     def __init__(self, uri: str | None = None, wrap_exceptions: bool = False, engine: Engine | None = None,
-                 **options: object) -> None:
+                 **options: float | str | bool) -> None:
         if engine is None:
             raise ValueError("jitterlab-sql:// rate-limit storage needs the engine as a storage option")
         self.engine = engine
@@ -54,9 +55,9 @@ class SqlStorage(Storage):
     def incr(self, key: str, expiry: int, amount: int = 1) -> int:
         now = time.time()
         insert = postgresql.insert if self.engine.dialect.name == "postgresql" else sqlite.insert
-        stmt = insert(RateLimit).values(key=key, count=amount, expires_at=now + expiry)
+        values = insert(RateLimit).values(key=key, count=amount, expires_at=now + expiry)
         expired = RateLimit.expires_at <= now
-        stmt = stmt.on_conflict_do_update(index_elements=["key"], set_={
+        stmt = values.on_conflict_do_update(index_elements=["key"], set_={
             "count": case((expired, amount), else_=RateLimit.count + amount),
             "expires_at": case((expired, now + expiry), else_=RateLimit.expires_at)}).returning(RateLimit.count)
         with self.engine.begin() as conn:
@@ -91,7 +92,7 @@ def _login_account_key() -> str:
     return f"{get_remote_address()}|{(request.form.get('username') or '')[:80].lower()}"
 
 
-def _failed_login(response) -> bool:  # type: ignore[no-untyped-def]
+def _failed_login(response) -> bool:
     return response.status_code == 401
 
 
@@ -118,7 +119,10 @@ def init_app(app: Flask, engine: Engine) -> Limiter:
     app.extensions["jitterlab_limiter"] = limiter  # the wrapped views hold it by weak reference only
     # Registered after the limiter's own after_request, so it runs before it (Flask runs them in reverse).
     app.after_request(end_request_transaction)
-    views = app.view_functions
+    limited = {"admin.login", "api.create_participant", "api.record_screenout"}
+    # Every other request skips the limiter's per-request bookkeeping (a tenth of a ranking PUT's CPU time).
+    limiter.request_filter(lambda: request.endpoint not in limited)
+    views: dict[str, Any] = app.view_functions
     views["admin.login"] = limiter.limit(lambda: _setting("LIMIT_LOGIN_ACCOUNT"), key_func=_login_account_key,
                                          methods=["POST"], deduct_when=_failed_login)(
         limiter.limit(lambda: _setting("LIMIT_LOGIN_ADDRESS"), methods=["POST"], deduct_when=_failed_login)(

@@ -14,7 +14,7 @@ PUBLIC_ENDPOINTS = {"admin.login"}
 
 
 @bp.before_request
-def require_login():  # type: ignore[no-untyped-def]
+def require_login():
     researcher_id = session.get("researcher_id")
     researcher = get_session().get(Researcher, researcher_id) if researcher_id is not None else None
     if researcher is not None and session.get("session_version") != researcher.session_version:

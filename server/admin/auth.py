@@ -79,7 +79,7 @@ def _safe_next(target: str | None) -> str:
 
 
 @bp.route("/login", methods=["GET", "POST"])
-def login():  # type: ignore[no-untyped-def]
+def login():
     form = LoginForm()
     error = None
     if form.validate_on_submit():
@@ -107,7 +107,7 @@ def login():  # type: ignore[no-untyped-def]
 
 
 @bp.post("/logout")
-def logout():  # type: ignore[no-untyped-def]
+def logout():
     form = LogoutForm()
     if form.validate_on_submit():
         if g.researcher is not None:

@@ -33,7 +33,7 @@ def feedback_rows(session: Session, survey_id: str) -> list[dict]:
                    Participant.completed_at).where(Participant.survey_id == survey_id,
                                                    Participant.feedback_json.is_not(None))
             .order_by(Participant.id)):
-        answers = json.loads(feedback)
+        answers = json.loads(feedback or "{}")
         for q in questions:
             rows.append({"participant_id": pid, "prolific_pid": prolific, "question_id": q["id"], "kind": q["kind"],
                          "question": q.get("text", q.get("label", "")), "answer": answers.get(q["id"]),
@@ -47,7 +47,7 @@ def _csv(name: str, survey_id: str, text: str) -> Response:
 
 
 @bp.get("/surveys/<survey_id>/feedback.csv")
-def export_feedback(survey_id: str):  # type: ignore[no-untyped-def]
+def export_feedback(survey_id: str):
     session = get_session()
     if survey_store.docs(session, survey_id) is None:
         abort(404)
@@ -55,7 +55,7 @@ def export_feedback(survey_id: str):  # type: ignore[no-untyped-def]
 
 
 @bp.get("/surveys/<survey_id>/participants.csv")
-def export_participants(survey_id: str):  # type: ignore[no-untyped-def]
+def export_participants(survey_id: str):
     session = get_session()
     docs = survey_store.docs(session, survey_id)
     if docs is None:

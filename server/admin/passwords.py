@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 
-from zxcvbn import zxcvbn
+from zxcvbn import zxcvbn  # type: ignore[import-untyped]
 
 MIN_SCORE = 3
 MAX_LENGTH = 256  # the login form's limit; zxcvbn's cost grows with the length

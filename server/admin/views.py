@@ -25,7 +25,7 @@ def _docs(survey_id: str) -> survey_store.SurveyDocs:
 
 
 @bp.get("/")
-def surveys():  # type: ignore[no-untyped-def]
+def surveys():
     session = get_session()
     rows = [(s, survey_counts(session, survey_store.docs_for(s)))
             for s in session.scalars(select(Survey).order_by(Survey.survey_id))]
@@ -33,14 +33,14 @@ def surveys():  # type: ignore[no-untyped-def]
 
 
 @bp.get("/surveys/<survey_id>")
-def dashboard(survey_id: str):  # type: ignore[no-untyped-def]
+def dashboard(survey_id: str):
     docs = _docs(survey_id)
     return render_template("admin/dashboard.html", docs=docs, counts=survey_counts(get_session(), docs),
                            logout=LogoutForm())
 
 
 @bp.get("/api/surveys/<survey_id>/counts")
-def counts_json(survey_id: str):  # type: ignore[no-untyped-def]
+def counts_json(survey_id: str):
     found = survey_store.load(get_session(), survey_id)
     if found is None:
         raise ApiError(404, "unknown_survey", f"no published survey {survey_id!r}")
@@ -48,14 +48,14 @@ def counts_json(survey_id: str):  # type: ignore[no-untyped-def]
 
 
 @bp.get("/surveys/<survey_id>/export.csv")
-def export_csv(survey_id: str):  # type: ignore[no-untyped-def]
+def export_csv(survey_id: str):
     _docs(survey_id)
     text = to_csv(rows_from_db(get_session(), survey_id))
     return Response(text, mimetype="text/csv",
                     headers={"Content-Disposition": f'attachment; filename="{survey_id}-responses.csv"'})
 
 
-def _report(survey_id: str, with_figures: bool = True):  # type: ignore[no-untyped-def]
+def _report(survey_id: str, with_figures: bool = True):
     # Imported here: numpy, pandas, scipy and matplotlib would otherwise load in every worker at start.
     from server.report import build
 
@@ -67,7 +67,7 @@ def _report(survey_id: str, with_figures: bool = True):  # type: ignore[no-untyp
 
 
 @bp.get("/surveys/<survey_id>/report")
-def report(survey_id: str):  # type: ignore[no-untyped-def]
+def report(survey_id: str):
     from server.report.build import data_uri
 
     rep = _report(survey_id)
@@ -77,7 +77,7 @@ def report(survey_id: str):  # type: ignore[no-untyped-def]
 
 
 @bp.get("/surveys/<survey_id>/report.zip")
-def report_zip(survey_id: str):  # type: ignore[no-untyped-def]
+def report_zip(survey_id: str):
     from server.report.build import zip_bytes
 
     data = zip_bytes(_report(survey_id))
@@ -86,13 +86,13 @@ def report_zip(survey_id: str):  # type: ignore[no-untyped-def]
 
 
 @bp.get("/surveys/<survey_id>/preview")
-def preview(survey_id: str):  # type: ignore[no-untyped-def]
+def preview(survey_id: str):
     _docs(survey_id)
     return index_response()
 
 
 @bp.get("/api/surveys/<survey_id>/preview")
-def preview_json(survey_id: str):  # type: ignore[no-untyped-def]
+def preview_json(survey_id: str):
     found = survey_store.load(get_session(), survey_id)
     if found is None:
         raise ApiError(404, "unknown_survey", f"no published survey {survey_id!r}")

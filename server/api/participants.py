@@ -6,9 +6,10 @@ import datetime as dt
 import hashlib
 import hmac
 import json
+from typing import cast
 
-from flask import request
-from sqlalchemy import select
+from flask import current_app, request
+from sqlalchemy import Table, bindparam, select
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Session
 
@@ -17,6 +18,7 @@ from server import surveys as survey_store
 from server.api.body import parse_body
 from server.api.reply import reply
 from server.api.schemas import (
+    Assignment,
     Completion,
     FeedbackBody,
     FeedbackStored,
@@ -30,22 +32,54 @@ from server.errors import ApiError
 from server.models import Participant, Ranking
 
 
-def _authenticate(session: Session, participant_id: str, lock: bool = False) -> Participant:
+def _bearer_digest() -> str:
     header = request.headers.get("Authorization", "")
     scheme, _, token = header.partition(" ")
     if scheme.lower() != "bearer" or not token.strip():
         raise ApiError(401, "missing_token", "send the participant token as 'Authorization: Bearer TOKEN'")
+    return hashlib.sha256(token.strip().encode()).hexdigest()
+
+
+def _check(found, participant_id: str, digest: str):
+    if found is None:
+        raise ApiError(404, "unknown_participant", f"no participant {participant_id!r}")
+    if not hmac.compare_digest(digest, found.token_sha256):
+        raise ApiError(403, "invalid_token", "the token does not belong to this participant")
+    return found
+
+
+def _authenticate(session: Session, participant_id: str, lock: bool = False) -> Participant:
+    digest = _bearer_digest()
     query = select(Participant).where(Participant.participant_id == participant_id)
     if lock:
         # Serialises a participant's writes on PostgreSQL (SQLite already holds the write lock from BEGIN).
         query = query.with_for_update()
-    participant = session.scalars(query).first()
-    if participant is None:
-        raise ApiError(404, "unknown_participant", f"no participant {participant_id!r}")
-    digest = hashlib.sha256(token.strip().encode()).hexdigest()
-    if not hmac.compare_digest(digest, participant.token_sha256):
-        raise ApiError(403, "invalid_token", "the token does not belong to this participant")
-    return participant
+    return _check(session.scalars(query).first(), participant_id, digest)
+
+
+# The ranking PUT is the hot path: its statements are built once (SQLAlchemy then reuses their compiled form) and
+# read only the columns it needs, with no ORM objects.
+_P, _R = Participant.__table__.c, cast(Table, Ranking.__table__)  # Core tables: no ORM layer on the hot path
+_RANKER = (select(_P.id, _P.survey_id, _P.token_sha256, _P.assignment_json, _P.completed_at)
+           .where(_P.participant_id == bindparam("pid")).with_for_update())
+_STORED = select(_R.c.ranking_json).where(_R.c.participant_pk == bindparam("pk"), _R.c.set_id == bindparam("set_id"))
+_VALUES = ("participant_pk", "set_id", "ranking_json", "seconds_on_set", "loops_watched", "playback_fps",
+           "playback_hidden", "playback_frames", "created_at", "updated_at")
+_UPSERTS: dict[str, object] = {}
+
+
+def _upsert(dialect: str):
+    """INSERT ... ON CONFLICT (participant, set) DO UPDATE ... WHERE the ranking changed, RETURNING id: a row
+    comes back when this call stored something (a new answer or a revision), none when it was already stored."""
+    stmt = _UPSERTS.get(dialect)
+    if stmt is None:
+        insert = postgresql.insert if dialect == "postgresql" else sqlite.insert
+        ins = insert(_R).values({name: bindparam(name) for name in _VALUES})
+        stmt = _UPSERTS[dialect] = ins.on_conflict_do_update(
+            index_elements=["participant_pk", "set_id"],
+            set_={name: ins.excluded[name] for name in _VALUES[2:] if name != "created_at"},
+            where=_R.c.ranking_json != ins.excluded.ranking_json).returning(_R.c.id)
+    return stmt
 
 
 def _answers(session: Session, participant: Participant) -> dict[str, list[str]]:
@@ -53,21 +87,28 @@ def _answers(session: Session, participant: Participant) -> dict[str, list[str]]
     return {r.set_id: json.loads(r.ranking_json) for r in rows}
 
 
-def _docs(session: Session, participant: Participant) -> survey_store.SurveyDocs:
-    found = survey_store.docs(session, participant.survey_id)
-    if found is None:  # the survey row is gone (cascade deletes the participant too): only in a race
-        raise ApiError(404, "unknown_survey", f"no published survey {participant.survey_id!r}")
+def _docs(session: Session, participant) -> survey_store.SurveyDocs:
+    # A survey that has participants cannot be replaced (publish refuses), so its documents are fixed for good:
+    # kept per app by survey id, with no query at all.
+    cache = current_app.extensions.setdefault("jitterlab_participant_docs", {})
+    found = cache.get(participant.survey_id)
+    if found is None:
+        found = survey_store.docs(session, participant.survey_id)
+        if found is None:  # the survey row is gone (cascade deletes the participant too): only in a race
+            raise ApiError(404, "unknown_survey", f"no published survey {participant.survey_id!r}")
+        cache[participant.survey_id] = found
     return found
 
 
 @route("GET", "/participants/<participant_id>", operation_id="getParticipant",
        summary="Resume: the assignment and the answers stored so far", ok=ParticipantState, auth=True)
-def get_participant(participant_id: str):  # type: ignore[no-untyped-def]
+def get_participant(participant_id: str):
     session = get_session()
     p = _authenticate(session, participant_id)
     return reply(ParticipantState(
         participant_id=p.participant_id, survey_id=p.survey_id,
-        assignment=assignment.public_assignment(json.loads(p.assignment_json), p.participant_id),
+        assignment=Assignment.model_validate(assignment.public_assignment(json.loads(p.assignment_json),
+                                                                          p.participant_id)),
         answered=_answers(session, p), completed=p.completed_at is not None,
         feedback=json.loads(p.feedback_json) if p.feedback_json else None))
 
@@ -84,50 +125,39 @@ def _check_ranking(value: list[str], labels: list[str]) -> list[str]:
     return value
 
 
-def _insert_ignore(session: Session, values: dict) -> bool:
-    """INSERT ... ON CONFLICT DO NOTHING on (participant, set); True when this call stored the row."""
-    dialect = session.get_bind().dialect.name
-    insert = postgresql.insert if dialect == "postgresql" else sqlite.insert
-    stmt = (insert(Ranking).values(**values)
-            .on_conflict_do_nothing(index_elements=["participant_pk", "set_id"]).returning(Ranking.id))
-    # RETURNING gives a row only when this statement inserted (rowcount is not reliable across drivers).
-    return session.execute(stmt).first() is not None
-
-
 @route("PUT", "/participants/<participant_id>/rankings/<set_id>", operation_id="putRanking",
        summary="Store one set's ranking (idempotent per participant and set)", ok=RankingStored, body=RankingBody,
        auth=True, errors=(409, 422))
-def put_ranking(participant_id: str, set_id: str):  # type: ignore[no-untyped-def]
+def put_ranking(participant_id: str, set_id: str):
     # Parsed before the first query: on SQLite that query takes the write lock, which no parsing may hold.
     body = parse_body(RankingBody)
+    digest = _bearer_digest()
     session = get_session()
-    participant = _authenticate(session, participant_id, lock=True)
-    doc = json.loads(participant.assignment_json)
-    if set_id not in assignment.set_ids_in_order(doc):
+    conn = session.connection()
+    # FOR UPDATE serialises a participant's writes on PostgreSQL (SQLite holds the write lock from BEGIN).
+    participant = _check(conn.execute(_RANKER, {"pid": participant_id}).first(), participant_id, digest)
+    if set_id not in assignment.set_ids_in_order(json.loads(participant.assignment_json)):
         raise ApiError(404, "set_not_assigned", f"set {set_id!r} is not in this participant's assignment")
     ranking = _check_ranking(body.ranking, _docs(session, participant).labels)
     ranking_json = json.dumps(ranking, separators=(",", ":"))
-    play = body.playback
-    values = {"seconds_on_set": body.seconds_on_set, "loops_watched": body.loops_watched,
-              "playback_fps": play.fps if play else None, "playback_hidden": play.hidden if play else None,
-              "playback_frames": play.frames if play else None}
-    now = dt.datetime.now(dt.UTC)
-    stored = participant.completed_at is None and _insert_ignore(session, {
-        "participant_pk": participant.id, "set_id": set_id, "ranking_json": ranking_json,
-        "created_at": now, "updated_at": now, **values})
-    if not stored:
-        existing = session.scalars(select(Ranking).where(Ranking.participant_pk == participant.id,
-                                                         Ranking.set_id == set_id)).first()
-        if existing is not None and existing.ranking_json == ranking_json:
-            session.rollback()
-            return reply(RankingStored(set_id=set_id, ranking=ranking, stored=False))
-        if participant.completed_at is not None:
+    if participant.completed_at is not None:
+        stored = conn.execute(_STORED, {"pk": participant.id, "set_id": set_id}).scalar()
+        if stored != ranking_json:
             raise ApiError(409, "already_completed",
                            "this participant has completed the survey; answers can no longer change")
-        # Before completion a participant may revise a set (for example after going back in the survey).
-        existing.ranking_json, existing.updated_at = ranking_json, now
-        for name, value in values.items():
-            setattr(existing, name, value)
+        session.rollback()
+        return reply(RankingStored(set_id=set_id, ranking=ranking, stored=False))
+    play = body.playback
+    now = dt.datetime.now(dt.UTC)
+    # Before completion a participant may revise a set (for example after going back in the survey).
+    changed = conn.execute(_upsert(conn.dialect.name), {
+        "participant_pk": participant.id, "set_id": set_id, "ranking_json": ranking_json,
+        "seconds_on_set": body.seconds_on_set, "loops_watched": body.loops_watched,
+        "playback_fps": play.fps if play else None, "playback_hidden": play.hidden if play else None,
+        "playback_frames": play.frames if play else None, "created_at": now, "updated_at": now}).first()
+    if changed is None:
+        session.rollback()
+        return reply(RankingStored(set_id=set_id, ranking=ranking, stored=False))
     session.commit()
     return reply(RankingStored(set_id=set_id, ranking=ranking, stored=True))
 
@@ -150,7 +180,7 @@ def _check_feedback(answers: dict, questions: list[dict]) -> dict:
 @route("PUT", "/participants/<participant_id>/feedback", operation_id="putFeedback",
        summary="Store the feedback answers (idempotent)", ok=FeedbackStored, body=FeedbackBody, auth=True,
        errors=(409, 422))
-def put_feedback(participant_id: str):  # type: ignore[no-untyped-def]
+def put_feedback(participant_id: str):
     body = parse_body(FeedbackBody)
     session = get_session()
     participant = _authenticate(session, participant_id, lock=True)
@@ -170,7 +200,7 @@ def put_feedback(participant_id: str):  # type: ignore[no-untyped-def]
 @route("POST", "/participants/<participant_id>/complete", operation_id="complete",
        summary="Finish: the completion code, or 409 with the sets still missing", ok=Completion, auth=True,
        errors=(409,))
-def complete(participant_id: str):  # type: ignore[no-untyped-def]
+def complete(participant_id: str):
     session = get_session()
     participant = _authenticate(session, participant_id, lock=True)
     answered = _answers(session, participant)

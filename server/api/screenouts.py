@@ -16,7 +16,7 @@ from server.models import Screenout
 @route("POST", "/surveys/<survey_id>/screenouts", operation_id="recordScreenout",
        summary="Record that someone stopped before consent, and why", ok=ScreenoutStored, status=201,
        body=ScreenoutBody, errors=(404, 429))
-def record_screenout(survey_id: str):  # type: ignore[no-untyped-def]
+def record_screenout(survey_id: str):
     body = parse_body(ScreenoutBody)
     session = get_session()
     survey_or_404(survey_id)

@@ -11,6 +11,7 @@ import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Literal
 
 from pydantic import BaseModel
 from pydantic.json_schema import models_json_schema
@@ -100,8 +101,9 @@ def _operation(op: Operation) -> dict:
 def openapi_document() -> dict:
     """The OpenAPI 3.1 document of every registered operation."""
     models = {Error} | {m for op in OPERATIONS for m in (op.body, op.ok) if m is not None}
-    pairs = [(m, "validation" if any(op.body is m for op in OPERATIONS) else "serialization")
-             for m in sorted(models, key=lambda m: m.__name__)]
+    pairs: list[tuple[type[BaseModel], Literal["validation", "serialization"]]] = [
+        (m, "validation" if any(op.body is m for op in OPERATIONS) else "serialization")
+        for m in sorted(models, key=lambda m: m.__name__)]
     _, defs = models_json_schema(pairs, ref_template="#/components/schemas/{model}")
     paths: dict[str, dict] = {}
     for op in OPERATIONS:

@@ -7,17 +7,22 @@ file of the set: the quality signals compare it with the time of the set's answe
 from __future__ import annotations
 
 import datetime as dt
+import os
 import re
 import threading
 
-from flask import Response, request
+from flask import Response, current_app, request, send_file
 from sqlalchemy import select
 from sqlalchemy.dialects import postgresql, sqlite
+from werkzeug.wrappers import Response as WerkzeugResponse
 
 from server.api.spec import route
 from server.db import get_session, writing
 from server.errors import ApiError
 from server.models import Participant, Stimulus, StimulusFetch
+from server.stimuli_files import ENV_ACCEL, stimuli_dir
+
+IMMUTABLE = "public, max-age=31536000, immutable"
 
 _NAME = re.compile(r"^([0-9a-f]{16})\.glb$")
 _PARTICIPANT = re.compile(r"^[0-9a-f]{32}$")
@@ -49,19 +54,35 @@ def _note_fetch(participant_id: str, survey_id: str, set_id: str) -> None:
 
 @route("GET", "/stimuli/<path:stimulus_file>", operation_id="getStimulus", summary="A stimulus file (.glb)",
        errors=(404,), media_type="model/gltf-binary")
-def stimulus(stimulus_file: str):  # type: ignore[no-untyped-def]
+def stimulus(stimulus_file: str):
     match = _NAME.match(stimulus_file)
     if match is None:
         raise ApiError(404, "unknown_stimulus", "no such stimulus")
-    row = get_session().execute(select(Stimulus.data, Stimulus.sha256, Stimulus.survey_id, Stimulus.set_id)
-                                .where(Stimulus.stimulus_id == match.group(1))).first()
+    sid = match.group(1)
+    directory = stimuli_dir(current_app.config)
+    path = directory / f"{sid}.glb" if directory is not None else None
+    on_disk = path is not None and path.is_file()
+    # From a file only the metadata is read; the bytes come from the database only without one.
+    columns = (Stimulus.sha256, Stimulus.survey_id, Stimulus.set_id) + (() if on_disk else (Stimulus.data,))
+    row = get_session().execute(select(*columns).where(Stimulus.stimulus_id == sid)).first()
     if row is None:
         raise ApiError(404, "unknown_stimulus", "no such stimulus")
     participant_id = request.args.get("p", "")
     if _PARTICIPANT.match(participant_id):
         _note_fetch(participant_id, row.survey_id, row.set_id)
-    resp = Response(row.data, mimetype="model/gltf-binary")
-    resp.set_etag(row.sha256)
-    # Content never changes under an id (a changed bundle is refused or replaces the whole survey).
-    resp.headers["Cache-Control"] = "public, max-age=86400"
-    return resp.make_conditional(request)
+    get_session().rollback()  # nothing more to read: no transaction stays open while the bytes go out
+    accel = current_app.config.get("STIMULI_ACCEL") or os.environ.get(ENV_ACCEL)
+    resp: WerkzeugResponse
+    if on_disk and accel:
+        resp = Response(mimetype="model/gltf-binary")
+        resp.headers["X-Accel-Redirect"] = accel.rstrip("/") + f"/{sid}.glb"  # the proxy sends the file
+    elif on_disk:
+        assert path is not None
+        resp = send_file(path, mimetype="model/gltf-binary", etag=row.sha256, conditional=True)
+    else:
+        resp = Response(row.data, mimetype="model/gltf-binary")
+        resp.set_etag(row.sha256)
+        resp = resp.make_conditional(request, accept_ranges=True, complete_length=len(row.data))
+    # The name is content-stable (publish refuses other bytes under a stimulus id): cache it for good.
+    resp.headers["Cache-Control"] = IMMUTABLE
+    return resp

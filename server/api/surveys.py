@@ -15,7 +15,7 @@ from server import assignment
 from server import surveys as survey_store
 from server.api.body import parse_body
 from server.api.reply import reply
-from server.api.schemas import ParticipantCreate, ParticipantCreated, SurveyInfo
+from server.api.schemas import Assignment, ParticipantCreate, ParticipantCreated, PublicSet, SurveyInfo
 from server.api.spec import openapi_document, route
 from server.db import get_session
 from server.errors import ApiError
@@ -30,7 +30,7 @@ def survey_or_404(survey_id: str) -> survey_store.SurveyDocs:
 
 
 @route("GET", "/openapi.json", operation_id="getOpenApi", summary="This document")
-def openapi():  # type: ignore[no-untyped-def]
+def openapi():
     resp = jsonify(openapi_document())
     resp.cache_control.max_age = 60
     return resp
@@ -38,7 +38,7 @@ def openapi():  # type: ignore[no-untyped-def]
 
 @route("GET", "/surveys/<survey_id>", operation_id="getSurvey", summary="Public survey information",
        ok=SurveyInfo, errors=(404,))
-def get_survey(survey_id: str):  # type: ignore[no-untyped-def]
+def get_survey(survey_id: str):
     docs = survey_or_404(survey_id)
     m = docs.manifest
     training = m.get("training")
@@ -47,7 +47,8 @@ def get_survey(survey_id: str):  # type: ignore[no-untyped-def]
             {"label": label, "url": assignment.stimulus_url(s["stimulus_id"])}
             for label, s in zip(m["labels"], training["stimuli"], strict=True)]}
     return reply(SurveyInfo(survey_id=docs.survey_id, title=m["title"], texts=m.get("texts") or {},
-                            feedback=m.get("feedback") or [], labels=m["labels"], training=training,
+                            feedback=m.get("feedback") or [], labels=m["labels"],
+                            training=PublicSet.model_validate(training) if training else None,
                             n_sets=sum(len(sec["sets"]) for sec in m["sections"]),
                             bounds={st["set_id"]: st["bounds"] for st in _all_sets(m) if "bounds" in st},
                             min_fps=float((m.get("analysis") or {}).get("min_fps") or 0)))
@@ -101,7 +102,7 @@ def _new_token() -> tuple[str, str]:
 @route("POST", "/surveys/<survey_id>/participants", operation_id="createParticipant",
        summary="Start a participant (201), or resume the one this client key or Prolific id started (200)",
        ok=ParticipantCreated, status=201, also=(200,), body=ParticipantCreate, errors=(404, 429))
-def create_participant(survey_id: str):  # type: ignore[no-untyped-def]
+def create_participant(survey_id: str):
     body = parse_body(ParticipantCreate, allow_empty=True)
     session = get_session()
     docs = survey_or_404(survey_id)
@@ -120,7 +121,8 @@ def create_participant(survey_id: str):  # type: ignore[no-untyped-def]
         doc = json.loads(participant.assignment_json)
         session.commit()
         return reply(ParticipantCreated(participant_id=participant.participant_id, token=token, resumed=True,
-                                        assignment=assignment.public_assignment(doc, participant.participant_id)))
+                                        assignment=Assignment.model_validate(
+                                            assignment.public_assignment(doc, participant.participant_id))))
     sequence = n - 1
     seed = assignment.participant_seed(int(docs.key.get("seed", 0)), survey_id, sequence)
     row = _latin_row(session, survey_id, assignment.latin_period(docs.manifest))
@@ -133,4 +135,5 @@ def create_participant(survey_id: str):  # type: ignore[no-untyped-def]
     session.add(participant)
     session.commit()
     return reply(ParticipantCreated(participant_id=participant.participant_id, token=token, resumed=False,
-                                    assignment=assignment.public_assignment(doc, participant.participant_id)), 201)
+                                    assignment=Assignment.model_validate(
+                                        assignment.public_assignment(doc, participant.participant_id))), 201)

@@ -63,16 +63,15 @@ def _signed_rank_sum(absd: np.ndarray, positive: np.ndarray, max_values: int = 2
 
     Mean ranks take few distinct values (multiples of 1 / sets), so the rows are counted per distinct value
     instead of sorted: the average rank of a value is the count below it plus (its count + 1) / 2. Values
-    are told apart as scipy does, except that means of ranks equal up to rounding (1e-6 / 840) count as equal.
-    Data with many distinct values fall back to a sort.
+    are told apart exactly as scipy does (as floats). Data with many distinct values fall back to a sort.
     """
     b = absd.shape[0]
     valid = ~np.isnan(absd)
     present = absd[valid]
-    scaled = present * _LATTICE
-    code = np.rint(scaled)
-    if present.size and np.max(np.abs(scaled - code)) < 1e-6 and code.max() < 1e7:
-        # Means over up to 8 sets are multiples of 1/840: a value's code is its multiple (no sort needed).
+    code = np.rint(present * _LATTICE)
+    if present.size and code.max() < 1e7 and np.array_equal(code / _LATTICE, present):
+        # Values that are exactly code / 840 (means over 1, 2, 4 or 8 sets are) are equal exactly when their
+        # codes are: count them by code, no sort needed.
         seen = np.bincount(code.astype(np.int64))
         dense = np.cumsum(seen > 0) - 1
         code, v = dense[code.astype(np.int64)], int((seen > 0).sum())
@@ -143,7 +142,7 @@ def _sign_flip_p(doubled: np.ndarray, which: np.ndarray, observed: np.ndarray) -
     return np.minimum(1.0, 2.0 * np.minimum(less, greater))
 
 
-def wilcoxon_p(d: np.ndarray) -> np.ndarray:
+def wilcoxon_p(d: np.ndarray, joint: bool = False) -> np.ndarray:
     """Two-sided p of the Wilcoxon signed-rank test of paired differences, as ``scipy.stats.wilcoxon(x, y)``.
 
     scipy's defaults: zeros dropped (``zero_method="wilcox"``), no continuity correction, ``method="auto"``
@@ -154,6 +153,11 @@ def wilcoxon_p(d: np.ndarray) -> np.ndarray:
     ----------
     d : ndarray, shape (..., n)
         Differences x - y; leading axes are independent tests.
+    joint : bool
+        Decide between the exact test and the normal approximation once per family along the second-last
+        axis, as one vectorised ``scipy.stats.wilcoxon(..., axis=-1)`` call over the family does (the
+        report's post-hoc test calls it so above 13 participants): any tie or zero in the family means the
+        approximation for all of it.
 
     Returns
     -------
@@ -172,8 +176,12 @@ def wilcoxon_p(d: np.ndarray) -> np.ndarray:
     with np.errstate(invalid="ignore", divide="ignore"):
         z = (r_plus - count * (count + 1) / 4) / se
     p = np.where(count > 0, 2 * stats.norm.sf(np.abs(z)), 1.0)
-    exact = (~has_zero & ~has_tie) if n <= _EXACT_MAX else np.zeros(len(flat), bool)
-    flip = (has_zero | has_tie) & (count > 0) if n <= _PERMUTATION_MAX else np.zeros(len(flat), bool)
+    clean = ~has_zero & ~has_tie
+    if joint and d.ndim >= 2:
+        clean = np.broadcast_to(clean.reshape(lead).all(axis=-1, keepdims=True), lead).ravel()
+    exact = clean if n <= _EXACT_MAX else np.zeros(len(flat), bool)
+    # Up to 13 pairs every test enumerates the sign flips (the exact test is the same distribution without ties).
+    flip = count > 0 if n <= _PERMUTATION_MAX else np.zeros(len(flat), bool)
     enumerate_rows = exact | flip
     if enumerate_rows.any():
         ranks = _ranks(absd[enumerate_rows])[0]
@@ -219,7 +227,7 @@ def detect(matrix: np.ndarray, alpha: float) -> np.ndarray:
     matrix = np.asarray(matrix, dtype=float)
     k = matrix.shape[-1]
     i, j = pair_index(k)
-    adjusted = holm(wilcoxon_p(np.moveaxis(matrix[..., i] - matrix[..., j], -2, -1)))
+    adjusted = holm(wilcoxon_p(np.moveaxis(matrix[..., i] - matrix[..., j], -2, -1), joint=True))
     hit = adjusted < alpha
     if k >= 3:
         hit &= (friedman_p(matrix) < alpha)[..., None]

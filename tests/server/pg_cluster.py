@@ -33,9 +33,9 @@ def find_bin() -> Path:
 class Cluster:
     """``with Cluster() as pg: pg.url`` -> a SQLAlchemy URL of database ``jitterlab`` on a fresh server."""
 
-    def __init__(self, dbname: str = "jitterlab") -> None:
+    def __init__(self, dbname: str = "jitterlab", fsync: bool = False) -> None:
         self.bin = find_bin()
-        self.dbname = dbname
+        self.dbname, self.fsync = dbname, fsync
         self.base = Path(tempfile.mkdtemp(prefix="jitterlab-pg-"))
         self.data = self.base / "data"
         self.prefix: list[str] = []
@@ -63,8 +63,10 @@ class Cluster:
     def start(self) -> Cluster:
         self._run(str(self.bin / "initdb"), "-D", str(self.data), "-U", "postgres", "--auth=trust",
                   "-E", "UTF8", "--no-locale", "--no-sync")
-        # fsync off: a test cluster is thrown away, so durability costs time for nothing.
-        opts = f"-k {self.base} -p {self.port} -c listen_addresses='' -c fsync=off -c max_connections=200"
+        # fsync off by default: a test cluster is thrown away, so durability costs time for nothing; the load
+        # benchmark turns it on to measure what a production server pays.
+        fsync = "on" if self.fsync else "off"
+        opts = f"-k {self.base} -p {self.port} -c listen_addresses='' -c fsync={fsync} -c max_connections=200"
         self._run(str(self.bin / "pg_ctl"), "-D", str(self.data), "-l", str(self.base / "server.log"), "-w",
                   "-t", "60", "-o", opts, "start")
         self._run(str(self.bin / "createdb"), "-h", str(self.base), "-p", str(self.port), "-U", "postgres",
