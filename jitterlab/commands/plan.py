@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     k = d["k"]
     for e in effects:
         if not 0 < e < k - 1:
-            raise ValueError(f"--effect {e}: a difference in mean rank must be in (0, {k - 1}) with {k} versions")
+            raise ValueError(f"--effect {e:g}: a difference in mean rank must be in (0, {k - 1}) with {k} versions")
     common = {"alpha": alpha, "target": target, "step": d["step"], "n_max": args.max_participants,
               "replicates": args.replicates, "seed": args.seed}
     if args.pilot:
@@ -126,7 +126,10 @@ def _pilot(path: str, common: dict) -> tuple[list[dict], list[dict]]:
         text = Path(path).read_text(encoding="utf-8")
     except OSError as exc:
         raise ValueError(f"--pilot {path}: cannot be read ({exc.strerror or exc})") from None
-    df = stats.frame(from_csv(text))
+    import pandas as pd
+
+    df = pd.DataFrame(from_csv(text))
+    df = df[~df["attention_check"].astype(bool)] if not df.empty else df  # the report leaves them out
     if df.empty:
         raise ValueError(f"--pilot {path}: no responses outside attention checks")
     criterion = "criterion_id" if "criterion_id" in df.columns else "criterion"

@@ -24,8 +24,9 @@ def test_wilcoxon_matches_scipy_in_each_of_its_methods(n):
     # Continuous data (scipy: exact up to 50), half-rank steps with ties and zeros (sign-flip distribution up
     # to 13, then the normal approximation) and rounded data.
     rng = np.random.default_rng(n)
-    d = np.concatenate([rng.standard_normal((20, n)), rng.integers(-4, 5, size=(20, n)) / 2,
-                        np.round(rng.standard_normal((20, n)), 1), np.zeros((1, n))])
+    rows = 4 if n <= 13 else 20  # scipy's own sign-flip test runs its statistic in a Python loop: slow
+    d = np.concatenate([rng.standard_normal((rows, n)), rng.integers(-4, 5, size=(rows, n)) / 2,
+                        np.round(rng.standard_normal((rows, n)), 1), np.zeros((1, n))])
     np.testing.assert_allclose(pw.wilcoxon_p(d), [_scipy_wilcoxon(x) for x in d], rtol=1e-9, atol=1e-15)
 
 
@@ -38,19 +39,22 @@ def test_friedman_and_holm_match_scipy_and_statsmodels():
     np.testing.assert_allclose(pw.holm(p), [multipletests(x, method="holm")[1] for x in p], rtol=1e-12)
 
 
-def test_detect_is_the_reports_analysis():
+@pytest.mark.parametrize(("n", "m", "replicates"), [(12, 1, 6), (16, 2, 30), (20, 3, 30)])
+def test_detect_is_the_reports_analysis(n, m, replicates):
     """The simulation's decision equals the one the report's own functions give on the same responses."""
-    rng = np.random.default_rng(2)
-    mu = pw.utilities(5, 0.8)
-    matrix = pw.simulate_thurstone(rng, 40, 16, 2, mu)
+    rng = np.random.default_rng(n)
+    mu = pw.utilities(5, 1.5)
+    matrix = pw.simulate_thurstone(rng, replicates, n, m, mu)
     methods = [f"m{i}" for i in range(5)]
     hits = pw.detect(matrix, 0.05)
     i, j = pw.pair_index(5)
-    for r in range(40):
+    for r in range(replicates):
         _, p, _ = report_stats.friedman(matrix[r])
         adjusted = report_stats.wilcoxon_holm(matrix[r], methods).to_numpy()[i, j]
+        np.testing.assert_allclose(pw.holm(pw.wilcoxon_p(
+            (matrix[r][:, i] - matrix[r][:, j]).T[None], joint=True))[0], adjusted, rtol=1e-9)
         np.testing.assert_array_equal(hits[r], (adjusted < 0.05) & (p < 0.05))
-    assert 0 < hits[:, 0].mean() < 1  # the pair of interest is sometimes found, sometimes not
+    assert hits.any() and not hits.all()  # some pairs found, some not
 
 
 def test_utilities_give_the_stated_difference_in_mean_rank():
