@@ -74,6 +74,7 @@ export const texts = {
       "To pick up a label, press Space or Enter. Use the arrow keys to move it up or down the ranking. " +
       "Press Space or Enter again to drop it, or Escape to cancel.",
     picked: (label: string) => `Picked up character ${label}.`,
+    moving: "moving: arrows, then Space",
     over: (label: string, rank: number) => `Character ${label} is over rank ${rank}.`,
     dropped: (label: string, rank: number) => `Character ${label} dropped at rank ${rank}.`,
     droppedOutside: (label: string) => `Character ${label} was dropped.`,

@@ -1,10 +1,12 @@
 // The ranking: a pool of unranked labels and a sortable list, best first. Labels reach the list
-// by dragging or by pressing Enter on them; inside the list they are reordered by dragging or
-// with dnd-kit's keyboard sensor (Space, arrows, Space).
+// by dragging or by pressing Enter on them; inside the list they are reordered by dragging or by
+// keyboard (Space picks up, arrows move, Space drops, Escape cancels). The keyboard moves are
+// plain state changes made in the key event itself: dnd-kit's keyboard sensor moved by measured
+// element rectangles, which are measured a frame after the pick-up, so on a machine drawing 2
+// frames a second an arrow pressed within that frame moved nothing and the drop kept the order.
 import {
   closestCenter,
   DndContext,
-  KeyboardSensor,
   PointerSensor,
   pointerWithin,
   useDraggable,
@@ -14,17 +16,11 @@ import {
   type Announcements,
   type CollisionDetection,
   type DragEndEvent,
-  type DragStartEvent,
   type UniqueIdentifier,
 } from "@dnd-kit/core";
-import {
-  SortableContext,
-  sortableKeyboardCoordinates,
-  useSortable,
-  verticalListSortingStrategy,
-} from "@dnd-kit/sortable";
+import { SortableContext, useSortable, verticalListSortingStrategy } from "@dnd-kit/sortable";
 import { CSS } from "@dnd-kit/utilities";
-import { useCallback, useEffect, useRef, useState, type PointerEventHandler } from "react";
+import { useCallback, useEffect, useRef, useState, type KeyboardEvent, type PointerEventHandler } from "react";
 import { moveTo, place, unplace, type RankingState } from "../lib/ranking";
 import { texts } from "../texts";
 
@@ -48,12 +44,45 @@ function rankOf(state: RankingState, id: UniqueIdentifier): number {
   return state.ranked.indexOf(String(id)) + 1;
 }
 
+/** A label picked up by keyboard, and the order to go back to on Escape. */
+interface Picked {
+  label: string;
+  original: readonly string[];
+}
+
 export function RankingBoard({ state, onChange }: Props) {
-  const [keyboardDrag, setKeyboardDrag] = useState(false);
-  const sensors = useSensors(
-    useSensor(PointerSensor, { activationConstraint: { distance: 4 } }),
-    useSensor(KeyboardSensor, { coordinateGetter: sortableKeyboardCoordinates }),
-  );
+  const sensors = useSensors(useSensor(PointerSensor, { activationConstraint: { distance: 4 } }));
+  const [picked, setPicked] = useState<Picked | null>(null);
+  const [said, setSaid] = useState("");
+
+  // Keyboard reordering: each key is one synchronous state change, whatever the frame rate.
+  const onHandleKey = (label: string, e: KeyboardEvent<HTMLButtonElement>) => {
+    const at = state.ranked.indexOf(label);
+    if (e.key === " " || e.key === "Enter") {
+      e.preventDefault();
+      if (picked?.label === label) {
+        setPicked(null);
+        setSaid(texts.dnd.dropped(label, at + 1));
+      } else {
+        setPicked({ label, original: [...state.ranked] });
+        setSaid(texts.dnd.picked(label));
+      }
+    } else if (picked?.label === label && (e.key === "ArrowUp" || e.key === "ArrowDown")) {
+      e.preventDefault();
+      const to = Math.max(0, Math.min(state.ranked.length - 1, at + (e.key === "ArrowUp" ? -1 : 1)));
+      if (to !== at) onChange(moveTo(state, label, to));
+      setSaid(texts.dnd.over(label, to + 1));
+    } else if (picked?.label === label && e.key === "Escape") {
+      e.preventDefault();
+      onChange({ ...state, ranked: [...picked.original] });
+      setPicked(null);
+      setSaid(texts.dnd.cancelled(label));
+    }
+  };
+  // A label moved by keyboard keeps the focus (React moves its element in the list).
+  useEffect(() => {
+    if (picked) document.querySelector<HTMLElement>(`[data-testid="ranked-${picked.label}"]`)?.focus();
+  }, [picked, state]);
 
   const announcements: Announcements = {
     onDragStart: ({ active }) => texts.dnd.picked(String(active.id)),
@@ -68,12 +97,7 @@ export function RankingBoard({ state, onChange }: Props) {
     onDragCancel: ({ active }) => texts.dnd.cancelled(String(active.id)),
   };
 
-  const onDragStart = (e: DragStartEvent) => {
-    setKeyboardDrag(e.activatorEvent instanceof KeyboardEvent);
-  };
-
   const onDragEnd = ({ active, over }: DragEndEvent) => {
-    setKeyboardDrag(false);
     if (!over) return;
     const label = String(active.id);
     const target = String(over.id);
@@ -87,33 +111,45 @@ export function RankingBoard({ state, onChange }: Props) {
     <DndContext
       sensors={sensors}
       collisionDetection={collision}
-      onDragStart={onDragStart}
       onDragEnd={onDragEnd}
-      onDragCancel={() => setKeyboardDrag(false)}
       accessibility={{ announcements, screenReaderInstructions: { draggable: texts.dnd.instructions } }}
     >
       <div className="ranking">
-        <RankedList state={state} onChange={onChange} disabled={keyboardDrag} />
-        <Pool state={state} onChange={onChange} disabled={keyboardDrag} />
+        <RankedList state={state} onChange={onChange} picked={picked?.label ?? null} onHandleKey={onHandleKey} />
+        <Pool state={state} onChange={onChange} />
+        <p className="visually-hidden" aria-live="assertive" data-testid="ranking-announcer">
+          {said}
+        </p>
       </div>
     </DndContext>
   );
 }
 
-function RankedList({ state, onChange, disabled }: Props & { disabled: boolean }) {
-  // During a keyboard drag the list itself must not be a drop target, or the arrow keys would
-  // jump to its centre instead of the neighbouring item.
-  const { setNodeRef, isOver } = useDroppable({ id: RANKED, disabled });
+interface RankedListProps extends Props {
+  picked: string | null;
+  onHandleKey: (label: string, e: KeyboardEvent<HTMLButtonElement>) => void;
+}
+
+function RankedList({ state, onChange, picked, onHandleKey }: RankedListProps) {
+  const { setNodeRef, isOver } = useDroppable({ id: RANKED });
   const n = state.labels.length;
   return (
     <section className="ranked" aria-labelledby="ranked-heading">
-      <h3 id="ranked-heading">
+      <h2 id="ranked-heading">
         {texts.rankingHeading} <span className="muted">(1 = {texts.rankingBest}, {n} = {texts.rankingWorst})</span>
-      </h3>
+      </h2>
       <SortableContext items={[...state.ranked]} strategy={verticalListSortingStrategy}>
         <ol ref={setNodeRef} className={`ranked-list${isOver ? " over" : ""}`} data-testid="ranked-list">
           {state.ranked.map((label, i) => (
-            <RankedItem key={label} label={label} rank={i + 1} total={n} onRemove={() => onChange(unplace(state, label))} />
+            <RankedItem
+              key={label}
+              label={label}
+              rank={i + 1}
+              total={n}
+              picked={picked === label}
+              onKey={(e) => onHandleKey(label, e)}
+              onRemove={() => onChange(unplace(state, label))}
+            />
           ))}
           {Array.from({ length: n - state.ranked.length }, (_, i) => (
             <li key={`empty-${i}`} className="slot" aria-hidden="true">
@@ -127,14 +163,24 @@ function RankedList({ state, onChange, disabled }: Props & { disabled: boolean }
   );
 }
 
-function RankedItem({ label, rank, total, onRemove }: { label: string; rank: number; total: number; onRemove: () => void }) {
+interface RankedItemProps {
+  label: string;
+  rank: number;
+  total: number;
+  /** Picked up by keyboard: marked, and moved by the arrow keys. */
+  picked: boolean;
+  onKey: (e: KeyboardEvent<HTMLButtonElement>) => void;
+  onRemove: () => void;
+}
+
+function RankedItem({ label, rank, total, picked, onKey, onRemove }: RankedItemProps) {
   const { attributes, listeners, setNodeRef, setActivatorNodeRef, transform, transition, isDragging } = useSortable({
     id: label,
   });
   return (
     <li
       ref={setNodeRef}
-      className={`ranked-item${isDragging ? " dragging" : ""}`}
+      className={`ranked-item${isDragging ? " dragging" : ""}${picked ? " picked" : ""}`}
       style={{ transform: CSS.Translate.toString(transform), transition }}
       data-label={label}
     >
@@ -145,10 +191,13 @@ function RankedItem({ label, rank, total, onRemove }: { label: string; rank: num
         className="handle"
         {...attributes}
         {...listeners}
+        onKeyDown={onKey}
+        aria-pressed={picked}
         aria-label={texts.rankedItem(label, rank, total)}
         data-testid={`ranked-${label}`}
       >
         <span aria-hidden="true">⠿</span> {label}
+        {picked ? <span className="picked-note">{texts.dnd.moving}</span> : null}
       </button>
       <button type="button" className="remove" onClick={onRemove} aria-label={texts.unrank(label)}>
         ×
@@ -157,8 +206,8 @@ function RankedItem({ label, rank, total, onRemove }: { label: string; rank: num
   );
 }
 
-function Pool({ state, onChange, disabled }: Props & { disabled: boolean }) {
-  const { setNodeRef, isOver } = useDroppable({ id: POOL, disabled });
+function Pool({ state, onChange }: Props) {
+  const { setNodeRef, isOver } = useDroppable({ id: POOL });
   // A placed label leaves the pool; keep keyboard users where they were (the next label, or the
   // ranking once the pool is empty) instead of dropping focus to the top of the page.
   const focusIndex = useRef<number | null>(null);
@@ -179,7 +228,7 @@ function Pool({ state, onChange, disabled }: Props & { disabled: boolean }) {
   }, [state]);
   return (
     <section className="pool" aria-labelledby="pool-heading">
-      <h3 id="pool-heading">{texts.unrankedHeading}</h3>
+      <h2 id="pool-heading">{texts.unrankedHeading}</h2>
       <ul ref={setNodeRef} className={`pool-list${isOver ? " over" : ""}`} data-testid="pool">
         {state.unranked.map((label, i) => (
           <PoolItem

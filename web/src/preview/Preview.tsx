@@ -118,8 +118,9 @@ export function Preview({ surveyId }: { surveyId: string }) {
             </div>
           ) : null}
         </div>
-        <aside className="side">
-          <h2>Methods, left to right</h2>
+        {/* Focusable so that a keyboard can scroll a long list of methods and parameters. */}
+        <aside className="side" tabIndex={0} aria-labelledby="methods-h">
+          <h2 id="methods-h">Methods, left to right</h2>
           <ol className="methods">
             {(set ? orderedStimuli(set, []).map((x) => x.stim) : []).map((s) => (
               <li key={s.stimulus_id}>

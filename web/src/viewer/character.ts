@@ -106,6 +106,7 @@ export function makeLabel(text: string): THREE.Sprite {
   const sprite = new THREE.Sprite(new THREE.SpriteMaterial({ map: tex, depthTest: false }));
   const height = 0.28;
   sprite.scale.set((height * w) / h, height, 1);
+  sprite.userData = { width: (height * w) / h, height };
   sprite.renderOrder = 2;
   sprite.name = `label-${text}`;
   return sprite;

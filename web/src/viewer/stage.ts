@@ -384,6 +384,10 @@ export class Stage {
     const rowsBefore = this.layout?.rows;
     const layout = computeLayout(path, this.lanes.length, { aspect: w / h, fov: this.camera.fov, bounds: this.bounds });
     this.lanes.forEach((lane, i) => {
+      // A long label (the preview's method names) never reaches into the neighbouring lane.
+      const width = lane.label.userData.width as number;
+      const fit = Math.min(1, (layout.spacing * 0.9) / width);
+      lane.label.scale.set(width * fit, (lane.label.userData.height as number) * fit, 1);
       lane.group.rotation.y = layout.yaw;
       lane.group.position.set(layout.lanes[i].x, 0, layout.lanes[i].z);
       lane.row = layout.lanes[i].row;
