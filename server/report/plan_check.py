@@ -59,7 +59,7 @@ def check(record: Mapping[str, Any] | None, ran: Mapping[str, Any],
         One row per item (``item``, ``recorded``, ``ran``, ``as_recorded``) and one sentence per deviation.
     """
     if not record:
-        return [], ["no study record in this bundle (built before records existed): the planned analysis cannot "
+        return [], ["no study record in this bundle (jitterlab build writes one): the planned analysis cannot "
                     "be checked"]
     planned = record.get("analysis") or {}
     rows, deviations = [], []
