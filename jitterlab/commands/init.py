@@ -39,7 +39,7 @@ feedback:
 
 # Prolific: the study's completion code; participants are sent to redirect_url when they finish.
 completion:
-  code: {code}
+  code: "{code}"   # quoted: a code of digits only must stay text
   redirect_url: "https://app.prolific.com/submissions/complete?cc={code}"
 
 counterbalance: {{sections: latin_square, sets: random}}

@@ -108,3 +108,14 @@ def test_a_checkpoint_is_found_from_the_project_or_the_configs_folder_whatever_f
         used = plan.all_sets()[0].variants[-1].params["checkpoint"]
         # the project's file as written (the key does not depend on the checkout); the config's by its path
         assert used == ("models/deepmimic_lstm.pt" if value.startswith("models") else str(study / "ckpt.pt"))
+
+
+def test_a_starter_config_keeps_a_completion_code_of_digits_as_text():
+    from jitterlab.commands.init import CONFIG
+    from processing.stimuli import parse_config
+
+    # token_hex gives digits only about once in 40 inits: unquoted, YAML would read an integer
+    for code in ("12345678", "0E123456"):
+        text = CONFIG.format(survey_id="s", title="T", seed=1234567890, code=code)
+        plan = parse_config(text.encode(), file="survey.yaml", base_dir=REPO)
+        assert plan.config.completion.code == code
