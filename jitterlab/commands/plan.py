@@ -133,7 +133,8 @@ def _pilot(path: str, common: dict) -> tuple[list[dict], list[dict]]:
     if df.empty:
         raise ValueError(f"--pilot {path}: no responses outside attention checks")
     criterion = "criterion_id" if "criterion_id" in df.columns else "criterion"
-    rows, curves = [], []
+    rows: list[dict] = []
+    curves: list[dict] = []
     for (crit, priority), sub in sorted(df.groupby([criterion, "priority"])):
         wide = stats.participant_matrix(sub, "variant")
         methods = stats.ordered_methods(list(wide.columns))
@@ -182,16 +183,16 @@ def _print(args: argparse.Namespace, d: dict, rows: list[dict], alpha: float, ta
           f"target {target:g}; {source}; {args.replicates} simulated studies per count, seed {args.seed}")
     print(f"\n{'panel':<24} {'sets':>4}  {'pair':<34} {'effect':>7}  {'participants':>12}  {'power':>6}")
     for r in rows:
-        needed = str(r["needed"]) if r["needed"] is not None else f"> {args.max_participants}"
+        shown = str(r["needed"]) if r["needed"] is not None else f"> {args.max_participants}"
         powr = f"{r['power_at_needed']:.3f}" if r["power_at_needed"] is not None else ""
-        print(f"{r['panel']:<24} {r['sets']:>4}  {r['pair']:<34} {r['effect']:>7.3g}  {needed:>12}  {powr:>6}")
+        print(f"{r['panel']:<24} {r['sets']:>4}  {r['pair']:<34} {r['effect']:>7.3g}  {shown:>12}  {powr:>6}")
     needed = [r["needed"] for r in rows]
     if not args.pilot:
         worst = f"more than {args.max_participants}" if None in needed else str(max(needed))
         print(f"\nparticipants needed for every panel: {worst}")
 
 
-def _figure(curves: list[dict], target: float, d: dict):  # type: ignore[no-untyped-def]
+def _figure(curves: list[dict], target: float, d: dict) -> Any:
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(7, 4.5), layout="constrained")
