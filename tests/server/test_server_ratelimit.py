@@ -19,12 +19,17 @@ def limited(database_url, web_dist, make_bundle):
                       "WEB_DIST": str(web_dist), "PROXY_HOPS": 1,
                       "LIMIT_LOGIN_ACCOUNT": "3 per 2 second;6 per hour", "LIMIT_LOGIN_ADDRESS": "8 per hour",
                       "LIMIT_PARTICIPANTS": "5 per minute"})
-    from server.admin.auth import create_researcher
+    from werkzeug.security import generate_password_hash
+
+    from server.models import Researcher
 
     path, _, _ = make_bundle()
     with app.app_context():
-        create_researcher(get_session(), "alice", "correct horse battery")
-        create_researcher(get_session(), "bob", "another good phrase")
+        # A cheap hash (werkzeug checks any method): the windows below are seconds long, and scrypt on a loaded
+        # machine could let one pass between two attempts.
+        for name, password in (("alice", "correct horse battery"), ("bob", "another good phrase")):
+            get_session().add(Researcher(username=name, password_hash=generate_password_hash(
+                password, method="pbkdf2:sha256:1000")))
         publish(get_session(), read_bundle(path))
         get_session().commit()
     yield app
