@@ -57,7 +57,7 @@ def test_cli_writes_csv_json_markdown_and_is_reproducible(tmp_path, capsys) -> N
     assert main([*args, "--out", str(tmp_path / "b")]) == 0
     for name in ("evaluate.csv", "evaluate.json", "evaluate.md"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
-    rows = list(csv.DictReader((tmp_path / "a" / "evaluate.csv").open()))
+    rows = list(csv.DictReader((tmp_path / "a" / "evaluate.csv").read_text().splitlines()))
     assert [r["method"] for r in rows] == ["noisy", "savgol", "des", "butterworth"]
     doc = json.loads((tmp_path / "a" / "evaluate.json").read_text())
     assert doc["config"]["seeds"] == [0, 1] and doc["config"]["noise"]["model"] == "final"
