@@ -38,7 +38,15 @@ export interface ShownSet {
 
 /** Wait until a set's six characters are on screen and return what is shown where. */
 export async function waitForSet(page: Page, n: number, total: number): Promise<ShownSet> {
-  await expect(page.getByRole("progressbar", { name: `Set ${n} of ${total}` })).toBeVisible({ timeout: 60_000 });
+  const progress = page.getByRole("progressbar", { name: `Set ${n} of ${total}` });
+  const intro = page.getByRole("button", { name: "Continue to the next section" });
+  // Where the criterion changes, a page says so first: the participant reads it and continues.
+  await expect(progress.or(intro)).toBeVisible({ timeout: 60_000 });
+  if (await intro.isVisible()) {
+    await expect(page.getByRole("heading", { level: 1 })).toContainText("New section");
+    await intro.press("Enter");
+  }
+  await expect(progress).toBeVisible({ timeout: 60_000 });
   const setId = await page.locator(".set-page").getAttribute("data-set-id");
   if (!setId) throw new Error("the set page has no data-set-id");
   await page.waitForFunction(() => (window.__jitterlab?.lanes().length ?? 0) === 6, null, { timeout: 90_000 });

@@ -44,6 +44,8 @@ export const texts = {
 
   progress: (n: number, total: number) => `Set ${n} of ${total}`,
   sectionIntro: (title: string) => `New section: ${title}`,
+  sectionIntroBody: "From now on, rank the characters by a different question:",
+  sectionIntroContinue: "Continue to the next section",
   loadingSet: (percent: number) => `Loading the characters… ${percent} %`,
   loadSetFailed: "The characters could not be loaded.",
 
@@ -89,7 +91,7 @@ export const texts = {
   offline: "You are offline. Your answers are kept on this device and will be sent when the connection returns.",
   pendingAnswers: (n: number) => (n === 1 ? "1 answer waiting to be sent." : `${n} answers waiting to be sent.`),
   rejectedAnswer: (message: string) => `The server refused an answer: ${message}`,
-  completionHeading: "Thank you!",
+  completionHeading: "Study complete",
   completionDefault: "You have completed the study.",
   completionCode: "Your completion code",
   completionRedirect: "Return to Prolific",

@@ -91,7 +91,7 @@ export function Viewer({ lanes, bounds = null, onLoop, speedMultiplier = 1, setK
       if (playbackRef) playbackRef.current = null;
       stage.dispose();
       stageRef.current = null;
-      delete window.__jitterlab;
+      if (import.meta.env.VITE_TEST_HOOKS === "1") delete window.__jitterlab;
     };
   }, [playbackRef]);
 

@@ -2,6 +2,9 @@
 // phone-sized window or a machine that cannot draw the scene smoothly would change what the
 // participant judges, so they are told so in plain words (and the server records why they stopped).
 
+import { CapsuleGeometry, Mesh, MeshLambertMaterial, PerspectiveCamera, Scene, WebGLRenderer } from "three";
+import { buildEnvironment } from "../viewer/environment";
+
 export type ScreenoutReason = "no_webgl" | "low_fps" | "small_screen" | "declined";
 
 /** The smallest window the set page lays out for: the canvas beside the ranking. */
@@ -34,23 +37,21 @@ function hasWebgl(): boolean {
  * skinned-size stand-ins, for `seconds`. The probe's WebGL context is released before it returns.
  */
 async function probeFps(seconds: number, width: number, height: number): Promise<number> {
-  const THREE = await import("three");
-  const { buildEnvironment } = await import("../viewer/environment");
   const canvas = document.createElement("canvas");
   canvas.width = width;
   canvas.height = height;
-  const renderer = new THREE.WebGLRenderer({ canvas, antialias: false });
+  const renderer = new WebGLRenderer({ canvas, antialias: false });
   renderer.setSize(width, height, false);
   renderer.shadowMap.enabled = true;
-  const scene = new THREE.Scene();
+  const scene = new Scene();
   const env = buildEnvironment(scene);
-  const camera = new THREE.PerspectiveCamera(5, width / height, 0.5, 800);
+  const camera = new PerspectiveCamera(5, width / height, 0.5, 800);
   camera.position.set(0, 3, 60);
   camera.lookAt(0, 0.9, 0);
-  const geometry = new THREE.CapsuleGeometry(0.3, 1.2, 8, 16);
-  const material = new THREE.MeshLambertMaterial({ color: "#3a6fc4" });
+  const geometry = new CapsuleGeometry(0.3, 1.2, 8, 16);
+  const material = new MeshLambertMaterial({ color: "#3a6fc4" });
   for (let i = 0; i < 6; i++) {
-    const m = new THREE.Mesh(geometry, material);
+    const m = new Mesh(geometry, material);
     m.position.set((i - 2.5) * 1.2, 0.9, 0);
     m.castShadow = true;
     scene.add(m);

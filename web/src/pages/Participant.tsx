@@ -55,6 +55,8 @@ export function Participant({ surveyId }: { surveyId: string }) {
   const [rejected, setRejected] = useState<string | null>(null);
   const [online, setOnline] = useState(navigator.onLine);
   const [otherTab, setOtherTab] = useState(false);
+  // Sections whose "the question changes" page has been seen in this tab.
+  const [introSeen, setIntroSeen] = useState<ReadonlySet<string>>(() => new Set());
   const viewRef = useRef(view);
   useEffect(() => {
     viewRef.current = view;
@@ -292,11 +294,11 @@ export function Participant({ surveyId }: { surveyId: string }) {
   if (view.kind === "training" && survey.training) {
     const criterion = steps[0]?.criterion ?? "";
     return (
-      <>
+      <div className="shell">
         {banner}
         <SetPage
         set={survey.training}
-        heading={texts.trainingHeading}
+        heading=""
         criterion={criterion}
         note={texts.trainingNote}
         progressLabel={texts.trainingHeading}
@@ -307,14 +309,14 @@ export function Participant({ surveyId }: { surveyId: string }) {
         bounds={survey.bounds?.[survey.training.set_id]}
         onNext={begin}
       />
-      </>
+      </div>
     );
   }
   if (view.kind === "set") {
     const step = steps[view.index];
     if (!step) return null;
     return (
-      <>
+      <div className="shell">
         {banner}
         <SetPage
           set={step.set}
@@ -325,10 +327,15 @@ export function Participant({ surveyId }: { surveyId: string }) {
           nextSet={steps[view.index + 1]?.set ?? null}
           speedMultiplier={speed}
           storageKey={session ? partialKey(surveyId, session.participantId, step.set.set_id) : null}
+          intro={
+            step.startsSection && step.index > 0 && !introSeen.has(step.sectionId)
+              ? { title: step.sectionTitle, onDone: () => setIntroSeen((s) => new Set([...s, step.sectionId])) }
+              : null
+          }
           bounds={survey.bounds?.[step.set.set_id]}
           onNext={(a) => answer(step, a)}
         />
-      </>
+      </div>
     );
   }
   if (view.kind === "feedback") {

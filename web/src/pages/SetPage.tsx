@@ -32,6 +32,8 @@ interface Props {
   bounds?: SetBounds | null;
   /** localStorage key for the ranking in progress (kept across a reload and shared with a second tab). */
   storageKey?: string | null;
+  /** The criterion changed: say so before this set plays (the set loads meanwhile). */
+  intro?: { title: string; onDone: () => void } | null;
 }
 
 interface PerSet {
@@ -126,7 +128,9 @@ export function SetPage(props: Props) {
     };
   }, [set, nextSet, attempt]);
 
-  const lanes = result?.setId === set.set_id ? (result.lanes ?? null) : null;
+  const intro = props.intro ?? null;
+  // While the section's intro is open the characters wait (they start from the beginning after it).
+  const lanes = result?.setId === set.set_id && !intro ? (result.lanes ?? null) : null;
   const error = result?.setId === set.set_id ? (result.error ?? null) : null;
   const loaded = loadedState.setId === set.set_id ? loadedState.fraction : 0;
 
@@ -148,11 +152,24 @@ export function SetPage(props: Props) {
     });
   };
 
+  if (intro) {
+    return (
+      <main className="page narrow section-intro" data-set-id={set.set_id}>
+        <h1>{texts.sectionIntro(intro.title)}</h1>
+        <p>{texts.sectionIntroBody}</p>
+        <p className="criterion-box">{props.criterion}</p>
+        <button type="button" className="primary" onClick={intro.onDone}>
+          {texts.sectionIntroContinue}
+        </button>
+      </main>
+    );
+  }
+
   return (
     <main className="page set-page" data-set-id={set.set_id}>
       <header className="set-header">
         <ProgressBar value={props.progress} label={props.progressLabel} />
-        <p className="section-title">{props.heading}</p>
+        {props.heading ? <p className="section-title">{props.heading}</p> : null}
         <h1 className="criterion">{props.criterion}</h1>
         {props.note ? <p className="muted">{props.note}</p> : null}
       </header>
