@@ -104,6 +104,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--tune", type=Path, default=Path(__file__).resolve().parents[3] / "models" / "tune.json")
     parser.add_argument("--bedlam", type=Path, help="a BEDLAM SMPL-X .npz to evaluate the SMPL model on")
     parser.add_argument("--conditions", nargs="+", default=list(CONDITIONS), choices=list(CONDITIONS))
+    parser.add_argument("--sets", nargs="+", default=["test", "unseen"], choices=["test", "unseen"],
+                        help="clip sets: the test split, clips never seen (walker / BEDLAM)")
     parser.add_argument("--out", type=Path, help="also write the Markdown table here")
     args = parser.parse_args(argv)
     from processing import smooth
@@ -114,23 +116,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.skeleton == "deepmimic_humanoid":
         import pybullet_data
 
-        walker = Path(pybullet_data.getDataPath()) / "motions" / "walker"
+        walker = Path(pybullet_data.getDataPath()) / "data" / "motions" / "walker"
         sets = {"test split": test, "unseen (pybullet walker)": [str(walker / f"{w}.txt") for w in _WALKER]}
     else:
         sets = {"test split (retargeted)": ["smpl:" + c for c in test]}
         if args.bedlam:
             sets["unseen (BEDLAM fixture)"] = [str(args.bedlam)]
+    sets = {k: v for k, v in sets.items() if k.split()[0] in args.sets}
     methods = {"learned": lambda m: smooth(m, "lstm", checkpoint=args.checkpoint), **_filters(args.tune)}
     lines = ["| clips | noise | learned MPJPE % [95 % CI] | learned AAE % [95 % CI] | best filter MPJPE % | "
              "learned - best, MPJPE [CI] | best filter AAE % | learned - best, AAE [CI] |",
              "|---|---|---:|---:|---:|---:|---:|---:|"]
     seeds = list(range(args.seeds))
     try:
-        for set_name, clips in sets.items():
+        for set_name, names in sets.items():
+            clips = _smpl_files(names) if names[0].startswith("smpl:") else names
             for cond in args.conditions:
                 model, params = CONDITIONS[cond]
-                if set_name.startswith("test split (re"):
-                    clips = _smpl_files(clips)
                 s = summarise(case_table(clips, seeds, methods, model, params), "learned")
                 lr, ci = s["learned"]["pct"], s["learned"]["ci"]
                 bm, ba = s["best_mpjpe"], s["best_aae"]
