@@ -23,6 +23,7 @@ corruption p = 0.02 -> 0.75 after a corrupted frame, distortion p = 0.03 -> 0.96
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -194,7 +195,7 @@ def apply_with_mask(motion: Motion, model: str, seed: int, **params: float | str
     unknown = sorted(set(params) - set(NoiseParams.__dataclass_fields__))
     if unknown:
         raise ValueError(f"unknown noise parameter(s) {unknown}; known: {sorted(NoiseParams.__dataclass_fields__)}")
-    p = NoiseParams(**params)
+    p = NoiseParams(**dict[str, Any](params))
     p.validate()
     rng = np.random.Generator(np.random.PCG64(int(seed)))
     moving = ~np.array(motion.skeleton.fixed)

@@ -11,7 +11,7 @@ import hashlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from processing.motion import Motion
 from processing.stimuli.schema import SetSpec, SurveyConfig
@@ -151,13 +151,13 @@ class _Resolver(VariantChecks):
             self._claim(set_ids, set_id, where)
             return self._set(spec, where, set_id, section_id, priority)
 
-        for (section_id, sets, _), section in zip(specs, cfg.sections, strict=True):
+        for (section_id, section_sets, _), section in zip(specs, cfg.sections, strict=True):
             plans = []
-            for k, (path, spec, set_id) in enumerate(sets):
+            for k, (path, spec, set_id) in enumerate(section_sets):
                 where = path if section.sets is not None else f"sections[{section_ids.index(section_id)}]"
                 plans.append(self.attempt(one_set, spec, where, set_id, section_id, priorities.get((section_id, k))))
             if check is not None and check.section == section_id:
-                check_id = check.id or f"{section_id}-{len(sets) + 1}"
+                check_id = check.id or f"{section_id}-{len(section_sets) + 1}"
                 plans.append(self.attempt(one_set, check, "attention_check", check_id, section_id,
                                           check.priority or "mpjpe"))
             sections.append((section_id, tuple(p for p in plans if p is not None)))
@@ -320,7 +320,8 @@ class _Resolver(VariantChecks):
             if not motion.loop:
                 raise self.fail(f"{path}.cycles", f"clip {clip!r} does not loop; use duration_s or frames")
             return ("tile", spec.cycles * (t - 1) + 1, 0)
-        n = int(round(spec.duration_s * fps)) + 1  # keyframes 0 .. duration_s inclusive
+        # The schema gives exactly one of frames, cycles and duration_s: here it is duration_s.
+        n = int(round(cast(float, spec.duration_s) * fps)) + 1  # keyframes 0 .. duration_s inclusive
         if n <= t:
             return ("slice", 0, n)
         if not motion.loop:
@@ -336,7 +337,7 @@ class _Resolver(VariantChecks):
             raise self.fail(f"{path}.noise.params", f"unknown noise parameter(s) {', '.join(unknown)} (known: "
                             f"{', '.join(sorted(NoiseParams.__dataclass_fields__))})")
         try:
-            NoiseParams(**spec.noise.params).validate()
+            NoiseParams(**dict[str, Any](spec.noise.params)).validate()
         except (TypeError, ValueError) as exc:
             raise self.fail(f"{path}.noise.params", str(exc)) from None
 

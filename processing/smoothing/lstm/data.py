@@ -67,7 +67,7 @@ def noisy_pairs(clips: list[Motion], train: TrainConfig, rng: np.random.Generato
             clean = clip
             if augmented:
                 clean = augment(clip, rng, mirror_p=0.5 if train.mirror else 0.0, yaw=train.yaw,
-                                speed=tuple(train.speed) if train.speed else None,
+                                speed=(train.speed[0], train.speed[1]) if train.speed else None,
                                 tile_seconds=train.tile_seconds)
             seed = int(rng.integers(2**31 - 1))
             # Drawn only with a mix, so that a config without one keeps its stream (and its weights).

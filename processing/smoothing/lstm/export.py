@@ -36,7 +36,8 @@ def export_onnx(net: torch.nn.Module, n_inputs: int, seq_len: int, path: str | P
         # The TorchScript exporter warns about batch_first LSTMs and its own deprecation; the graph is checked
         # against torch by tests/processing/test_lstm_onnx.py.
         warnings.simplefilter("ignore")
-        torch.onnx.export(net, (example,), buffer, input_names=["x"], output_names=["y"],
+        # torch types `f` as a path, but writes to a binary file object just as well
+        torch.onnx.export(net, (example,), buffer, input_names=["x"], output_names=["y"],  # type: ignore[arg-type]
                           dynamic_axes={"x": {0: "n"}, "y": {0: "n"}}, opset_version=OPSET, dynamo=False)
     proto = onnx.load_from_string(buffer.getvalue())
     entry = proto.metadata_props.add()

@@ -98,7 +98,8 @@ class PerJointNet(_PerJointBase):
                             dropout=dropout if num_layers > 1 else 0.0)
         self.head = nn.Linear(2 * hidden_size, 4)
         nn.init.zeros_(self.head.weight)
-        nn.init.zeros_(self.head.bias)
+        if self.head.bias is not None:  # always: Conv1d has a bias by default
+            nn.init.zeros_(self.head.bias)
 
     def read(self, seq: torch.Tensor) -> torch.Tensor:
         return self.head(self.lstm(seq)[0])
@@ -120,7 +121,8 @@ class PerJointConvNet(_PerJointBase):
         )
         self.head = nn.Conv1d(hidden_size, 4, 1)
         nn.init.zeros_(self.head.weight)
-        nn.init.zeros_(self.head.bias)
+        if self.head.bias is not None:  # always: Conv1d has a bias by default
+            nn.init.zeros_(self.head.bias)
 
     def read(self, seq: torch.Tensor) -> torch.Tensor:
         h = self.inp(seq.transpose(1, 2))  # (N, C, L)
