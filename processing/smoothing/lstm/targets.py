@@ -21,6 +21,7 @@ import json
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -36,11 +37,12 @@ def _filters(tune_path: Path) -> dict[str, Callable[[Motion], Motion]]:
     from processing import smooth
 
     results = json.loads(tune_path.read_text(encoding="utf-8"))["results"]
-    out = {}
+    from functools import partial
+
+    out: dict[str, Callable[[Motion], Motion]] = {}
     for method, by_weight in results.items():
         for weight, r in by_weight.items():
-            params = r["mean_error"]["params"]
-            out[f"{method} w={weight}"] = lambda m, n=method, p=params: smooth(m, n, **p)
+            out[f"{method} w={weight}"] = partial(smooth, method=method, **r["mean_error"]["params"])
     return out
 
 
@@ -75,13 +77,13 @@ def _ci(stat: Callable[[np.ndarray], np.ndarray], n: int, seed: int = 0) -> np.n
     return np.stack([res.confidence_interval.low, res.confidence_interval.high], axis=-1)
 
 
-def summarise(table: dict[str, np.ndarray], learned: str) -> dict[str, dict[str, object]]:
+def summarise(table: dict[str, np.ndarray], learned: str) -> dict[str, dict[str, Any]]:
     """Figures and CIs of ``learned`` and of the best filter per measure, and their paired difference."""
     n = len(table[learned])
     filters = [k for k in table if k != learned]
     pct = {k: _pct(v[None])[0] for k, v in table.items()}
     best = [min(filters, key=lambda k: pct[k][i]) for i in range(2)]
-    out: dict[str, dict[str, object]] = {"learned": {"pct": pct[learned],
+    out: dict[str, dict[str, Any]] = {"learned": {"pct": pct[learned],
                                                        "ci": _ci(lambda i: _pct(table[learned][i][None])[0], n)}}
     for i, measure in enumerate(("mpjpe", "aae")):
         b = best[i]
