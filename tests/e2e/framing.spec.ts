@@ -24,11 +24,20 @@ interface Rect {
   y1: number;
 }
 
-function surveyFor(n: number): string {
-  if (n === 6) return SURVEY();
+// The demo's six, two and eight on the widest DeepMimic motion, and four on a BVH clip with its
+// own 21-joint skeleton (built from tests/stimuli/bvh.yaml), all played in this browser.
+const CASES = [
+  { name: "2 characters", n: 2, config: "tests/e2e/configs/framing-2.yaml" },
+  { name: "6 characters", n: 6, config: null },
+  { name: "8 characters", n: 8, config: "tests/e2e/configs/framing-8.yaml" },
+  { name: "4 characters on a BVH clip", n: 4, config: "tests/stimuli/bvh.yaml" },
+];
+
+function surveyFor(config: string | null): string {
+  if (!config) return SURVEY();
   const db = process.env.JL_E2E_DATABASE_URL;
   if (!db) throw new Error("JL_E2E_DATABASE_URL is not set: run the suite through playwright.config.ts");
-  return buildAndPublish(`tests/e2e/configs/framing-${n}.yaml`, db);
+  return buildAndPublish(config, db);
 }
 
 async function openFirstSet(page: Page, survey: string, n: number): Promise<string> {
@@ -43,9 +52,9 @@ async function openFirstSet(page: Page, survey: string, n: number): Promise<stri
   return setId;
 }
 
-for (const n of [2, 6, 8]) {
-  test(`${n} characters are big, whole and apart over the whole loop`, async ({ page }) => {
-    const survey = surveyFor(n);
+for (const { name, n, config } of CASES) {
+  test(`${name}: big, whole and apart over the whole loop`, async ({ page }) => {
+    const survey = surveyFor(config);
     const info = (await (await page.request.get(`${BASE()}/api/v1/surveys/${survey}`)).json()) as {
       bounds?: Record<string, unknown>;
     };
@@ -74,7 +83,7 @@ for (const n of [2, 6, 8]) {
         },
         SAMPLES,
       );
-      const where = `${n} characters at ${size.width} x ${size.height} (canvas ${canvas.w} x ${canvas.h}, ${rows} rows, planned ${(planned * 100).toFixed(1)} %)`;
+      const where = `${name} at ${size.width} x ${size.height} (canvas ${canvas.w} x ${canvas.h}, ${rows} rows, planned ${(planned * 100).toFixed(1)} %)`;
       const band = canvas.h / rows;
       const tallest = new Map<string, number>();
       const reach = new Map<string, [number, number]>();

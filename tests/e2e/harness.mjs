@@ -2,7 +2,7 @@
 // SQLite database in a temp folder, the demo bundle published into it, a researcher account,
 // and `jitterlab serve` on a free port. stop() ends the server and removes the folder.
 import { spawn, spawnSync } from "node:child_process";
-import { existsSync, mkdtempSync, rmSync } from "node:fs";
+import { existsSync, mkdtempSync, readFileSync, rmSync } from "node:fs";
 import { createServer } from "node:net";
 import { tmpdir } from "node:os";
 import { join, resolve } from "node:path";
@@ -133,7 +133,7 @@ export async function startServer(opts = {}) {
 
 /**
  * Build `config` (a survey config, relative to the repository) into build/e2e/<name> and publish it
- * into the running suite's database; returns the survey id (the config's file name).
+ * into the running suite's database; returns the survey id (from the built manifest).
  */
 export function buildAndPublish(config, databaseUrl) {
   const name = config.split("/").pop().replace(/\.ya?ml$/, "");
@@ -142,5 +142,5 @@ export function buildAndPublish(config, databaseUrl) {
   const [cmd, ...pre] = jitterlabCommand();
   run(cmd, [...pre, "build", join(REPO, config), "--out", out], env);
   run(cmd, [...pre, "publish", out], env);
-  return name;
+  return JSON.parse(readFileSync(join(out, "manifest.json"), "utf8")).survey_id;
 }

@@ -18,6 +18,11 @@ test("a submission during a network cut is delivered after it returns", async ({
   await expect(page.getByTestId("pending")).toHaveText("1 answer waiting to be sent.");
   // The participant goes on: the next set was preloaded, so it shows even offline.
   await waitForSet(page, 2, total);
+  // With both banners up at 1280 x 720, the playback controls and Next stay on screen.
+  await page.setViewportSize({ width: 1280, height: 720 });
+  await expect(page.getByTestId("pending")).toBeVisible();
+  for (const name of ["Restart", "Next"]) await expect(page.getByRole("button", { name })).toBeInViewport({ ratio: 1 });
+  await page.setViewportSize({ width: 960, height: 600 });
   const { participantId } = await session(page);
   const queued = await page.evaluate(() => localStorage.getItem("jitterlab:queue:demo"));
   expect(queued).toContain(`${participantId}/rankings/${first.setId}`);
