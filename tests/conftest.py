@@ -6,6 +6,19 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from flask.testing import FlaskClient
+
+# A WSGI server reads every response to the end and closes it; Werkzeug's test client leaves a streamed response
+# (send_file: the web app, stimuli) open unless asked to buffer, and the open file would fail the test as a
+# ResourceWarning (warnings are errors here). Buffer by default, as a server would consume the body.
+_flask_open = FlaskClient.open
+
+
+def _buffered_open(self: FlaskClient, *args: object, buffered: bool = True, **kwargs: object) -> object:
+    return _flask_open(self, *args, buffered=buffered, **kwargs)
+
+
+FlaskClient.open = _buffered_open
 
 REPO = Path(__file__).resolve().parents[1]
 # Optional extra check: the licensed BEDLAM file is kept outside the repository and used only where it exists.
