@@ -25,7 +25,7 @@ PRESETS_FILE = Path(__file__).resolve().parents[1] / "models" / "noise_presets.j
 FORMAT = "jitterlab-noise-presets/1"
 SOURCE = ("SmoothNet (Zeng et al., ECCV 2022), README of https://github.com/cure-lab/SmoothNet (commit 065387e), "
           "table '3D Keypoint Results', column 'MPJPE (Input/Output)' and 'Accel (Input/Output)', input values")
-FIT_SEEDS = tuple(range(24))
+FIT_SEEDS = tuple(range(64))
 FIT_TILE_SECONDS = 5.0
 TOLERANCE = 0.05  # relative: the fitted noise matches each figure within 5 %
 

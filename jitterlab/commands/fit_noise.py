@@ -15,7 +15,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="presets file to write (models/noise_presets.json, which the presets are read from)")
     parser.add_argument("--presets", nargs="+", default=None, metavar="NAME", help="only these presets")
     parser.add_argument("--seeds", nargs="+", type=int, default=None, metavar="SEED",
-                        help="noise seeds pooled with every embedded clip (default 0..23)")
+                        help="noise seeds pooled with every embedded clip (default 0..63)")
 
 
 def run(args: argparse.Namespace) -> int:
