@@ -76,6 +76,9 @@ def stimulus(stimulus_file: str):
     if on_disk and accel:
         resp = Response(mimetype="model/gltf-binary")
         resp.headers["X-Accel-Redirect"] = accel.rstrip("/") + f"/{sid}.glb"  # the proxy sends the file
+    elif on_disk and request.if_none_match.contains(row.sha256):
+        resp = Response(status=304)  # answered before the file is opened
+        resp.set_etag(row.sha256)
     elif on_disk:
         assert path is not None
         resp = send_file(path, mimetype="model/gltf-binary", etag=row.sha256, conditional=True)

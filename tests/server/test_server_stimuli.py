@@ -13,15 +13,18 @@ from server.stimuli_files import export
 
 def _checks(client, sid: str, data: bytes) -> None:  # type: ignore[no-untyped-def]
     url = f"/api/v1/stimuli/{sid}.glb"
-    full = client.get(url)
-    assert full.status_code == 200 and full.data == data and full.mimetype == "model/gltf-binary"
-    assert full.headers["Cache-Control"] == "public, max-age=31536000, immutable"
-    etag = full.headers["ETag"]
-    assert client.get(url, headers={"If-None-Match": etag}).status_code == 304
-    part = client.get(url, headers={"Range": "bytes=4-19"})
-    assert part.status_code == 206 and part.data == data[4:20]
-    assert part.headers["Content-Range"] == f"bytes 4-19/{len(data)}"
-    assert client.get(url, headers={"Range": f"bytes={len(data) + 10}-"}).status_code == 416
+    # each response closed, as a WSGI server closes it (a file response holds the open file until then)
+    with client.get(url) as full:
+        assert full.status_code == 200 and full.data == data and full.mimetype == "model/gltf-binary"
+        assert full.headers["Cache-Control"] == "public, max-age=31536000, immutable"
+        etag = full.headers["ETag"]
+    with client.get(url, headers={"If-None-Match": etag}) as cached:
+        assert cached.status_code == 304
+    with client.get(url, headers={"Range": "bytes=4-19"}) as part:
+        assert part.status_code == 206 and part.data == data[4:20]
+        assert part.headers["Content-Range"] == f"bytes 4-19/{len(data)}"
+    with client.get(url, headers={"Range": f"bytes={len(data) + 10}-"}) as beyond:
+        assert beyond.status_code == 416
 
 
 @pytest.mark.parametrize("mode", ["database", "files", "proxy"])
