@@ -51,6 +51,7 @@ test: install web bundle lint test-python test-web test-e2e test-install
 
 lint: python-deps node-deps
 	$(BIN)/ruff check .
+	$(BIN)/mypy
 	npm run lint --workspace web
 
 test-python: python-deps
