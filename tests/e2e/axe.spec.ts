@@ -3,8 +3,8 @@
 import AxeBuilder from "@axe-core/playwright";
 import { expect, test, type Page } from "@playwright/test";
 import { ADMIN } from "./harness.mjs";
-import { BASE, participantUrl, SURVEY } from "./helpers";
-import { answerByClicks } from "./participant";
+import { BASE, orderFor, participantUrl, SURVEY, totalSets, waitForSet } from "./helpers";
+import { answerByClicks, consentAndBegin } from "./participant";
 
 async function expectNoViolations(page: Page, where: string): Promise<void> {
   const result = await new AxeBuilder({ page }).analyze();
@@ -38,6 +38,29 @@ test("every participant page passes axe", async ({ page }) => {
   await expect(page.locator(".ranked-item.picked")).toHaveCount(1);
   await expectNoViolations(page, "a set page with a label picked up");
   await page.keyboard.press("Escape");
+});
+
+test("the section intro, feedback and completion pages pass axe", async ({ page }) => {
+  const total = totalSets();
+  await page.goto(participantUrl(`axe-late-${Date.now()}`));
+  await consentAndBegin(page);
+  let introChecked = false;
+  for (let i = 0; i < total; i++) {
+    const intro = page.getByRole("button", { name: "Continue to the next section" });
+    await expect(page.getByRole("progressbar", { name: `Set ${i + 1} of ${total}` }).or(intro)).toBeVisible({ timeout: 60_000 });
+    if (await intro.isVisible()) {
+      await expectNoViolations(page, "the section intro");
+      introChecked = true;
+    }
+    await waitForSet(page, i + 1, total);
+    await answerByClicks(page, orderFor(i));
+  }
+  expect(introChecked, "a later section is announced").toBe(true);
+  await expect(page.getByRole("button", { name: "Submit" })).toBeVisible();
+  await expectNoViolations(page, "the feedback page");
+  await page.getByRole("button", { name: "Submit" }).click();
+  await expect(page.getByTestId("completion-code")).toBeVisible({ timeout: 60_000 });
+  await expectNoViolations(page, "the completion page");
 });
 
 test("the screen-out page passes axe", async ({ page }) => {
