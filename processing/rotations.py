@@ -75,7 +75,8 @@ def quat_conjugate(q: np.ndarray) -> np.ndarray:
 def normalise(q: np.ndarray) -> np.ndarray:
     """Unit quaternions from ``(..., 4)``; a zero or non-finite quaternion is a ValueError."""
     q = np.asarray(q, dtype=np.float64)
-    norm = np.linalg.norm(q, axis=-1, keepdims=True)
+    with np.errstate(over="ignore"):  # an overflowing norm gives a zero quaternion, refused downstream by name
+        norm = np.linalg.norm(q, axis=-1, keepdims=True)
     if not np.all(np.isfinite(q)) or np.any(norm < 1e-12):
         raise ValueError("q holds zero-length or non-finite quaternions, which have no rotation")
     return q / norm

@@ -70,7 +70,10 @@ def _frames(path: Path) -> tuple[np.ndarray, bool]:
 
 def _quaternions(block: np.ndarray, path: Path, joint: str) -> np.ndarray:
     xyzw = block[:, [1, 2, 3, 0]]
-    if np.any(np.linalg.norm(xyzw, axis=-1) < 1e-9):
+    # A component near float64's limit overflows the norm to inf: the unit-quaternion check downstream names it.
+    with np.errstate(over="ignore"):
+        norm = np.linalg.norm(xyzw, axis=-1)
+    if np.any(norm < 1e-9):
         raise MotionError(path, f"{joint} holds a zero quaternion")
     # Several shipped clips hold non-unit quaternions (kick's right hip by up to 0.417): normalise them.
     return rot.normalise(xyzw)

@@ -6,7 +6,9 @@ Files are opened with ``allow_pickle=False``: an untrusted file can never run pi
 from __future__ import annotations
 
 import math
+import tokenize
 import zipfile
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -42,7 +44,9 @@ def _check_members(path: Path) -> None:
                     )
                     shape, _, dtype = read_header(fh)
                     declared = math.prod(shape) * dtype.itemsize
-                except (ValueError, OverflowError, TypeError, SyntaxError) as exc:
+                # numpy's header parser lets tokenizer errors through; a damaged deflate stream raises zlib.error
+                except (ValueError, OverflowError, TypeError, SyntaxError, tokenize.TokenError, zlib.error,
+                        EOFError) as exc:
                     raise MotionError(path, f"member {info.filename!r} is not a valid .npy array ({exc})") from None
                 held = info.file_size - fh.tell()
                 if not dtype.hasobject and declared > held:
@@ -71,7 +75,7 @@ def read_npz(path: Path, keys: list[str] | None = None) -> dict[str, np.ndarray]
             return out
     except MotionError:
         raise
-    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError, OverflowError) as exc:
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError, OverflowError) as exc:
         raise MotionError(path, f"corrupt or truncated .npz file ({type(exc).__name__}: {exc})") from None
 
 
