@@ -10,7 +10,7 @@ import { join, resolve } from "node:path";
 export const REPO = resolve(import.meta.dirname, "..", "..");
 export const ADMIN = { username: "e2e-researcher", password: "e2e-password-1" };
 export const CHROMIUM = "/usr/bin/chromium";
-// Flags from ../shared/reference/browser.md: no sandbox as root, no network chatter, SwiftShader GL.
+// Headless Chromium on these machines: no sandbox as root, no network chatter, SwiftShader (software) GL.
 export const CHROMIUM_ARGS = [
   "--no-sandbox",
   "--disable-gpu",
