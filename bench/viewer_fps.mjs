@@ -76,10 +76,15 @@ try {
 
   const withChars = [];
   const without = [];
+  const noShadows = [];
   for (let r = 0; r < rounds; r++) {
-    // Interleaved, so load from other processes affects both conditions alike.
+    // Interleaved, so load from other processes affects all conditions alike.
     withChars.push(await fps(page, true));
     without.push(await fps(page, false));
+    // Where the characters' time goes: the same with their shadow pass left out.
+    await page.evaluate(() => window.__jitterlab.setCharacterShadows(false));
+    noShadows.push(await fps(page, true));
+    await page.evaluate(() => window.__jitterlab.setCharacterShadows(true));
   }
   const mean = (a) => a.reduce((s, v) => s + v, 0) / a.length;
   const a = mean(withChars);
@@ -88,13 +93,15 @@ try {
   console.log(`renderer: ${firstSync.renderer}`);
   console.log(`fps, six characters playing:            ${a.toFixed(1)}  (rounds: ${withChars.map((v) => v.toFixed(1)).join(", ")})`);
   console.log(`fps, same page without characters:      ${b.toFixed(1)}  (rounds: ${without.map((v) => v.toFixed(1)).join(", ")})`);
-  console.log(`ratio (with / without characters):      ${(a / b).toFixed(2)}`);
+  console.log(`ratio (with / without characters):      ${(a / b).toFixed(2)}  (target >= 0.80)`);
+  const c = mean(noShadows);
+  console.log(`fps, characters casting no shadow:      ${c.toFixed(1)}  (ratio to bare ${(c / b).toFixed(2)}: the rest of the characters' cost is skinning + shading)`);
   console.log(`navigation -> all playing (reload):     ${Math.round(firstSync.ms)} ms  (target <= 2000)`);
   console.log(`"Begin" click -> all playing (set 1):    ${Math.round(beginToPlaying)} ms`);
   console.log(`character height / canvas height:       ${(firstSync.share * 100).toFixed(1)} %  (${firstSync.rows} rows; target >= 40 %)`);
   console.log(`bytes per set (.glb, as downloaded):     ${firstSync.glbBytes} in ${firstSync.glbFiles} files`);
   console.log(JSON.stringify({
-    viewport, fps_with: a, fps_without: b, ratio: a / b, navigation_to_playing_ms: firstSync.ms,
+    viewport, fps_with: a, fps_without: b, ratio: a / b, fps_no_character_shadows: c, navigation_to_playing_ms: firstSync.ms,
     begin_to_playing_ms: beginToPlaying, height_share: firstSync.share, rows: firstSync.rows,
     bytes_per_set: firstSync.glbBytes, renderer: firstSync.renderer,
   }));

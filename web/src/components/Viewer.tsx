@@ -19,6 +19,7 @@ export interface JitterlabHooks {
   screenRects(t: number): { label: string; row: number; x0: number; y0: number; x1: number; y1: number }[];
   duration(): number | null;
   playback(): Playback | null;
+  setCharacterShadows(cast: boolean): void;
 }
 
 declare global {
@@ -43,6 +44,7 @@ function exposeHooks(stage: Stage): void {
     screenRects: (t) => stage.screenRects(t),
     duration: () => stage.clock?.duration ?? null,
     playback: () => stage.playback(),
+    setCharacterShadows: (v) => stage.setCharacterShadows(v),
     renderer: () => {
       const gl = stage.renderer.getContext();
       const ext = gl.getExtension("WEBGL_debug_renderer_info");

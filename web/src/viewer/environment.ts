@@ -55,7 +55,9 @@ export function buildEnvironment(scene: THREE.Scene): Environment {
   const sun = new THREE.DirectionalLight("#ffffff", 2.2);
   sun.position.set(3, 8, 5);
   sun.castShadow = true;
-  sun.shadow.mapSize.set(1024, 1024);
+  // 512 texels over the few metres the characters use (fitShadow) is about 2 cm: enough for contact
+  // shadows, and a quarter of the shadow pass's fill, which two rows pay twice a frame.
+  sun.shadow.mapSize.set(512, 512);
   sun.shadow.radius = 4;
   sun.shadow.bias = -0.0005;
   sun.shadow.normalBias = 0.02;

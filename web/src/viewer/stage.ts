@@ -177,6 +177,14 @@ export class Stage {
     this.dirty = true;
   }
 
+  /** The benchmark's profile: the same page with the characters casting no shadow. */
+  setCharacterShadows(cast: boolean): void {
+    for (const lane of this.lanes) {
+      for (const c of lane.characters) c.root.traverse((o) => (o.castShadow = cast && (o as THREE.Mesh).isMesh));
+    }
+    this.dirty = true;
+  }
+
   /** 1 for normal speed, 0.5 for half speed. */
   setSpeed(factor: number): void {
     if (!(factor > 0)) throw new Error(`speed must be positive, got ${factor}`);
