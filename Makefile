@@ -61,6 +61,7 @@ test-web: node-deps
 	npm test --workspace web
 
 test-e2e: web bundle
+	@! grep -l '__jitterlab' web/dist/assets/*.js || { echo "web/dist: the production build carries the test hooks"; exit 1; }
 	npm run e2e --workspace web
 
 # Each role's install alone, in fresh venvs under build/venvs: the server install serves the demo bundle, the
