@@ -171,8 +171,10 @@ def _scale(s: Mapping[str, Any]) -> list[str]:
         f"CPU-second; batched with FITPACK's B-spline {exact['frames_per_cpu_s']:,.0f} "
         f"({loop['cpu_seconds'] / exact['cpu_seconds']:.1f}x); batched with `spline` "
         f"{fast['frames_per_cpu_s']:,.0f} ({loop['cpu_seconds'] / fast['cpu_seconds']:.1f}x).",
-        f"- Scaling over 1 worker (wall time): {', '.join(f'{k} workers {v:.2f}x' for k, v in s['scaling'].items())}; "
-        f"projected 10,000 clips at the last run's rate: {s['projected_10000_clips_min']:.1f} min.",
+        # A run without a 1-worker timing has no scaling of its own to show (its only ratio would be 1.00x).
+        (f"- Scaling over 1 worker (wall time): {', '.join(f'{k} workers {v:.2f}x' for k, v in s['scaling'].items())}; "
+         if "1" in s["scaling"] else "- Scaling over 1 worker: not timed in this run (`--workers 1 2` times it); ")
+        + f"projected 10,000 clips at the last run's rate: {s['projected_10000_clips_min']:.1f} min.",
     ]
 
 
