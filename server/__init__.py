@@ -5,8 +5,19 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from flask import Flask
+from flask import Flask, Request
+from flask.sessions import SecureCookieSession, SecureCookieSessionInterface
 from sqlalchemy.exc import SQLAlchemyError
+
+
+class _CookieSessionsOutsideTheApi(SecureCookieSessionInterface):
+    """The participant API authenticates by bearer token and never reads the cookie session: its requests get
+    Flask's null session, which skips building the cookie's signing serializer on every call."""
+
+    def open_session(self, app: Flask, request: Request) -> SecureCookieSession | None:
+        if request.path.startswith("/api/"):
+            return self.make_null_session(app)
+        return super().open_session(app, request)
 
 
 def create_app(test_config: dict | None = None) -> Flask:
@@ -22,6 +33,7 @@ def create_app(test_config: dict | None = None) -> Flask:
         app.config.from_mapping(test_config)
     if not app.config.get("SECRET_KEY"):
         app.config["SECRET_KEY"] = config.load_secret_key(Path(app.instance_path))
+    app.session_interface = _CookieSessionsOutsideTheApi()
 
     from flask_wtf import CSRFProtect
 

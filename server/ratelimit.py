@@ -120,8 +120,18 @@ def init_app(app: Flask, engine: Engine) -> Limiter:
     # Registered after the limiter's own after_request, so it runs before it (Flask runs them in reverse).
     app.after_request(end_request_transaction)
     limited = {"admin.login", "api.create_participant", "api.record_screenout"}
-    # Every other request skips the limiter's per-request bookkeeping (a tenth of a ranking PUT's CPU time).
+    # Every other request skips the limiter's per-request bookkeeping (a tenth of a ranking PUT's CPU time): its
+    # before_request check runs for the limited endpoints only (the filter alone still resolves limits each time).
     limiter.request_filter(lambda: request.endpoint not in limited)
+    hooks = app.before_request_funcs.setdefault(None, [])
+    if limiter._check_request_limit in hooks:  # not registered when the limits are off
+        check = hooks[hooks.index(limiter._check_request_limit)]
+
+        def _check_limited_only() -> None:
+            if request.endpoint in limited:
+                check()
+
+        hooks[hooks.index(check)] = _check_limited_only
     views: dict[str, Any] = app.view_functions
     views["admin.login"] = limiter.limit(lambda: _setting("LIMIT_LOGIN_ACCOUNT"), key_func=_login_account_key,
                                          methods=["POST"], deduct_when=_failed_login)(

@@ -6,15 +6,15 @@ import datetime as dt
 import hashlib
 import hmac
 import json
-from typing import cast
+from typing import NamedTuple
 
 from flask import current_app, request
-from sqlalchemy import Table, bindparam, select
-from sqlalchemy.dialects import postgresql, sqlite
+from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from server import assignment
 from server import surveys as survey_store
+from server.api import ranking_sql
 from server.api.body import parse_body
 from server.api.reply import reply
 from server.api.schemas import (
@@ -57,47 +57,26 @@ def _authenticate(session: Session, participant_id: str, lock: bool = False) -> 
     return _check(session.scalars(query).first(), participant_id, digest)
 
 
-# The ranking PUT is the hot path: its statements are built once (SQLAlchemy then reuses their compiled form) and
-# read only the columns it needs, with no ORM objects.
-_P, _R = Participant.__table__.c, cast(Table, Ranking.__table__)  # Core tables: no ORM layer on the hot path
-_RANKER = (select(_P.id, _P.survey_id, _P.token_sha256, _P.assignment_json, _P.completed_at)
-           .where(_P.participant_id == bindparam("pid")).with_for_update())
-_STORED = select(_R.c.ranking_json).where(_R.c.participant_pk == bindparam("pk"), _R.c.set_id == bindparam("set_id"))
-_VALUES = ("participant_pk", "set_id", "ranking_json", "seconds_on_set", "loops_watched", "playback_fps",
-           "playback_hidden", "playback_frames", "created_at", "updated_at")
-_UPSERTS: dict[str, object] = {}
-
-
-def _upsert(dialect: str):
-    """INSERT ... ON CONFLICT (participant, set) DO UPDATE ... WHERE the ranking changed, RETURNING id: a row
-    comes back when this call stored something (a new answer or a revision), none when it was already stored."""
-    stmt = _UPSERTS.get(dialect)
-    if stmt is None:
-        insert = postgresql.insert if dialect == "postgresql" else sqlite.insert
-        ins = insert(_R).values({name: bindparam(name) for name in _VALUES})
-        stmt = _UPSERTS[dialect] = ins.on_conflict_do_update(
-            index_elements=["participant_pk", "set_id"],
-            set_={name: ins.excluded[name] for name in _VALUES[2:] if name != "created_at"},
-            where=_R.c.ranking_json != ins.excluded.ranking_json).returning(_R.c.id)
-    return stmt
-
-
 def _answers(session: Session, participant: Participant) -> dict[str, list[str]]:
     rows = session.scalars(select(Ranking).where(Ranking.participant_pk == participant.id)).all()
     return {r.set_id: json.loads(r.ranking_json) for r in rows}
 
 
-def _docs(session: Session, participant) -> survey_store.SurveyDocs:
+def _cached_docs(survey_id: str, load) -> survey_store.SurveyDocs:
     # A survey that has participants cannot be replaced (publish refuses), so its documents are fixed for good:
-    # kept per app by survey id, with no query at all.
+    # kept per app by survey id, read from the database once.
     cache = current_app.extensions.setdefault("jitterlab_participant_docs", {})
-    found = cache.get(participant.survey_id)
+    found = cache.get(survey_id)
     if found is None:
-        found = survey_store.docs(session, participant.survey_id)
+        found = load()
         if found is None:  # the survey row is gone (cascade deletes the participant too): only in a race
-            raise ApiError(404, "unknown_survey", f"no published survey {participant.survey_id!r}")
-        cache[participant.survey_id] = found
+            raise ApiError(404, "unknown_survey", f"no published survey {survey_id!r}")
+        cache[survey_id] = found
     return found
+
+
+def _docs(session: Session, participant) -> survey_store.SurveyDocs:
+    return _cached_docs(participant.survey_id, lambda: survey_store.docs(session, participant.survey_id))
 
 
 @route("GET", "/participants/<participant_id>", operation_id="getParticipant",
@@ -125,6 +104,19 @@ def _check_ranking(value: list[str], labels: list[str]) -> list[str]:
     return value
 
 
+class _Ranker(NamedTuple):
+    id: int
+    survey_id: str
+    token_sha256: str
+    assignment_json: str
+    completed_at: object
+
+
+def _docs_row(db: ranking_sql.Cursor, survey_id: str) -> survey_store.SurveyDocs | None:
+    row = db.one("survey", {"survey_id": survey_id})
+    return None if row is None else survey_store.SurveyDocs(survey_id, json.loads(row[0]), json.loads(row[1]))
+
+
 @route("PUT", "/participants/<participant_id>/rankings/<set_id>", operation_id="putRanking",
        summary="Store one set's ranking (idempotent per participant and set)", ok=RankingStored, body=RankingBody,
        auth=True, errors=(409, 422))
@@ -132,34 +124,31 @@ def put_ranking(participant_id: str, set_id: str):
     # Parsed before the first query: on SQLite that query takes the write lock, which no parsing may hold.
     body = parse_body(RankingBody)
     digest = _bearer_digest()
-    session = get_session()
-    conn = session.connection()
-    # FOR UPDATE serialises a participant's writes on PostgreSQL (SQLite holds the write lock from BEGIN).
-    participant = _check(conn.execute(_RANKER, {"pid": participant_id}).first(), participant_id, digest)
-    if set_id not in assignment.set_ids_in_order(json.loads(participant.assignment_json)):
-        raise ApiError(404, "set_not_assigned", f"set {set_id!r} is not in this participant's assignment")
-    ranking = _check_ranking(body.ranking, _docs(session, participant).labels)
-    ranking_json = json.dumps(ranking, separators=(",", ":"))
-    if participant.completed_at is not None:
-        stored = conn.execute(_STORED, {"pk": participant.id, "set_id": set_id}).scalar()
-        if stored != ranking_json:
-            raise ApiError(409, "already_completed",
-                           "this participant has completed the survey; answers can no longer change")
-        session.rollback()
-        return reply(RankingStored(set_id=set_id, ranking=ranking, stored=False))
     play = body.playback
-    now = dt.datetime.now(dt.UTC)
-    # Before completion a participant may revise a set (for example after going back in the survey).
-    changed = conn.execute(_upsert(conn.dialect.name), {
-        "participant_pk": participant.id, "set_id": set_id, "ranking_json": ranking_json,
-        "seconds_on_set": body.seconds_on_set, "loops_watched": body.loops_watched,
-        "playback_fps": play.fps if play else None, "playback_hidden": play.hidden if play else None,
-        "playback_frames": play.frames if play else None, "created_at": now, "updated_at": now}).first()
-    if changed is None:
-        session.rollback()
-        return reply(RankingStored(set_id=set_id, ranking=ranking, stored=False))
-    session.commit()
-    return reply(RankingStored(set_id=set_id, ranking=ranking, stored=True))
+    with ranking_sql.statements().transaction() as db:
+        row = db.one("participant", {"pid": participant_id})
+        participant = _check(_Ranker._make(row) if row else None, participant_id, digest)
+        if set_id not in assignment.set_ids_in_order(json.loads(participant.assignment_json)):
+            raise ApiError(404, "set_not_assigned", f"set {set_id!r} is not in this participant's assignment")
+        docs = _cached_docs(participant.survey_id, lambda: _docs_row(db, participant.survey_id))
+        ranking = _check_ranking(body.ranking, docs.labels)
+        ranking_json = json.dumps(ranking, separators=(",", ":"))
+        if participant.completed_at is not None:
+            stored = db.one("stored", {"participant_pk": participant.id, "set_id": set_id})
+            if stored is None or stored[0] != ranking_json:
+                raise ApiError(409, "already_completed",
+                               "this participant has completed the survey; answers can no longer change")
+            return reply(RankingStored(set_id=set_id, ranking=ranking, stored=False))
+        now = dt.datetime.now(dt.UTC)
+        # Before completion a participant may revise a set (for example after going back in the survey).
+        changed = db.one("upsert", {
+            "participant_pk": participant.id, "set_id": set_id, "ranking_json": ranking_json,
+            "seconds_on_set": body.seconds_on_set, "loops_watched": body.loops_watched,
+            "playback_fps": play.fps if play else None, "playback_hidden": play.hidden if play else None,
+            "playback_frames": play.frames if play else None, "created_at": now, "updated_at": now})
+        if changed is not None:
+            db.commit()
+    return reply(RankingStored(set_id=set_id, ranking=ranking, stored=changed is not None))
 
 
 def _check_feedback(answers: dict, questions: list[dict]) -> dict:

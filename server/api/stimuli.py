@@ -10,8 +10,9 @@ import datetime as dt
 import os
 import re
 import threading
+from typing import Any
 
-from flask import Response, current_app, request, send_file
+from flask import Response, current_app, g, request, send_file
 from sqlalchemy import select
 from sqlalchemy.dialects import postgresql, sqlite
 from werkzeug.wrappers import Response as WerkzeugResponse
@@ -29,6 +30,7 @@ _PARTICIPANT = re.compile(r"^[0-9a-f]{32}$")
 # (participant_id, set_id) already noted by this process: the other files of a set need no database write.
 _NOTED: dict[tuple[str, str], None] = {}
 _NOTED_MAX = 50_000
+_META: dict[str, Any] = {}  # stimulus id -> (sha256, survey_id, set_id) of a stimulus served from a file
 _LOCK = threading.Lock()
 
 
@@ -62,15 +64,24 @@ def stimulus(stimulus_file: str):
     directory = stimuli_dir(current_app.config)
     path = directory / f"{sid}.glb" if directory is not None else None
     on_disk = path is not None and path.is_file()
-    # From a file only the metadata is read; the bytes come from the database only without one.
-    columns = (Stimulus.sha256, Stimulus.survey_id, Stimulus.set_id) + (() if on_disk else (Stimulus.data,))
-    row = get_session().execute(select(*columns).where(Stimulus.stimulus_id == sid)).first()
+    # From a file only the metadata is read (once per process: a stimulus id names one content for good); the bytes
+    # come from the database only without one.
+    row = _META.get(sid) if on_disk else None
     if row is None:
-        raise ApiError(404, "unknown_stimulus", "no such stimulus")
+        columns = (Stimulus.sha256, Stimulus.survey_id, Stimulus.set_id) + (() if on_disk else (Stimulus.data,))
+        row = get_session().execute(select(*columns).where(Stimulus.stimulus_id == sid)).first()
+        if row is None:
+            raise ApiError(404, "unknown_stimulus", "no such stimulus")
+        if on_disk:
+            with _LOCK:
+                if len(_META) >= _NOTED_MAX:
+                    _META.clear()
+                _META[sid] = row
     participant_id = request.args.get("p", "")
     if _PARTICIPANT.match(participant_id):
         _note_fetch(participant_id, row.survey_id, row.set_id)
-    get_session().rollback()  # nothing more to read: no transaction stays open while the bytes go out
+    if "db_session" in g:
+        get_session().rollback()  # nothing more to read: no transaction stays open while the bytes go out
     accel = current_app.config.get("STIMULI_ACCEL") or os.environ.get(ENV_ACCEL)
     resp: WerkzeugResponse
     if on_disk and accel:

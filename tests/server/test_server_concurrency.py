@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import threading
 
-from server_helpers import start
+from server_helpers import driver_statements, start
 from sqlalchemy import func, select
 
 from server.assignment import set_ids_in_order
@@ -50,19 +50,11 @@ def test_concurrent_starts_get_distinct_sequence_numbers(app, published):
 
 def test_bodies_are_checked_before_any_query(app, client, published):
     """A malformed body is refused without a single SQL statement: nothing is parsed while a lock is held."""
-    from sqlalchemy import event
-
     from server.db import get_engine
 
     body, headers = start(client)
     set_id = set_ids_in_order(body["assignment"])[0]
-    statements: list[str] = []
-
-    def record(_conn, _cursor, statement, *_args):  # type: ignore[no-untyped-def]
-        statements.append(statement)
-
-    event.listen(get_engine(app), "before_cursor_execute", record)
-    try:
+    with driver_statements(get_engine(app)) as statements:
         for method, url, raw in (
                 ("PUT", f"/api/v1/participants/{body['participant_id']}/rankings/{set_id}", b'{"ranking": 1}'),
                 ("PUT", f"/api/v1/participants/{body['participant_id']}/feedback", b"[" * 5000),
@@ -73,6 +65,4 @@ def test_bodies_are_checked_before_any_query(app, client, published):
         assert statements == []
         ok = client.put(f"/api/v1/participants/{body['participant_id']}/rankings/{set_id}",
                         json={"ranking": list("ABCDEF")}, headers=headers)
-        assert ok.status_code == 200 and statements, "the listener sees the queries of a valid request"
-    finally:
-        event.remove(get_engine(app), "before_cursor_execute", record)
+        assert ok.status_code == 200 and statements, "the driver sees the queries of a valid request"
