@@ -22,10 +22,11 @@ node_modules/.installed: package.json web/package.json package-lock.json
 	npm ci --no-audit --no-fund --loglevel=error
 	touch $@
 
-# Debian packages the tests drive for real: Chromium (Playwright) and the PostgreSQL server.
+# Debian packages the tests drive for real: Chromium (Playwright), the PostgreSQL server and nginx (the recipe).
 system-deps:
 	@command -v chromium >/dev/null 2>&1 || { apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium; }
 	@ls /usr/lib/postgresql/*/bin/initdb >/dev/null 2>&1 || { apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q postgresql; }
+	@test -x /usr/sbin/nginx || { apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q nginx; }
 
 web: node-deps
 	npm run build --workspace web
