@@ -1,6 +1,7 @@
 """The thesis's 55-configuration grid (table 4.1) over a BEDLAM-scale set made on the fly, never stored.
 
-Run: .venv/bin/python bench/bench_scale.py [--clips 10000] [--workers 1 2] [--sample 8] [--json FILE]
+Run: .venv/bin/python bench/bench_scale.py [--clips 10000] [--workers 1 2] [--scaling-clips 1000] [--sample 8]
+[--json FILE]
 
 The set: ``--clips`` clips of ``--seconds`` (5) s at 30 fps on the SMPL 22-joint body (BEDLAM's skeleton),
 each made from an embedded DeepMimic clip (``i % 15``) by copying its joints' local rotations to the SMPL
@@ -27,6 +28,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
+import contextlib  # noqa: E402
 import json  # noqa: E402
 import platform  # noqa: E402
 import resource  # noqa: E402
@@ -103,32 +105,71 @@ def score_task(indices: list[int], seconds: float, variants: list[tuple[str, dic
     return scores, time.process_time() - start
 
 
+def reset_peak() -> None:
+    """Start this process's peak resident set afresh (Linux: ``/proc/self/clear_refs``), for per-run peaks."""
+    with contextlib.suppress(OSError):  # elsewhere the peak is the process's lifetime peak
+        Path("/proc/self/clear_refs").write_text("5", encoding="ascii")
+
+
 def peak_mb() -> float:
+    """Peak resident set of this process since :func:`reset_peak` (VmHWM), else since it started, MB."""
+    try:
+        for line in Path("/proc/self/status").read_text(encoding="ascii").splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+class Totals:
+    """Running sums over the clips in task order: what the run reports, in memory independent of its size."""
+
+    def __init__(self, n_variants: int) -> None:
+        self.clips = self.frames = 0
+        self.cpu = 0.0
+        self.errors = np.zeros((n_variants, 2))  # sums over clips of each grid point's MPJPE and AAE
+        self.rejected: dict[int, str] = {}
+
+    def add(self, scores, cpu: float) -> None:
+        self.clips += len(scores.frames)
+        self.frames += int(scores.frames.sum())
+        self.cpu += cpu
+        self.errors += scores.errors.sum(axis=0)
+        for p, why in scores.rejected.items():
+            self.rejected.setdefault(p, why)
+
+
 def run_grid(n_clips: int, seconds: float, variants: list, workers: int | None, chunk: int) -> dict:
-    """Time the grid over clips 0 .. n_clips-1 on ``workers`` local processes (None: in-process)."""
+    """Time the grid over clips 0 .. n_clips-1 on ``workers`` local processes (None: in-process).
+
+    Results are folded into running sums as they arrive, in task order (:meth:`Engine.imap`, a bounded
+    number of tasks in flight), so the driver holds no per-clip data.
+    """
     tasks = [(list(range(k, min(k + chunk, n_clips))), seconds, variants) for k in range(0, n_clips, chunk)]
     progress = Progress(f"grid, {workers or 'in-process'} workers", n_clips)
+    totals = Totals(len(variants))
     with Engine(workers) as engine:
         if engine.client is not None:  # start-up is not work: wait for the workers, warm them up
             engine.client.wait_for_workers(workers)
             engine.map(score_task, [([0], seconds, variants[:1])] * workers)
+            engine.client.run(reset_peak)
+        reset_peak()
         start = time.perf_counter()
-        done = engine.map(score_task, tasks, lambda r: progress.update(len(r[0].frames), int(r[0].frames.sum())))
+        for scores, cpu in engine.imap(score_task, tasks,
+                                       lambda r: progress.update(len(r[0].frames), int(r[0].frames.sum()))):
+            totals.add(scores, cpu)
         elapsed = time.perf_counter() - start
+        driver_mb = peak_mb()
         worker_mb = list(engine.client.run(peak_mb).values()) if engine.client is not None else []
     progress.close()
-    results = [r for r, _ in done]
-    cpu = sum(c for _, c in done)
-    frames = int(sum(r.frames.sum() for r in results))
-    errors = np.concatenate([r.errors for r in results])
+    frames = totals.frames
     return {"workers": workers or 0, "clips": n_clips, "frames": frames, "seconds": round(elapsed, 2),
-            "cpu_seconds": round(cpu, 2), "frames_per_cpu_s": round(frames / cpu, 1),
+            "cpu_seconds": round(totals.cpu, 2), "frames_per_cpu_s": round(frames / totals.cpu, 1),
             "frames_per_s": round(frames / elapsed, 1), "grid_frames_per_s": round(frames * len(variants) / elapsed),
-            "peak_mb_workers": [round(m, 1) for m in worker_mb], "rejected": len(results[0].rejected),
-            "mean_mpjpe_mm": round(float(np.nanmean(errors[..., 0])), 4)}
+            "peak_mb_driver": round(driver_mb, 1), "peak_mb_workers": [round(m, 1) for m in worker_mb],
+            "rejected": len(totals.rejected),
+            "mean_mpjpe_mm": round(float(totals.errors[:, 0].sum() / (totals.clips * len(variants))), 4)}
 
 
 def run_loop(indices: list[int], seconds: float) -> dict:
@@ -151,17 +192,25 @@ def run_loop(indices: list[int], seconds: float) -> dict:
             "frames_per_s": round(frames / elapsed, 1), "frames_per_cpu_s": round(frames / cpu, 1)}
 
 
+TARGET_SECONDS, TARGET_RATIO, TARGET_SCALING = 600.0, 20.0, 0.8  # issue targets: 10 min, 20x, 0.8 N
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--clips", type=int, default=10000, help="clips in the set (10000: BEDLAM-sized)")
     parser.add_argument("--seconds", type=float, default=5.0, help="seconds per clip (5)")
-    parser.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="worker counts to time (1 2)")
+    parser.add_argument("--workers", type=int, nargs="+", default=[1, 2],
+                        help="worker counts for the scaling figure (1 2); the full set runs on the largest")
+    parser.add_argument("--scaling-clips", type=int, default=1000,
+                        help="clips for the 1 -> N workers figure (1000; at most --clips)")
     parser.add_argument("--sample", type=int, default=8, help="clips for the loop and FITPACK comparison (8)")
     parser.add_argument("--chunk", type=int, default=8, help="clips per task (8)")
     parser.add_argument("--json", default="bench/bench_scale.json", help="where to write the figures")
     args = parser.parse_args()
-    if args.clips < 1 or args.sample < 1 or args.chunk < 1 or min(args.workers) < 1:
-        parser.error("--clips, --sample, --chunk and --workers must be >= 1")
+    if min(args.clips, args.sample, args.chunk, args.scaling_clips, *args.workers) < 1:
+        parser.error("--clips, --sample, --chunk, --scaling-clips and --workers must be >= 1")
+    command = (f"python bench/bench_scale.py --clips {args.clips} --workers {' '.join(map(str, args.workers))} "
+               f"--scaling-clips {args.scaling_clips} --sample {args.sample} --chunk {args.chunk}")
     load = os.getloadavg()
     print(f"{args.clips} clips x {args.seconds:g} s at {FPS:g} fps, SMPL 22 joints; 55 grid points; "
           f"load average {load[0]:.1f} on {os.cpu_count()} CPUs")
@@ -174,27 +223,44 @@ def main() -> None:
           f"batched with FITPACK {exact['frames_per_s']:,.0f} ({loop['seconds'] / exact['seconds']:.1f}x); "
           f"batched with spline {fast_sample['frames_per_s']:,.0f} ({loop['seconds'] / fast_sample['seconds']:.1f}x)")
 
-    runs = [run_grid(args.clips, args.seconds, grid("spline"), w, args.chunk) for w in args.workers]
-    for r in runs:
-        print(f"{r['workers']} workers: {r['seconds']:.1f} s, {r['frames_per_s']:,.0f} clip frames/s "
-              f"({r['grid_frames_per_s']:,.0f} smoothed-and-scored frames/s), worker peak {r['peak_mb_workers']} MB")
-    base = runs[0]
-    scaling = {f"{r['workers']}": round(base["seconds"] / r["seconds"], 2) for r in runs}
-    ratio_vs_loop = runs[-1]["frames_per_s"] / loop["frames_per_s"]
-    projected_full = 10000 * args.seconds * FPS / runs[-1]["frames_per_s"]
-    print(f"speed-up over 1 worker: {scaling}; vs the loop on the sample: {ratio_vs_loop:.1f}x; "
-          f"projected 10,000 clips: {projected_full / 60:.1f} min; main process peak {peak_mb():.0f} MB")
+    n_scaling = min(args.scaling_clips, args.clips)
+    counts = sorted(set(args.workers))
+    full = run_grid(args.clips, args.seconds, grid("spline"), counts[-1], args.chunk)
+    runs = [full if n_scaling == args.clips and w == counts[-1] else
+            run_grid(n_scaling, args.seconds, grid("spline"), w, args.chunk) for w in counts]
+    for r in [full] + [r for r in runs if r is not full]:
+        print(f"{r['clips']} clips on {r['workers']} workers: {r['seconds']:.1f} s, {r['frames_per_s']:,.0f} clip "
+              f"frames/s ({r['grid_frames_per_s']:,.0f} smoothed-and-scored frames/s); peak memory: driver "
+              f"{r['peak_mb_driver']:.0f} MB, workers {r['peak_mb_workers']} MB")
+    scaling = {f"{r['workers']}": round(runs[0]["seconds"] / r["seconds"], 2) for r in runs}
+    per_worker = {w: round(x / (int(w) / counts[0]), 2) for w, x in scaling.items()}
+    ratio_vs_loop = full["frames_per_s"] / loop["frames_per_s"]
+    projected_full = 10000 * args.seconds * FPS / full["frames_per_s"]
+
+    def verdict(ok: bool) -> str:
+        return "met" if ok else "missed"
+
+    print(f"total time {full['seconds']:.1f} s for {args.clips} clips on {counts[-1]} workers"
+          + (f" (target <= {TARGET_SECONDS:.0f} s: {verdict(full['seconds'] <= TARGET_SECONDS)})"
+             if args.clips == 10000 else f"; projected 10,000 clips: {projected_full:.0f} s"))
+    print(f"{full['frames_per_s']:,.0f} frames/s: {ratio_vs_loop:.1f}x the per-channel loop measured in this run "
+          f"(target >= {TARGET_RATIO:.0f}x: {verdict(ratio_vs_loop >= TARGET_RATIO)})")
+    print(f"scaling on {n_scaling} clips, speed-up over {counts[0]} worker(s): {scaling}, per worker {per_worker} "
+          f"(target >= {TARGET_SCALING}: {verdict(min(per_worker.values()) >= TARGET_SCALING)})")
     out = Path(args.json)
     out.write_text(json.dumps({
-        "command": f"python bench/bench_scale.py --clips {args.clips} --workers {' '.join(map(str, args.workers))}",
+        "command": command,
         "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, numpy {np.__version__}",
         "load_average_at_start": [round(x, 2) for x in load], "load_average_at_end": [
             round(x, 2) for x in os.getloadavg()],
         "grid_points": 55, "loop_sample": loop, "sample_fitpack": exact, "sample_spline": fast_sample,
         "ratio_sample_fitpack_vs_loop": round(loop["seconds"] / exact["seconds"], 2),
         "ratio_sample_spline_vs_loop": round(loop["seconds"] / fast_sample["seconds"], 2),
-        "runs": runs, "scaling": scaling, "ratio_vs_loop": round(ratio_vs_loop, 2),
-        "projected_10000_clips_min": round(projected_full / 60, 2), "main_peak_mb": round(peak_mb(), 1),
+        "full": full, "scaling_runs": runs, "scaling_clips": n_scaling, "scaling": scaling,
+        "scaling_per_worker": per_worker, "ratio_vs_loop": round(ratio_vs_loop, 2),
+        "projected_10000_clips_s": round(projected_full, 1),
+        "targets": {"seconds_10000_clips": TARGET_SECONDS, "ratio_vs_loop": TARGET_RATIO,
+                    "scaling_per_worker": TARGET_SCALING},
     }, indent=1) + "\n", encoding="utf-8")
     print(f"wrote {out}")
 
