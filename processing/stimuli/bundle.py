@@ -171,7 +171,7 @@ class _SetBuilder:
 
     def _make(self, v: VariantPlan) -> tuple[bytes, dict[str, float] | None]:
         from processing import metrics
-        from processing.stimuli.gltf import motion_to_glb
+        from processing.stimuli.gltf import motion_to_glb, stored
         from processing.stimuli.variants import variant_motion
 
         truth = self.truth()
@@ -183,8 +183,10 @@ class _SetBuilder:
             motion = variant_motion(v, truth, self.noisy() if v.kind not in ("ground_truth", "broken") else truth)
         if truth is None:  # real noise without ground truth: nothing to measure against
             return motion_to_glb(motion, self.mesh()), None
-        scores = {"mpjpe_mm": _fixed(metrics.mpjpe(motion, truth)),
-                  "accel_mm_per_frame2": _fixed(metrics.acceleration_error(motion, truth))}
+        # Measured as the files hold them (quantised): what the participant sees, to well under a tenth of a mm.
+        shown, reference = stored(motion), stored(truth)
+        scores = {"mpjpe_mm": _fixed(metrics.mpjpe(shown, reference)),
+                  "accel_mm_per_frame2": _fixed(metrics.acceleration_error(shown, reference))}
         return motion_to_glb(motion, self.mesh()), scores
 
 

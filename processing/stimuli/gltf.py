@@ -5,6 +5,19 @@ animation: a rotation channel per joint and a translation channel on the root, k
 Motion, LINEAR interpolation. Nothing in the file names the variant or the method: nodes are named after joints,
 everything else is unnamed, and the asset's ``generator`` is the same for every stimulus.
 
+The file is quantised to a size a participant downloads quickly (every form below is decoded by three.js's
+GLTFLoader without a decoder library, and by the Khronos validator):
+
+- joint rotations as normalised signed shorts (core glTF 2.0 allows them for rotation outputs): a component is
+  off by at most 1/65534, a joint by at most about 0.0001 rad;
+- vertex positions as signed shorts (``KHR_mesh_quantization``) in a power-of-two step of at most 1/32767 of the
+  mesh's half extent (31 micrometres for a person), the step and the centre folded into the inverse bind matrices
+  (a skinned mesh's own node transform is ignored by glTF); normals as normalised signed bytes;
+- the root's translation and the key times stay float32 (core glTF requires floats there).
+
+The file sizes do not depend on the motion: every stimulus of one skeleton and length has the same size, so a file's
+size never tells the variants apart (an entropy coder such as EXT_meshopt_compression would).
+
 The output is deterministic: the same Motion and mesh give the same bytes (no timestamps, fixed layout, JSON with
 sorted keys).
 """
@@ -20,7 +33,7 @@ import pygltflib as gl
 from processing.motion import Motion
 from processing.stimuli.character import CharacterMesh, rest_positions
 
-__all__ = ["motion_to_glb", "stamp", "GENERATOR"]
+__all__ = ["motion_to_glb", "position_grid", "quantised_rotations", "stamp", "stored", "GENERATOR", "QUANTIZATION"]
 
 GENERATOR = "jitterlab"
 # Where :func:`stamp` writes a file's stimulus id, so that no two stimuli are byte-identical: identical files (the
@@ -30,6 +43,9 @@ _STAMP = b"\"stimulus\":\"" + b"0" * 16 + b"\""
 
 _FLOAT = gl.FLOAT
 _UBYTE = gl.UNSIGNED_BYTE
+_SHORT = gl.SHORT
+_BYTE = gl.BYTE
+QUANTIZATION = "KHR_mesh_quantization"
 
 
 def motion_to_glb(motion: Motion, mesh: CharacterMesh) -> bytes:
@@ -57,8 +73,14 @@ def motion_to_glb(motion: Motion, mesh: CharacterMesh) -> bytes:
     n_frames = motion.n_frames
 
     blob = _Blob()
-    pos = blob.add(mesh.positions, gl.ARRAY_BUFFER)
-    nrm = blob.add(mesh.normals, gl.ARRAY_BUFFER)
+    step, centre = position_grid(mesh.positions)
+    # Vertex attributes start on 4-byte boundaries (KHR_mesh_quantization): a fourth, zero component pads them.
+    grid = np.zeros((len(mesh.positions), 4), np.int16)
+    grid[:, :3] = np.rint((mesh.positions - centre) / step)
+    pos = blob.add(grid, gl.ARRAY_BUFFER, stride=8)
+    normals = np.zeros((len(mesh.normals), 4), np.int8)
+    normals[:, :3] = np.rint(np.clip(mesh.normals, -1.0, 1.0) * 127)
+    nrm = blob.add(normals, gl.ARRAY_BUFFER, stride=4)
     col = blob.add(mesh.colors, gl.ARRAY_BUFFER)
     joints4 = np.zeros((len(mesh.joints), 4), dtype=np.uint8)
     joints4[:, 0] = mesh.joints
@@ -67,19 +89,21 @@ def motion_to_glb(motion: Motion, mesh: CharacterMesh) -> bytes:
     weights4[:, 0] = 255  # normalised: exactly 1.0
     wgt = blob.add(weights4, gl.ARRAY_BUFFER)
     idx = blob.add(mesh.indices, gl.ELEMENT_ARRAY_BUFFER)
-    # Rest rotations are identity, so each inverse bind matrix only undoes the joint's rest position.
+    # Rest rotations are identity, so each inverse bind matrix only undoes the joint's rest position; it first
+    # turns the stored grid coordinates back into metres (step exact in float32: a power of two).
     ibm = np.tile(np.eye(4), (n_joints, 1, 1))
-    ibm[:, :3, 3] = -rest_positions(skeleton)
+    ibm[:, :3, 3] = centre - rest_positions(skeleton)
+    ibm[:, :3, :3] *= step
     ibm_view = blob.add(np.ascontiguousarray(ibm.transpose(0, 2, 1)).astype(np.float32), None)  # column-major
     times = (np.arange(n_frames) / motion.fps).astype(np.float32)
     time_view = blob.add(times, None)
-    rot_view = blob.add(np.ascontiguousarray(motion.rotations.transpose(1, 0, 2)).astype(np.float32), None)
+    rot_view = blob.add(quantised_rotations(motion.rotations.transpose(1, 0, 2)), None)
     trans_view = blob.add(motion.translation.astype(np.float32), None)
 
     n_vertices = len(mesh.positions)
     accessors = [
-        _accessor(pos, _FLOAT, n_vertices, "VEC3", mesh.positions),
-        _accessor(nrm, _FLOAT, n_vertices, "VEC3"),
+        _accessor(pos, _SHORT, n_vertices, "VEC3", grid[:, :3]),
+        _accessor(nrm, _BYTE, n_vertices, "VEC3", normalized=True),
         _accessor(col, _UBYTE, n_vertices, "VEC4", normalized=True),
         _accessor(jnt, _UBYTE, n_vertices, "VEC4"),
         _accessor(wgt, _UBYTE, n_vertices, "VEC4", normalized=True),
@@ -91,7 +115,8 @@ def motion_to_glb(motion: Motion, mesh: CharacterMesh) -> bytes:
     ]
     first_rot = len(accessors)
     accessors += [
-        _accessor(rot_view, _FLOAT, n_frames, "VEC4", byte_offset=j * n_frames * 16) for j in range(n_joints)
+        _accessor(rot_view, _SHORT, n_frames, "VEC4", normalized=True, byte_offset=j * n_frames * 8)
+        for j in range(n_joints)
     ]
 
     children = [np.flatnonzero(skeleton.parents == j).tolist() for j in range(n_joints)]
@@ -110,6 +135,8 @@ def motion_to_glb(motion: Motion, mesh: CharacterMesh) -> bytes:
 
     doc = gl.GLTF2(
         asset=gl.Asset(version="2.0", generator=GENERATOR, extras={"stimulus": "0" * 16}),
+        extensionsUsed=[QUANTIZATION],
+        extensionsRequired=[QUANTIZATION],
         scene=0,
         scenes=[gl.Scene(nodes=[0, n_joints])],
         nodes=nodes,
@@ -142,6 +169,29 @@ def motion_to_glb(motion: Motion, mesh: CharacterMesh) -> bytes:
     return _pack(doc, bytes(blob.data))
 
 
+def position_grid(positions: np.ndarray) -> tuple[float, np.ndarray]:
+    """The step (m, a power of two) and centre (3,) of the signed-short grid that holds ``positions`` (V, 3)."""
+    lo, hi = positions.min(axis=0), positions.max(axis=0)
+    centre = (lo + hi) / 2
+    reach = float(np.abs(positions - centre).max())
+    step = 2.0 ** np.ceil(np.log2(max(reach, 1e-6) / 32767))
+    return float(step), centre.astype(np.float64)
+
+
+def quantised_rotations(rotations: np.ndarray) -> np.ndarray:
+    """Unit quaternions (..., 4) as glTF normalised signed shorts: ``round(q * 32767)``, same shape, int16."""
+    return np.rint(np.clip(rotations, -1.0, 1.0) * 32767).astype(np.int16)
+
+
+def stored(motion: Motion) -> Motion:
+    """``motion`` as a file holds it: rotations (T, J, 4) decoded from normalised shorts (and made unit again, as
+    a Motion's must be: a change of at most 3e-5), translation (T, 3) in float32, both returned as float64. What a
+    participant sees, so what the key's metrics measure."""
+    decoded = np.maximum(quantised_rotations(motion.rotations) / 32767.0, -1.0)
+    rotations = decoded / np.linalg.norm(decoded, axis=-1, keepdims=True)
+    return motion.replace(rotations=rotations, translation=motion.translation.astype(np.float32).astype(np.float64))
+
+
 def stamp(glb: bytes, stimulus_id: str) -> bytes:
     """``glb`` with its stimulus id set to ``stimulus_id`` (16 hex digits; the file's length is unchanged)."""
     if len(stimulus_id) != 16 or any(c not in "0123456789abcdef" for c in stimulus_id):
@@ -161,12 +211,14 @@ class _Blob:
         self.data = bytearray()
         self.views: list[gl.BufferView] = []
 
-    def add(self, array: np.ndarray, target: int | None) -> int:
+    def add(self, array: np.ndarray, target: int | None, stride: int | None = None) -> int:
         raw = np.ascontiguousarray(array).tobytes()
         self.data.extend(b"\0" * (-len(self.data) % 4))
         view = gl.BufferView(buffer=0, byteOffset=len(self.data), byteLength=len(raw))
         if target is not None:
             view.target = target
+        if stride is not None:
+            view.byteStride = stride
         self.data.extend(raw)
         self.views.append(view)
         return len(self.views) - 1
@@ -177,7 +229,10 @@ def _accessor(view: int, component: int, count: int, kind: str, bounds: np.ndarr
     acc = gl.Accessor(bufferView=view, componentType=component, count=count, type=kind, byteOffset=byte_offset)
     if normalized:
         acc.normalized = True
-    if bounds is not None:  # required on POSITION and on animation inputs; exact float32 values
+    if bounds is not None and np.issubdtype(bounds.dtype, np.integer):  # grid positions: exact integers
+        acc.min = [int(v) for v in bounds.min(axis=0)]
+        acc.max = [int(v) for v in bounds.max(axis=0)]
+    elif bounds is not None:  # required on POSITION and on animation inputs; exact float32 values
         b = np.asarray(bounds, dtype=np.float32)
         acc.min = _floats(b.min(axis=0))
         acc.max = _floats(b.max(axis=0))

@@ -13,7 +13,8 @@ import pygltflib as gl
 
 __all__ = ["GlbCharacter", "read_glb"]
 
-_DTYPES = {gl.FLOAT: np.float32, gl.UNSIGNED_BYTE: np.uint8, gl.UNSIGNED_SHORT: np.uint16, gl.UNSIGNED_INT: np.uint32}
+_DTYPES = {gl.FLOAT: np.float32, gl.UNSIGNED_BYTE: np.uint8, gl.UNSIGNED_SHORT: np.uint16, gl.UNSIGNED_INT: np.uint32,
+           gl.BYTE: np.int8, gl.SHORT: np.int16}
 _WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
 
 
@@ -27,9 +28,11 @@ class GlbCharacter:
     parents : ndarray, shape (J,), int (-1 for the root)
     rest_translation : ndarray, shape (J, 3), float32: node translations (the skeleton's offsets)
     times : ndarray, shape (T,), float32, seconds
-    rotations : ndarray, shape (T, J, 4), float32, scalar-last
+    rotations : ndarray, shape (T, J, 4), float32, scalar-last (decoded from normalised shorts as glTF says)
     translation : ndarray, shape (T, 3), float32: the root node's translation channel
-    positions, normals : ndarray, shape (V, 3), float32; colors (V, 4) uint8; joints (V, 4) uint8;
+    positions, normals : ndarray, shape (V, 3), float32; positions as stored (quantised grid units: the inverse
+        bind matrices scale them to metres), normals decoded (unit length to 1 %);
+    colors : ndarray, shape (V, 4), uint8; joints (V, 4) uint8;
     weights : ndarray, shape (V, 4), float (normalised)
     indices : ndarray, shape (F, 3)
     inverse_bind : ndarray, shape (J, 4, 4), float32, row-major
@@ -84,8 +87,17 @@ def read_glb(source: str | Path | bytes) -> GlbCharacter:
         dtype = np.dtype(_DTYPES[acc.componentType])
         width = _WIDTH[acc.type]
         start = (view.byteOffset or 0) + (acc.byteOffset or 0)
-        out = np.frombuffer(blob, dtype=dtype, count=acc.count * width, offset=start)
-        return out.reshape(acc.count, width) if width > 1 else out
+        per_row = (view.byteStride or dtype.itemsize * width) // dtype.itemsize  # padded rows (quantised)
+        out = np.frombuffer(blob, dtype=dtype, count=(acc.count - 1) * per_row + width, offset=start)
+        out = np.lib.stride_tricks.as_strided(out, (acc.count, width), (per_row * dtype.itemsize, dtype.itemsize))
+        if acc.normalized and dtype.kind == "i":  # glTF: max(c / (2^(b-1) - 1), -1)
+            top = float(2 ** (8 * dtype.itemsize - 1) - 1)
+            out = np.maximum(out / np.float32(top), np.float32(-1.0)).astype(np.float32)
+        elif not acc.normalized and dtype.kind == "i":
+            out = out.astype(np.float32)
+        else:
+            out = out.copy()
+        return out if width > 1 else out[:, 0]
 
     skin = doc.skins[0]
     joints = list(skin.joints)

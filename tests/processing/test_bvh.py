@@ -214,7 +214,7 @@ def test_a_bvh_survey_builds_and_its_ground_truth_reads_back(tmp_path):
     est = processing.forward_kinematics(clip.skeleton, glb.rotations.astype(float), glb.translation.astype(float))
     ref = clip.positions()
     ref[..., 1] -= ref[..., 1].min() - est[..., 1].min()  # the bundle grounds the clip: compare up to that lift
-    assert processing.metrics.mpjpe(est, ref) < 1e-3  # mm: float32 storage
+    assert processing.metrics.mpjpe(est, ref) < 0.1  # mm: rotations stored as normalised shorts
     savgol = next(v for v in key["stimuli"].values() if v["set_id"] == "jitter-1" and v["variant"] == "savgol")
     noisy = next(v for v in key["stimuli"].values() if v["set_id"] == "jitter-1" and v["is_noisy"])
     assert savgol["metrics"]["mpjpe_mm"] < noisy["metrics"]["mpjpe_mm"]

@@ -80,7 +80,8 @@ def test_manifest_follows_the_contract(bundle):
 
 def test_manifest_reveals_no_method(bundle):
     out, _ = bundle
-    text = (out / "manifest.json").read_text().lower()
+    # Digests are hex: strip them, or one that happens to contain "aae" or "dec" reads as a leak.
+    text = re.sub(r'"[0-9a-f]{16,64}"', '""', (out / "manifest.json").read_text().lower())
     for name in NAMES:
         assert name not in text, name
 
@@ -131,7 +132,7 @@ def test_key_metrics_are_those_of_the_files(bundle):
         glb = read_glb(out / "stimuli" / f"{stimuli[variant]}.glb")
         est = processing.forward_kinematics(skeleton, glb.rotations.astype(float), glb.translation.astype(float))
         metrics = key["stimuli"][stimuli[variant]]["metrics"]
-        # float32 storage moves joints by well under a micrometre
+        # the key measures the files as stored (quantised): the same numbers, up to float32
         assert processing.metrics.mpjpe(est, ref) == pytest.approx(metrics["mpjpe_mm"], abs=1e-3)
         assert processing.metrics.acceleration_error(est, ref) == pytest.approx(metrics["accel_mm_per_frame2"],
                                                                                abs=1e-3)
@@ -230,8 +231,8 @@ def test_noise_is_reproducible_from_the_recorded_seed(bundle):
         truth.rotations.astype(float), axis=-1, keepdims=True), translation=truth.translation.astype(float))
     noise = key["sets"]["jitter-1"]["noise"]
     again = processing.noise.apply(motion, noise["model"], seed=noise["seed"], **noise["params"])
-    # Same seed, same noise (up to the float32 rounding of the stored ground truth).
-    assert np.abs(np.abs(np.sum(again.rotations * noisy.rotations, axis=-1)) - 1).max() < 1e-5
+    # Same seed, same noise (up to the quantisation of the stored ground truth and noisy file: 3e-5 a component).
+    assert np.abs(np.abs(np.sum(again.rotations * noisy.rotations, axis=-1)) - 1).max() < 1e-4
 
 
 @pytest.mark.slow

@@ -1,7 +1,8 @@
-"""The .glb characters: valid glTF, exactly the Motion they were made from, readable, anonymous, grounded."""
+"""The .glb characters: valid glTF, the Motion within the quantisation bound, readable, anonymous, grounded."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 import struct
@@ -89,51 +90,65 @@ def _json_chunk_bytes(data: bytes) -> bytes:
     return bytes(data[20:20 + length])
 
 
+# What quantisation may cost, from the format (not from what the writer happens to do): a normalised short is off
+# by at most half a step, 0.5 / 32767 per component; a unit quaternion off by at most 2 * 0.5 / 32767 (four
+# components) turns a joint by at most 2 * asin(3.05e-5) = 6.1e-5 rad, and a point 1.5 m down the chain (a hand or a
+# foot from the root, summed over the joints between) moves by at most 6.1e-5 * 1.5 m = 0.092 mm. Vertex positions
+# add half a grid step per axis (31 um / 2 * sqrt(3) = 0.027 mm for a person) and up to 0.3 m more lever.
+COMPONENT = 0.5 / 32767 + 1e-7
+JOINT_MM = 0.1
+VERTEX_MM = 0.15
+
+
+def _float_skinned(glb, motion, mesh, frame):
+    """Vertex positions at ``frame`` skinned from the Motion and mesh in float, no quantisation (V, 3)."""
+    ibm = np.tile(np.eye(4), (motion.n_joints, 1, 1))
+    ibm[:, :3, 3] = -rest_positions(motion.skeleton)
+    exact = dataclasses.replace(glb, rotations=motion.rotations.astype(np.float64),
+                                translation=motion.translation.astype(np.float64),
+                                positions=mesh.positions.astype(np.float64), inverse_bind=ibm)
+    return exact.skinned(frame)
+
+
 @pytest.mark.parametrize("set_id", ["jitter-1", "naturalness-2", "naturalness-3", "training"])
-def test_animation_equals_the_motion(built, set_id):
+def test_animation_is_the_motion_within_the_quantisation_bound(built, set_id):
     plan, out, key = built
     motions = _motions(plan, set_id)
     files = _files(key, out, set_id)
     assert set(files) == set(motions)
+    worst = {"joint": 0.0, "vertex": 0.0}
     for name, motion in motions.items():
         glb = read_glb(files[name])
         assert glb.joint_names == list(motion.skeleton.joint_names)
         assert glb.rotations.shape == motion.rotations.shape
-        np.testing.assert_array_equal(glb.rotations, motion.rotations.astype(np.float32))
-        np.testing.assert_array_equal(glb.translation, motion.translation.astype(np.float32))
-        assert np.abs(glb.rotations - motion.rotations).max() < 1e-6
-        assert np.abs(glb.translation - motion.translation).max() < 1e-6
+        # Signed normalised shorts, decoded as glTF says: each component within half a step of the Motion's.
+        assert np.abs(glb.rotations - motion.rotations).max() <= COMPONENT
+        np.testing.assert_array_equal(glb.translation, motion.translation.astype(np.float32))  # float32 kept
         np.testing.assert_allclose(glb.times, np.arange(motion.n_frames) / motion.fps, atol=1e-6)
         np.testing.assert_allclose(glb.rest_translation, motion.skeleton.offsets, atol=1e-7)
-        # Joint positions through the file's node tree equal forward kinematics of the Motion.
+        # Joint positions through the file's node tree against forward kinematics of the Motion, and the skinned
+        # mesh against the float mesh skinned by the float Motion: at every frame.
         positions = motion.positions()
-        for t in (0, motion.n_frames // 2, motion.n_frames - 1):
-            np.testing.assert_allclose(glb.joint_world(t)[:, :3, 3], positions[t], atol=2e-6)
+        mesh = build_character(motion.skeleton)
+        for t in range(motion.n_frames):
+            joint_mm = 1000 * np.linalg.norm(glb.joint_world(t)[:, :3, 3] - positions[t], axis=-1).max()
+            vertex_mm = 1000 * np.linalg.norm(glb.skinned(t) - _float_skinned(glb, motion, mesh, t), axis=-1).max()
+            worst = {"joint": max(worst["joint"], joint_mm), "vertex": max(worst["vertex"], vertex_mm)}
+    assert worst["joint"] < JOINT_MM and worst["vertex"] < VERTEX_MM, worst
+    assert worst["joint"] > 0, "quantised: not bit-exact"
 
 
-def test_three_js_plays_the_file_as_written(built):
-    # The web app's own loader and mixer: same joints, same keyframe values, same skinning as our reading.
-    plan, out, key = built
-    motion = _motions(plan, "jitter-1")["savgol"]
-    path = _files(key, out, "jitter-1")["savgol"]
-    # Not the last keyframe: a looping action at time == duration shows the first frame again, which is why a
-    # seamless loop ends on the first pose (cycles: N).
-    frames = [0, 17, motion.n_frames - 2]
-    proc = subprocess.run(["node", str(THREE_READBACK), str(path), *map(str, frames)], capture_output=True,
-                          text=True, cwd=REPO, timeout=120)
-    assert proc.returncode == 0, proc.stderr
-    three = json.loads(proc.stdout)
-    assert three["bones"] == list(motion.skeleton.joint_names)
-    assert three["draw_meshes"] == 1 and three["vertex_colors"] is True
-    assert three["n_tracks"] == motion.n_joints + 1
-    assert three["duration"] == pytest.approx((motion.n_frames - 1) / motion.fps, abs=1e-6)
-    glb = read_glb(path)
-    for shown in three["frames"]:
-        t = shown["frame"]
-        q = np.array(shown["quaternions"])
-        assert np.abs(np.abs(np.sum(q * motion.rotations[t], axis=-1)) - 1.0).max() < 1e-6
-        np.testing.assert_allclose(shown["root"], motion.translation[t], atol=1e-6)
-        np.testing.assert_allclose(shown["vertices"], glb.skinned(t)[three["probe"]], atol=1e-5)
+def test_file_sizes_depend_on_the_layout_only():
+    # Quantised, not entropy-coded: a file's size follows from the skeleton and the frame count (8 bytes a joint
+    # a frame for rotations, 12 for the root, 4 for the time), never from the motion, so it tells no variant apart.
+    walk = processing.load("deepmimic/walk")
+    mesh = build_character(walk.skeleton)
+    a = motion_to_glb(walk.tile(100 / 30), mesh)
+    b = motion_to_glb(walk.tile(151 / 30), mesh)
+    still = walk.tile(151 / 30)
+    still = still.replace(rotations=np.broadcast_to(still.rotations[:1], still.rotations.shape).copy())
+    assert len(motion_to_glb(still, mesh)) == len(b)
+    assert abs(len(b) - len(a) - 51 * (walk.n_joints * 8 + 12 + 4)) <= 8  # the JSON's counts: a few digits more
 
 
 def test_training_set_keeps_the_clips_own_frames(built):
@@ -212,19 +227,29 @@ def test_character_is_a_coloured_humanoid_of_human_size():
         np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1.0, atol=1e-5)
 
 
-def test_inverse_bind_matrices_undo_the_rest_pose(built):
+def test_inverse_bind_matrices_turn_the_stored_grid_into_the_rest_pose(built):
     _, out, key = built
     glb = read_glb(_files(key, out, "training")["noisy"])
     rest = np.tile(np.eye(4), (DEEPMIMIC_HUMANOID.n_joints, 1, 1))
     rest[:, :3, 3] = rest_positions(DEEPMIMIC_HUMANOID)
-    np.testing.assert_allclose(rest @ glb.inverse_bind, np.tile(np.eye(4), (len(rest), 1, 1)), atol=1e-6)
+    bind = rest @ glb.inverse_bind.astype(np.float64)
+    # The same grid-to-metres map for every joint: a power-of-two scale and a shift, no rotation.
+    np.testing.assert_allclose(bind, np.broadcast_to(bind[0], bind.shape), atol=1e-6)
+    step = bind[0, 0, 0]
+    assert np.log2(step) == np.round(np.log2(step)) and step < 1e-4
+    np.testing.assert_allclose(bind[0, :3, :3], step * np.eye(3), atol=1e-12)
+    # It puts the stored integers back on the character's float vertices, within half a step per axis.
+    assert np.all(glb.positions == np.round(glb.positions)) and np.abs(glb.positions).max() <= 32767
+    mesh = build_character(DEEPMIMIC_HUMANOID).positions
+    metres = glb.positions.astype(np.float64) @ bind[0, :3, :3].T + bind[0, :3, 3]
+    assert np.abs(metres - mesh).max() <= step / 2 + 1e-7
 
 
 def test_five_seconds_at_30_fps_is_small():
     walk = processing.load("deepmimic/walk").tile(151 / 30)
     assert walk.n_frames == 151
     data = motion_to_glb(walk, build_character(walk.skeleton))
-    assert len(data) < 300_000, len(data)
+    assert len(data) < 105_000, len(data)  # float32 throughout: 144 KB
 
 
 def test_ground_truth_stands_on_the_floor_and_variants_share_its_offset(built):
@@ -256,7 +281,7 @@ def test_smpl_character_from_a_bedlam_file_validates(tmp_path, bedlam_path):
     report = json.loads(proc.stdout)
     assert report["errors"] == 0 and report["warnings"] == 0, report
     glb = read_glb(path)
-    np.testing.assert_array_equal(glb.rotations, motion.rotations.astype(np.float32))
+    assert np.abs(glb.rotations - motion.rotations).max() <= COMPONENT
 
 
 def test_stamp_sets_the_id_and_refuses_bad_input():

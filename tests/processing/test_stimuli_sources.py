@@ -158,10 +158,10 @@ sections:
     truth = _glb_positions(out, key, "s-1", "ground_truth", walk.skeleton)
     expected = noisy.slice(4, 34).positions()
     lift = truth[0, 0, 1] - walk.translation[4, 1]
-    np.testing.assert_allclose(shown - [0.0, lift, 0.0], expected, atol=1e-5)
+    np.testing.assert_allclose(shown - [0.0, lift, 0.0], expected, atol=1e-4)  # rotations stored as shorts
     metrics = {v["variant"]: v["metrics"] for v in key["stimuli"].values() if v["set_id"] == "s-1"}
     assert metrics["noisy"]["mpjpe_mm"] == pytest.approx(processing.metrics.mpjpe(noisy.slice(4, 34),
-                                                                                  walk.slice(4, 34)), abs=1e-3)
+                                                                                  walk.slice(4, 34)), abs=0.01)
     assert metrics["savgol"]["mpjpe_mm"] < metrics["noisy"]["mpjpe_mm"]
     # the 60 fps file resampled at the clip's frames is the clip itself: nothing left to measure
     fast = {v["variant"]: v["metrics"] for v in key["stimuli"].values() if v["set_id"] == "s-2"}
