@@ -117,8 +117,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.results_md:
         bench = _read_bench(Path(args.bench_json), {"ratio", "vectorised_fps", "loop_fps", "pipeline_fps"})
-        scale = _read_bench(Path(args.scale_json), {"runs", "loop_sample", "sample_fitpack", "sample_spline",
-                                                    "scaling"})
+        scale = _read_bench(Path(args.scale_json), {"loop_sample", "sample_fitpack", "sample_spline", "scaling"})
         got = kept[0]
         n_seeds = len(cases.seeds)
         clip_info = [{"clip": c, "frames": int(got.frames[k * n_seeds]), "fps": float(got.fps[k * n_seeds])}

@@ -151,15 +151,30 @@ def _paired_sentence(rows: Sequence[Row], attr: str, unit: str) -> str:
 
 def _scale(s: Mapping[str, Any]) -> list[str]:
     """The speed section: the 55-point grid at BEDLAM scale, as ``bench/bench_scale.py`` measured it."""
-    runs = s["runs"]
-    rows = ["| Workers | Clips | Frames | Wall s | Clip frames/s | Frames/CPU-s | Worker peak MB |",
-            "|---:|---:|---:|---:|---:|---:|---:|"]
+    full = s.get("full")
+    runs = [full] + [r for r in s["scaling_runs"] if r != full] if full else list(s["runs"])
+    rows = ["| Workers | Clips | Frames | Wall s | Clip frames/s | Frames/CPU-s | Driver peak MB | Worker peak MB |",
+            "|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in runs:
+        driver = f"{r['peak_mb_driver']:.0f}" if "peak_mb_driver" in r else "-"
         rows.append(f"| {r['workers']} | {r['clips']} | {r['frames']} | {r['seconds']:.1f} | "
-                    f"{r['frames_per_s']:,.0f} | {r['frames_per_cpu_s']:,.0f} | "
+                    f"{r['frames_per_s']:,.0f} | {r['frames_per_cpu_s']:,.0f} | {driver} | "
                     f"{', '.join(f'{m:.0f}' for m in r['peak_mb_workers']) or '-'} |")
     loop, exact, fast = s["loop_sample"], s["sample_fitpack"], s["sample_spline"]
     load = s["load_average_at_start"]
+    if full:
+        ratio = (f"- The whole set on {full['workers']} workers: {full['seconds']:.1f} s "
+                 f"({full['frames_per_s']:,.0f} clip frames/s), {s['ratio_vs_loop']:.1f}x the per-channel loop's "
+                 f"frames/s measured in the same run.")
+        base = s["scaling_runs"][0]["workers"]
+        each = ", ".join(f"{k} workers {v:.2f}x ({s['scaling_per_worker'][k]:.2f} per worker)"
+                         for k, v in s["scaling"].items())
+        scaling = f"- Scaling on {s['scaling_clips']} clips (wall time over {base} worker(s)): {each}."
+    else:  # a file from before the whole-set run was separated from the scaling runs
+        ratio = f"- Projected 10,000 clips at the last run's rate: {s['projected_10000_clips_min']:.1f} min."
+        scaling = (f"- Scaling over 1 worker (wall time): "
+                   f"{', '.join(f'{k} workers {v:.2f}x' for k, v in s['scaling'].items())}."
+                   if "1" in s["scaling"] else "- Scaling over 1 worker: not timed in this run.")
     return [
         "## Speed at BEDLAM scale (thesis table 4.1 grid, 55 points)", "",
         f"`{s['command']}` ({s['machine']}; load average {load[0]:.1f} at the start, "
@@ -171,10 +186,7 @@ def _scale(s: Mapping[str, Any]) -> list[str]:
         f"CPU-second; batched with FITPACK's B-spline {exact['frames_per_cpu_s']:,.0f} "
         f"({loop['cpu_seconds'] / exact['cpu_seconds']:.1f}x); batched with `spline` "
         f"{fast['frames_per_cpu_s']:,.0f} ({loop['cpu_seconds'] / fast['cpu_seconds']:.1f}x).",
-        # A run without a 1-worker timing has no scaling of its own to show (its only ratio would be 1.00x).
-        (f"- Scaling over 1 worker (wall time): {', '.join(f'{k} workers {v:.2f}x' for k, v in s['scaling'].items())}; "
-         if "1" in s["scaling"] else "- Scaling over 1 worker: not timed in this run (`--workers 1 2` times it); ")
-        + f"projected 10,000 clips at the last run's rate: {s['projected_10000_clips_min']:.1f} min.",
+        ratio, scaling,
     ]
 
 
