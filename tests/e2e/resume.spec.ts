@@ -1,7 +1,17 @@
 // Reloading mid-survey resumes at the same set with the same screen order, and a second tab of
 // the same survey follows the first instead of starting or duplicating anything.
 import { expect, test } from "@playwright/test";
-import { orderFor, participantUrl, rankedOrder, serverAnswers, session, totalSets, waitForSet } from "./helpers";
+import {
+  exportCsv,
+  orderFor,
+  participantUrl,
+  rankedOrder,
+  serverAnswers,
+  session,
+  totalSets,
+  waitForFullLoop,
+  waitForSet,
+} from "./helpers";
 import { answerByClicks, consentAndBegin } from "./participant";
 
 test("a reload mid-survey resumes at the same set, same positions, answers kept", async ({ page, context }) => {
@@ -65,4 +75,37 @@ test("a partial ranking survives a reload and is shared with a second tab, which
   await expect.poll(() => rankedOrder(page)).toEqual(["C", "A", "F", "B"]);
   // Nothing was sent: the set is not answered yet.
   expect(await serverAnswers(page)).toEqual({});
+});
+
+test("loops watched survive a reload with the partial ranking, and reach the CSV", async ({ page }) => {
+  const total = totalSets();
+  const pid = `loops-${Date.now()}`;
+  await page.goto(participantUrl(pid));
+  await consentAndBegin(page);
+  const shown = await waitForSet(page, 1, total);
+  await waitForFullLoop(page);
+  await page.getByRole("button", { name: "Pause" }).click();
+  for (const label of ["B", "D"]) await page.getByTestId(`pool-${label}`).click();
+  const before = await page.evaluate(() => window.__jitterlab.loops());
+  expect(before).toBeGreaterThanOrEqual(1);
+  await expect(page.getByTestId("loops")).toHaveText(before === 1 ? "Watched once" : `Watched ${before} times`);
+
+  await page.reload();
+  expect((await waitForSet(page, 1, total)).setId).toBe(shown.setId);
+  await page.getByRole("button", { name: "Pause" }).click();
+  await expect.poll(() => rankedOrder(page)).toEqual(["B", "D"]);
+  // This page's clock starts again; the count shown is what was watched before plus what played since.
+  const since = await page.evaluate(() => window.__jitterlab.loops());
+  const watched = before + since;
+  await expect(page.getByTestId("loops")).toHaveText(watched === 1 ? "Watched once" : `Watched ${watched} times`);
+  // Already watched: Next needs the ranking only, not another loop.
+  for (const label of ["A", "C", "E", "F"]) await page.getByTestId(`pool-${label}`).click();
+  await expect(page.getByRole("button", { name: "Next" })).toBeEnabled();
+  await page.getByRole("button", { name: "Next" }).click();
+  await waitForSet(page, 2, total);
+  await expect.poll(async () => Object.keys(await serverAnswers(page))).toEqual([shown.setId]);
+
+  const rows = (await exportCsv(page)).filter((r) => r.prolific_pid === pid && r.set_id === shown.setId);
+  expect(rows).toHaveLength(6);
+  for (const row of rows) expect(Number(row.loops_watched)).toBe(watched);
 });

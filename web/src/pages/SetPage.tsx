@@ -39,29 +39,39 @@ interface Props {
 interface PerSet {
   setId: string;
   ranking: RankingState;
+  /** Loops finished in this page (the stage's clock, which a reload restarts). */
+  loops: number;
+  /** Loops finished before a reload (or in another tab), restored with the ranking. */
+  loopsBefore: number;
+}
+
+interface StoredPartial {
+  ranked: unknown[] | null;
   loops: number;
 }
 
 function fresh(set: AssignedSet, key: string | null): PerSet {
   const labels = set.stimuli.map((s) => s.label);
   const stored = key ? readPartial(key) : null;
-  // Loops are not restored: what counts is watching in this page, and a reload restarts the animation.
-  return { setId: set.set_id, ranking: stored ? restoreRanking(labels, stored) : initialRanking(labels), loops: 0 };
+  const ranking = stored?.ranked ? restoreRanking(labels, stored.ranked) : initialRanking(labels);
+  return { setId: set.set_id, ranking, loops: 0, loopsBefore: stored?.loops ?? 0 };
 }
 
-function readPartial(key: string): unknown[] | null {
+function readPartial(key: string): StoredPartial | null {
   try {
-    const v = JSON.parse(localStorage.getItem(key) ?? "null") as { ranked?: unknown } | null;
-    return v && Array.isArray(v.ranked) ? v.ranked : null;
+    const v = JSON.parse(localStorage.getItem(key) ?? "null") as { ranked?: unknown; loops?: unknown } | null;
+    if (!v) return null;
+    const loops = typeof v.loops === "number" && Number.isInteger(v.loops) && v.loops > 0 ? v.loops : 0;
+    return { ranked: Array.isArray(v.ranked) ? v.ranked : null, loops };
   } catch {
     return null;
   }
 }
 
-function writePartial(key: string | null, ranking: RankingState): void {
+function writePartial(key: string | null, ranking: RankingState, loops: number): void {
   if (!key) return;
   try {
-    localStorage.setItem(key, JSON.stringify({ ranked: ranking.ranked }));
+    localStorage.setItem(key, JSON.stringify({ ranked: ranking.ranked, loops }));
   } catch {
     // A full or blocked storage only costs the reload safety net, never the answer itself.
   }
@@ -75,7 +85,7 @@ export function SetPage(props: Props) {
   // other tab, which would echo back and forth), so a reload or a second tab finds the ranking.
   const rank = (ranking: RankingState) => {
     setPerSet({ ...current, ranking });
-    writePartial(key, ranking);
+    writePartial(key, ranking, current.loopsBefore + current.loops);
   };
 
   // Results are tagged with their set id, so nothing from the previous set shows while the next loads.
@@ -98,8 +108,9 @@ export function SetPage(props: Props) {
     const onStorage = (e: StorageEvent) => {
       if (e.key !== key || e.newValue === null) return;
       const stored = readPartial(key);
-      if (!stored) return;
-      setPerSet((p) => (p.setId === set.set_id ? { ...p, ranking: restoreRanking(p.ranking.labels, stored) } : p));
+      if (!stored?.ranked) return;
+      const ranked = stored.ranked;
+      setPerSet((p) => (p.setId === set.set_id ? { ...p, ranking: restoreRanking(p.ranking.labels, ranked) } : p));
     };
     window.addEventListener("storage", onStorage);
     return () => window.removeEventListener("storage", onStorage);
@@ -139,15 +150,24 @@ export function SetPage(props: Props) {
     [set.set_id],
   );
 
+  // Each finished loop is written through with the ranking, so a reload keeps the count (and does not ask
+  // for another loop before Next).
+  const watchedLoops = current.loopsBefore + current.loops;
+  useEffect(() => {
+    if (current.loops > 0) writePartial(key, current.ranking, watchedLoops);
+    // Only a finished loop writes here; ranking changes are written by rank().
+    // eslint-disable-next-line react-hooks/exhaustive-deps
+  }, [current.loops]);
+
   const complete = isComplete(current.ranking);
-  const watched = current.loops >= 1;
+  const watched = watchedLoops >= 1;
   const submit = () => {
     // The answer goes to the retry queue (kept there until the server has it); the draft can go.
     if (key) localStorage.removeItem(key);
     onNext({
       ranking: [...current.ranking.ranked],
       seconds_on_set: Math.round((performance.now() - shownAt.current) / 100) / 10,
-      loops_watched: current.loops,
+      loops_watched: watchedLoops,
       playback: playbackRef.current?.() ?? undefined,
     });
   };
@@ -201,7 +221,7 @@ export function SetPage(props: Props) {
         <aside className="side">
           <RankingBoard state={current.ranking} onChange={rank} />
           <p className="status" aria-live="polite" data-testid="loops">
-            {watched ? texts.loopsWatched(current.loops) : texts.watchOnce}
+            {watched ? texts.loopsWatched(watchedLoops) : texts.watchOnce}
           </p>
           {!complete ? <p className="muted">{texts.rankAllSix(current.ranking.labels.length)}</p> : null}
           <button type="button" className="primary next" disabled={!complete || !watched || !lanes} onClick={submit}>
