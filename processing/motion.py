@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,22 +24,61 @@ _UNIT_TOLERANCE = 1e-6
 FK_BLOCK_FRAMES = 2048
 
 
-def _fk_block(skeleton: Skeleton, rotations: np.ndarray, translation: np.ndarray) -> np.ndarray:
-    """Forward kinematics of (N, J, 4) rotations in a joint-major layout: (J, 3, 3, N) matrices, so that every
-    step is one operation over all N frames of some joints (long inner loops) rather than over axes of 3."""
-    n, n_joints = rotations.shape[:2]
-    local = np.ascontiguousarray(rot.quat_to_matrix(rotations).transpose(1, 2, 3, 0))  # (J, 3, 3, N)
-    world = np.empty_like(local)
-    positions = np.empty((n_joints, 3, n))
-    world[0] = local[0]
-    positions[0] = translation.T
+@functools.cache
+def _fk_plan(skeleton: Skeleton) -> tuple[np.ndarray, np.ndarray, list[tuple[np.ndarray, ...]]]:
+    """What the forward kinematics of ``skeleton`` computes, depth by depth (cached per skeleton).
+
+    Returns the joints that have children (only their rotation matrices are needed: a leaf's position takes
+    its parent's rotation), each joint's row among them (-1 for a leaf), and per depth d >= 1 the joints ``js``
+    at d, their parents ``ps``, the rows ``inner`` of those among ``js`` that have children, and their rows.
+    """
+    parents = skeleton.parents
+    has_children = np.zeros(skeleton.n_joints, dtype=bool)
+    has_children[parents[parents >= 0]] = True
+    needed = np.flatnonzero(has_children)
+    row = np.full(skeleton.n_joints, -1)
+    row[needed] = np.arange(len(needed))
+    levels: list[tuple[np.ndarray, ...]] = []
     for d in range(1, int(skeleton.depth.max()) + 1):
         js = np.flatnonzero(skeleton.depth == d)
-        ps = skeleton.parents[js]
-        pw = world[ps]  # (k, 3, 3, N)
-        lj = local[js]
-        # Each entry of the 3x3 product: its three products summed in index order.
-        world[js] = pw[:, :, 0:1] * lj[:, 0:1] + pw[:, :, 1:2] * lj[:, 1:2] + pw[:, :, 2:3] * lj[:, 2:3]
+        inner = np.flatnonzero(has_children[js])
+        levels.append((js, parents[js], inner, row[js[inner]], row[parents[js]]))
+    return needed, row, levels
+
+
+def _matrices(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices (K, 3, 3, N) of quaternions (K, 4, N): bit for bit scipy's ``from_quat().as_matrix()``
+    (which normalises first), computed on the joint-major layout instead of one (3, 3) at a time."""
+    x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    norm = np.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    x2, y2, z2, w2 = x * x, y * y, z * z, w * w
+    xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
+    m = np.empty((q.shape[0], 3, 3, q.shape[2]))
+    m[:, 0, 0], m[:, 0, 1], m[:, 0, 2] = x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw)
+    m[:, 1, 0], m[:, 1, 1], m[:, 1, 2] = 2 * (xy + zw), -x2 + y2 - z2 + w2, 2 * (yz - xw)
+    m[:, 2, 0], m[:, 2, 1], m[:, 2, 2] = 2 * (xz - yw), 2 * (yz + xw), -x2 - y2 + z2 + w2
+    return m
+
+
+def _fk_block(skeleton: Skeleton, rotations: np.ndarray, translation: np.ndarray) -> np.ndarray:
+    """Forward kinematics of (N, J, 4) rotations in a joint-major layout: (K, 3, 3, N) matrices of the K joints
+    that have children, so that every step is one operation over all N frames of some joints (long inner
+    loops) rather than over axes of 3; leaves need no rotation matrix at all."""
+    n, n_joints = rotations.shape[:2]
+    needed, row, levels = _fk_plan(skeleton)
+    local = _matrices(np.ascontiguousarray(rotations[:, needed].transpose(1, 2, 0)))  # (K, 3, 3, N)
+    world = np.empty_like(local)
+    positions = np.empty((n_joints, 3, n))
+    if row[0] >= 0:
+        world[row[0]] = local[row[0]]
+    positions[0] = translation.T
+    for js, ps, inner, rows, prow in levels:
+        pw = world[prow]  # (k, 3, 3, N): the parents' world rotations
+        if len(inner):
+            pi, lj = pw[inner], local[rows]
+            # Each entry of the 3x3 product: its three products summed in index order.
+            world[rows] = pi[:, :, 0:1] * lj[:, 0:1] + pi[:, :, 1:2] * lj[:, 1:2] + pi[:, :, 2:3] * lj[:, 2:3]
         o = skeleton.offsets[js][:, None, :, None]  # (k, 1, 3, 1)
         positions[js] = positions[ps] + (pw[:, :, 0] * o[:, :, 0] + pw[:, :, 1] * o[:, :, 1]
                                          + pw[:, :, 2] * o[:, :, 2])

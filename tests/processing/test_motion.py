@@ -136,3 +136,11 @@ def test_slice_bounds():
     assert m.slice(5, 10).n_frames == 5
     with pytest.raises(ValueError, match="frame range"):
         m.slice(10, 100)
+
+
+def test_joint_major_matrices_are_scipys_bit_for_bit():
+    from processing.motion import _matrices
+
+    q = np.random.default_rng(5).normal(size=(7, 4, 300))  # (K, 4, N), not normalised: scipy normalises too
+    expected = Rotation.from_quat(q.transpose(0, 2, 1).reshape(-1, 4)).as_matrix().reshape(7, 300, 3, 3)
+    assert _matrices(q).tobytes() == np.ascontiguousarray(expected.transpose(0, 2, 3, 1)).tobytes()
