@@ -10,8 +10,10 @@ wait longer. Behind a reverse proxy, set ``JITTERLAB_PROXY_HOPS`` so the client'
 
 from __future__ import annotations
 
+import functools
 import os
 import time
+from collections.abc import Callable
 from typing import Any
 
 from flask import Flask, current_app, request
@@ -100,6 +102,22 @@ def _setting(name: str) -> str:
     return current_app.config[name]
 
 
+def _hooks_only_for(app: Flask, limiter: Limiter, endpoints: set[str]) -> None:
+    """Run the limiter's before/after/teardown request hooks for ``endpoints`` only (its request filter alone still
+    resolves the limits and sets up its context on every request)."""
+    def its(f: Any) -> bool:
+        bound = getattr(f, "__self__", None) is limiter
+        return bound or (isinstance(f, functools.partial) and f.args[:1] == (limiter,))
+
+    def gate(f: Any, otherwise: Callable[..., Any]) -> Callable[..., Any]:
+        return lambda *a: f(*a) if request.endpoint in endpoints else otherwise(*a)
+
+    for hooks, otherwise in ((app.before_request_funcs, lambda: None), (app.after_request_funcs, lambda resp: resp),
+                             (app.teardown_request_funcs, lambda exc: None)):
+        funcs: list[Any] = hooks.setdefault(None, [])  # type: ignore[arg-type]
+        funcs[:] = [gate(f, otherwise) if its(f) else f for f in funcs]
+
+
 def init_app(app: Flask, engine: Engine) -> Limiter:
     """Configure the limits from the environment (unless ``test_config`` set them) and wrap the limited views."""
     cfg = app.config
@@ -120,18 +138,9 @@ def init_app(app: Flask, engine: Engine) -> Limiter:
     # Registered after the limiter's own after_request, so it runs before it (Flask runs them in reverse).
     app.after_request(end_request_transaction)
     limited = {"admin.login", "api.create_participant", "api.record_screenout"}
-    # Every other request skips the limiter's per-request bookkeeping (a tenth of a ranking PUT's CPU time): its
-    # before_request check runs for the limited endpoints only (the filter alone still resolves limits each time).
+    # Every other request skips the limiter's per-request bookkeeping (a fifth of a ranking PUT's CPU time in the app)
     limiter.request_filter(lambda: request.endpoint not in limited)
-    hooks = app.before_request_funcs.setdefault(None, [])
-    if limiter._check_request_limit in hooks:  # not registered when the limits are off
-        check = hooks[hooks.index(limiter._check_request_limit)]
-
-        def _check_limited_only() -> None:
-            if request.endpoint in limited:
-                check()
-
-        hooks[hooks.index(check)] = _check_limited_only
+    _hooks_only_for(app, limiter, limited)
     views: dict[str, Any] = app.view_functions
     views["admin.login"] = limiter.limit(lambda: _setting("LIMIT_LOGIN_ACCOUNT"), key_func=_login_account_key,
                                          methods=["POST"], deduct_when=_failed_login)(

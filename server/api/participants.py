@@ -112,6 +112,21 @@ class _Ranker(NamedTuple):
     completed_at: object
 
 
+_ASSIGNED_MAX = 50_000
+
+
+def _assigned_sets(participant_id: str, assignment_json: str) -> frozenset[str]:
+    # A participant's assignment never changes: its set ids are parsed once per process (the JSON was the largest
+    # single cost left in a PUT), kept per app by participant id.
+    cache = current_app.extensions.setdefault("jitterlab_assigned_sets", {})
+    found = cache.get(participant_id)
+    if found is None:
+        if len(cache) >= _ASSIGNED_MAX:
+            cache.clear()
+        found = cache[participant_id] = frozenset(assignment.set_ids_in_order(json.loads(assignment_json)))
+    return found
+
+
 def _docs_row(db: ranking_sql.Cursor, survey_id: str) -> survey_store.SurveyDocs | None:
     row = db.one("survey", {"survey_id": survey_id})
     return None if row is None else survey_store.SurveyDocs(survey_id, json.loads(row[0]), json.loads(row[1]))
@@ -128,7 +143,7 @@ def put_ranking(participant_id: str, set_id: str):
     with ranking_sql.statements().transaction() as db:
         row = db.one("participant", {"pid": participant_id})
         participant = _check(_Ranker._make(row) if row else None, participant_id, digest)
-        if set_id not in assignment.set_ids_in_order(json.loads(participant.assignment_json)):
+        if set_id not in _assigned_sets(participant_id, participant.assignment_json):
             raise ApiError(404, "set_not_assigned", f"set {set_id!r} is not in this participant's assignment")
         docs = _cached_docs(participant.survey_id, lambda: _docs_row(db, participant.survey_id))
         ranking = _check_ranking(body.ranking, docs.labels)
