@@ -114,7 +114,7 @@ def _hooks_only_for(app: Flask, limiter: Limiter, endpoints: set[str]) -> None:
 
     for hooks, otherwise in ((app.before_request_funcs, lambda: None), (app.after_request_funcs, lambda resp: resp),
                              (app.teardown_request_funcs, lambda exc: None)):
-        funcs: list[Any] = hooks.setdefault(None, [])  # type: ignore[arg-type]
+        funcs: list[Any] = hooks.setdefault(None, [])
         funcs[:] = [gate(f, otherwise) if its(f) else f for f in funcs]
 
 
