@@ -8,6 +8,8 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import pwd
+import shutil
 import signal
 import socket
 import subprocess
@@ -43,6 +45,48 @@ def _env(database_url: str, extra: dict[str, str] | None = None) -> dict[str, st
 # The documented production recipe (server/README.md): threaded workers, so a slow or half-sent request holds one
 # thread, not a whole worker process.
 RECIPE = ("--worker-class", "gthread", "--threads", "32")
+
+
+def group_cpu_seconds(proc: subprocess.Popen | None) -> float:
+    """User + system CPU seconds of every live process in ``proc``'s process group (it leads its own group)."""
+    if proc is None:
+        return 0.0
+    total, tick = 0, os.sysconf("SC_CLK_TCK")
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == proc.pid:  # pgrp
+            total += int(fields[11]) + int(fields[12])  # utime, stime
+    return total / tick
+
+
+def stop_group(proc: subprocess.Popen | None, sig: int = signal.SIGTERM, timeout: float = 15.0) -> None:
+    """Signal ``proc``'s process group and wait for its leader; SIGKILL the group if it does not end in time."""
+    if proc is None or proc.poll() is not None:
+        return
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, sig)
+    try:
+        proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(proc.pid, signal.SIGKILL)  # stray members, if any
+
+
+def wait_for_port(port: int, proc: subprocess.Popen, timeout: float, what: str, log: Path) -> None:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if proc.poll() is not None:
+            raise RuntimeError(f"{what} exited with {proc.returncode}:\n{log.read_text(errors='replace')[-3000:]}")
+        with contextlib.suppress(OSError), socket.create_connection(("127.0.0.1", port), timeout=1):
+            return
+        time.sleep(0.05)
+    raise RuntimeError(f"{what} did not listen on port {port} within {timeout} s")
 
 
 class Server:
@@ -99,17 +143,7 @@ class Server:
 
     def cpu_seconds(self) -> float:
         """User + system CPU time of the master and every live worker (the process group), in seconds."""
-        if self.proc is None:
-            return 0.0
-        total, tick = 0, os.sysconf("SC_CLK_TCK")
-        for stat in Path("/proc").glob("[0-9]*/stat"):
-            try:
-                fields = stat.read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[2]) == self.proc.pid:  # pgrp
-                total += int(fields[11]) + int(fields[12])  # utime, stime
-        return total / tick
+        return group_cpu_seconds(self.proc)
 
     def log_tail(self, chars: int = 3000) -> str:
         return self.log.read_text(errors="replace")[-chars:] if self.log.exists() else ""
@@ -141,6 +175,65 @@ class Server:
         self._signal_group(signal.SIGKILL)  # stray workers, if any
 
     def __enter__(self) -> Server:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+
+NGINX_CONF = REPO / "server" / "deploy" / "nginx.conf"
+
+
+def nginx_binary() -> str:
+    """The nginx executable (Debian package nginx, installed by ``make system-deps``)."""
+    found = shutil.which("nginx") or next((p for p in ("/usr/sbin/nginx",) if os.access(p, os.X_OK)), None)
+    if found is None:
+        raise RuntimeError("nginx is not installed: run `make system-deps` (Debian package nginx)")
+    return found
+
+
+class Nginx:
+    """The recipe's nginx (server/deploy/nginx.conf, its @NAMES@ filled in) in a temporary prefix on a free port,
+    in front of the API at ``api`` (host:port); no root needed, in its own process group."""
+
+    def __init__(self, prefix: Path, api: str, web_dist: Path, stimuli_dir: Path, port: int | None = None) -> None:
+        self.prefix, self.port = Path(prefix), port or free_port()
+        self.names = {"@LISTEN@": f"127.0.0.1:{self.port}", "@API@": api, "@WEB_DIST@": str(web_dist),
+                      "@STIMULI_DIR@": str(stimuli_dir)}
+        self.base = f"http://127.0.0.1:{self.port}"
+        self.log = self.prefix / "nginx.out"
+        self.proc: subprocess.Popen | None = None
+
+    def start(self, timeout: float = 30.0) -> Nginx:
+        (self.prefix / "tmp").mkdir(parents=True, exist_ok=True)
+        conf = NGINX_CONF.read_text()
+        for name, value in self.names.items():
+            conf = conf.replace(name, value)
+        (self.prefix / "nginx.conf").write_text(conf)
+        # Started by root (a container), nginx would run its workers as nobody, who cannot read a private temp dir.
+        run_as = f"user {pwd.getpwuid(os.geteuid()).pw_name};" if os.geteuid() == 0 else ""
+        cmd = [nginx_binary(), "-p", f"{self.prefix}/", "-c", "nginx.conf", "-e", "error.log",
+               "-g", f"daemon off; {run_as}"]
+        with self.log.open("ab") as log:
+            self.proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        try:
+            wait_for_port(self.port, self.proc, timeout, "nginx", self.log)
+        except RuntimeError:
+            self.stop()
+            raise RuntimeError(f"{self.log_tail()}") from None
+        return self
+
+    def log_tail(self, chars: int = 3000) -> str:
+        out = [p.read_text(errors="replace")[-chars:] for p in (self.log, self.prefix / "error.log") if p.exists()]
+        return "\n".join(out)
+
+    def cpu_seconds(self) -> float:
+        return group_cpu_seconds(self.proc)
+
+    def stop(self) -> None:
+        stop_group(self.proc)
+
+    def __enter__(self) -> Nginx:
         return self.start()
 
     def __exit__(self, *exc: object) -> None:

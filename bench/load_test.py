@@ -308,6 +308,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cpu-puts", type=int, default=300, help="paced mode: PUTs for the CPU measurement")
     parser.add_argument("--stimuli-files", action="store_true",
                         help="paced mode: serve stimuli from exported immutable files (JITTERLAB_STIMULI_DIR)")
+    parser.add_argument("--recipe", choices=("gunicorn", "nginx"), default="gunicorn",
+                        help="paced mode: clients talk to gunicorn itself, or to the production recipe's nginx "
+                             "(server/deploy/nginx.conf), which sends the stimulus files and proxies the API")
     args = parser.parse_args(argv)
     kinds = [k.strip() for k in args.db.split(",") if k.strip()]
     unknown = sorted(set(kinds) - {"sqlite", "postgres"})
