@@ -1,13 +1,16 @@
 #!/usr/bin/env node
 // Viewer benchmark: one headless Chromium run against the real server with the demo bundle.
-// Prints the frame rate of a set page with six characters playing, of the same page with the
-// same ground, lights and shadows but the characters hidden, their ratio (the figure that counts
-// under software GL, where absolute frame rates mean little: compare ratios measured in one run), the
-// time from navigation to the first frame with all six characters posed at one shared time (a reload
-// that resumes at a set; and the first set after "Begin"), the share of the canvas height a character
-// fills, and the bytes of the set's .glb files.
+// Prints the frame rate of a set page with six characters playing and of the same page with the
+// same ground, lights and shadows but the characters hidden, measured interleaved (A B A B ...,
+// --rounds pairs of --seconds each) so that load from other processes falls on both alike; the
+// ratio of each pair, their median and spread (the figure that counts under software GL, where
+// absolute frame rates mean little); a profile of where the characters' time goes (their shadow
+// pass, the animation on the main thread, draw calls and triangles per frame); the time from
+// navigation to the first frame with all six characters posed at one shared time (a reload that
+// resumes at a set; and the first set after "Begin"); the share of the canvas height a character
+// fills; and the bytes of the set's .glb files.
 //
-//   node bench/viewer_fps.mjs [--seconds 6] [--rounds 2] [--width 1280] [--height 720]
+//   node bench/viewer_fps.mjs [--seconds 4] [--rounds 6] [--width 1280] [--height 720] [--no-profile]
 //   (JITTERLAB_E2E_BUNDLE=DIR picks another bundle than build/demo)
 import { chromium } from "playwright-core";
 import { parseArgs } from "node:util";
@@ -15,8 +18,9 @@ import { CHROMIUM, CHROMIUM_ARGS, startServer } from "../tests/e2e/harness.mjs";
 
 const { values: opt } = parseArgs({
   options: {
-    seconds: { type: "string", default: "6" },
-    rounds: { type: "string", default: "2" },
+    seconds: { type: "string", default: "4" },
+    rounds: { type: "string", default: "6" },
+    "no-profile": { type: "boolean", default: false },
     width: { type: "string", default: "1280" },
     height: { type: "string", default: "720" },
   },
@@ -31,14 +35,39 @@ for (const [name, v] of Object.entries({ seconds, rounds, width: viewport.width,
   }
 }
 
-async function fps(page, visible) {
-  await page.evaluate((v) => window.__jitterlab.setCharactersVisible(v), visible);
+/** One measurement of `seconds` in the condition `setup` puts the page in: fps and per-frame figures. */
+async function measure(page, setup) {
+  await page.evaluate(setup);
   await page.waitForTimeout(500); // let a frame with the new scene settle
-  const f0 = await page.evaluate(() => [window.__jitterlab.frames(), performance.now()]);
+  await page.evaluate(() => window.__jitterlab.takeFrameStats());
   await page.waitForTimeout(seconds * 1000);
-  const f1 = await page.evaluate(() => [window.__jitterlab.frames(), performance.now()]);
-  return ((f1[0] - f0[0]) * 1000) / (f1[1] - f0[1]);
+  const st = await page.evaluate(() => window.__jitterlab.takeFrameStats());
+  const n = Math.max(st.frames, 1);
+  // Frames over the time between the first and the last of them: no error from where the window cuts a frame.
+  const fps = st.frames > 1 ? ((st.frames - 1) * 1000) / (st.lastAt - st.firstAt) : 0;
+  return { fps, frames: st.frames, calls: st.calls / n, triangles: st.triangles / n, tickMs: st.tickMs / n };
 }
+
+const CONDITIONS = {
+  with: () => { const j = window.__jitterlab; j.setCharactersVisible(true); j.setCharacterShadows(true); j.setAnimating(true); },
+  bare: () => { const j = window.__jitterlab; j.setCharactersVisible(false); j.setCharacterShadows(true); j.setAnimating(true); },
+  noShadow: () => { const j = window.__jitterlab; j.setCharactersVisible(true); j.setCharacterShadows(false); j.setAnimating(true); },
+  frozen: () => { const j = window.__jitterlab; j.setCharactersVisible(true); j.setCharacterShadows(true); j.setAnimating(false); },
+};
+
+const median = (a) => {
+  const s = [...a].sort((x, y) => x - y);
+  const m = s.length >> 1;
+  return s.length % 2 ? s[m] : (s[m - 1] + s[m]) / 2;
+};
+/** Quartiles by linear interpolation (as numpy's default). */
+const quantile = (a, q) => {
+  const s = [...a].sort((x, y) => x - y);
+  const i = (s.length - 1) * q;
+  const lo = Math.floor(i);
+  return s[lo] + (s[Math.min(lo + 1, s.length - 1)] - s[lo]) * (i - lo);
+};
+const spread = (a) => `median ${median(a).toFixed(2)}, IQR ${quantile(a, 0.25).toFixed(2)}-${quantile(a, 0.75).toFixed(2)}, range ${Math.min(...a).toFixed(2)}-${Math.max(...a).toFixed(2)}`;
 
 const server = await startServer();
 const browser = await chromium.launch({ executablePath: CHROMIUM, args: CHROMIUM_ARGS });
@@ -74,36 +103,58 @@ try {
   }
   if (new Set(firstSync.times).size !== 1) throw new Error(`characters out of sync: ${firstSync.times}`);
 
-  const withChars = [];
-  const without = [];
-  const noShadows = [];
+  // A B A B ...: each pair is measured back to back, and the pair's ratio is the unit of the figure;
+  // the order inside a pair alternates so neither condition always comes first.
+  const pairs = [];
   for (let r = 0; r < rounds; r++) {
-    // Interleaved, so load from other processes affects all conditions alike.
-    withChars.push(await fps(page, true));
-    without.push(await fps(page, false));
-    // Where the characters' time goes: the same with their shadow pass left out.
-    await page.evaluate(() => window.__jitterlab.setCharacterShadows(false));
-    noShadows.push(await fps(page, true));
-    await page.evaluate(() => window.__jitterlab.setCharacterShadows(true));
+    const first = r % 2 ? "bare" : "with";
+    const a = await measure(page, CONDITIONS[first]);
+    const b = await measure(page, CONDITIONS[first === "with" ? "bare" : "with"]);
+    const [withChars, bare] = first === "with" ? [a, b] : [b, a];
+    pairs.push({ with: withChars, bare, ratio: withChars.fps / bare.fps });
   }
-  const mean = (a) => a.reduce((s, v) => s + v, 0) / a.length;
-  const a = mean(withChars);
-  const b = mean(without);
-  console.log(`viewer benchmark: ${viewport.width} x ${viewport.height}, ${rounds} x ${seconds} s per condition`);
+  // Where the characters' time goes: each profile condition next to a fresh "with" measurement.
+  const profile = {};
+  if (!opt["no-profile"]) {
+    for (const name of ["noShadow", "frozen"]) {
+      const runs = [];
+      for (let r = 0; r < Math.max(2, Math.ceil(rounds / 3)); r++) {
+        const w = await measure(page, CONDITIONS.with);
+        const p = await measure(page, CONDITIONS[name]);
+        runs.push({ ratio: p.fps / w.fps, p });
+      }
+      profile[name] = runs;
+    }
+    await page.evaluate(CONDITIONS.with);
+  }
+  const ratios = pairs.map((p) => p.ratio);
+  const fpsWith = pairs.map((p) => p.with.fps);
+  const fpsBare = pairs.map((p) => p.bare.fps);
+  const per = (key, cond) => median(pairs.map((p) => p[cond][key]));
+  console.log(`viewer benchmark: ${viewport.width} x ${viewport.height}, ${rounds} interleaved pairs x ${seconds} s per condition`);
   console.log(`renderer: ${firstSync.renderer}`);
-  console.log(`fps, six characters playing:            ${a.toFixed(1)}  (rounds: ${withChars.map((v) => v.toFixed(1)).join(", ")})`);
-  console.log(`fps, same page without characters:      ${b.toFixed(1)}  (rounds: ${without.map((v) => v.toFixed(1)).join(", ")})`);
-  console.log(`ratio (with / without characters):      ${(a / b).toFixed(2)}  (target >= 0.80)`);
-  const c = mean(noShadows);
-  console.log(`fps, characters casting no shadow:      ${c.toFixed(1)}  (ratio to bare ${(c / b).toFixed(2)}: the rest of the characters' cost is skinning + shading)`);
+  console.log(`fps, six characters playing:            ${median(fpsWith).toFixed(1)}  (pairs: ${fpsWith.map((v) => v.toFixed(1)).join(", ")})`);
+  console.log(`fps, same page without characters:      ${median(fpsBare).toFixed(1)}  (pairs: ${fpsBare.map((v) => v.toFixed(1)).join(", ")})`);
+  console.log(`ratio (with / without), per pair:       ${spread(ratios)}  (target >= 0.80)`);
+  console.log(`  pairs: ${ratios.map((v) => v.toFixed(2)).join(", ")}`);
+  console.log(`per frame, with / without characters:   ${per("calls", "with").toFixed(0)} / ${per("calls", "bare").toFixed(0)} draw calls, ` +
+    `${(per("triangles", "with") / 1000).toFixed(1)}k / ${(per("triangles", "bare") / 1000).toFixed(1)}k triangles, ` +
+    `${per("tickMs", "with").toFixed(1)} / ${per("tickMs", "bare").toFixed(1)} ms main thread (frame loop: pose + draw submission)`);
+  for (const [name, what] of [["noShadow", "characters casting no shadow"], ["frozen", "characters standing still (no animation)"]]) {
+    const runs = profile[name];
+    if (!runs) continue;
+    console.log(`profile, ${what}: fps / fps with them: ${spread(runs.map((r) => r.ratio))}; ` +
+      `${median(runs.map((r) => r.p.calls)).toFixed(0)} draw calls, ${median(runs.map((r) => r.p.tickMs)).toFixed(1)} ms main thread`);
+  }
   console.log(`navigation -> all playing (reload):     ${Math.round(firstSync.ms)} ms  (target <= 2000)`);
   console.log(`"Begin" click -> all playing (set 1):    ${Math.round(beginToPlaying)} ms`);
   console.log(`character height / canvas height:       ${(firstSync.share * 100).toFixed(1)} %  (${firstSync.rows} rows; target >= 40 %)`);
   console.log(`bytes per set (.glb, as downloaded):     ${firstSync.glbBytes} in ${firstSync.glbFiles} files`);
   console.log(JSON.stringify({
-    viewport, fps_with: a, fps_without: b, ratio: a / b, fps_no_character_shadows: c, navigation_to_playing_ms: firstSync.ms,
-    begin_to_playing_ms: beginToPlaying, height_share: firstSync.share, rows: firstSync.rows,
-    bytes_per_set: firstSync.glbBytes, renderer: firstSync.renderer,
+    viewport, seconds, rounds, fps_with: median(fpsWith), fps_without: median(fpsBare), ratio: median(ratios),
+    ratio_iqr: [quantile(ratios, 0.25), quantile(ratios, 0.75)], ratio_range: [Math.min(...ratios), Math.max(...ratios)],
+    pairs, profile, navigation_to_playing_ms: firstSync.ms, begin_to_playing_ms: beginToPlaying, height_share: firstSync.share,
+    rows: firstSync.rows, bytes_per_set: firstSync.glbBytes, renderer: firstSync.renderer,
   }));
 } finally {
   await browser.close();

@@ -3,7 +3,7 @@
 import { useEffect, useRef, useState, type RefObject } from "react";
 import { texts } from "../texts";
 import type { SetBounds } from "../viewer/layout";
-import { Stage, type LaneSpec, type Playback } from "../viewer/stage";
+import { Stage, type FrameStats, type LaneSpec, type Playback } from "../viewer/stage";
 
 export interface JitterlabHooks {
   times(): number[];
@@ -20,6 +20,8 @@ export interface JitterlabHooks {
   duration(): number | null;
   playback(): Playback | null;
   setCharacterShadows(cast: boolean): void;
+  setAnimating(on: boolean): void;
+  takeFrameStats(): FrameStats;
 }
 
 declare global {
@@ -45,6 +47,8 @@ function exposeHooks(stage: Stage): void {
     duration: () => stage.clock?.duration ?? null,
     playback: () => stage.playback(),
     setCharacterShadows: (v) => stage.setCharacterShadows(v),
+    setAnimating: (v) => stage.setAnimating(v),
+    takeFrameStats: () => stage.takeFrameStats(),
     renderer: () => {
       const gl = stage.renderer.getContext();
       const ext = gl.getExtension("WEBGL_debug_renderer_info");

@@ -61,6 +61,15 @@ export function softwareRenderer(): boolean {
   return software;
 }
 
+export interface FrameStats {
+  frames: number;
+  calls: number;
+  triangles: number;
+  tickMs: number;
+  firstAt: number;
+  lastAt: number;
+}
+
 export class Stage {
   readonly renderer: THREE.WebGLRenderer;
   readonly scene = new THREE.Scene();
@@ -79,6 +88,9 @@ export class Stage {
   private playedSeconds = 0;
   private hiddenDuringSet = false;
   private playing = true;
+  /** The benchmark's profile: frames keep drawing while the pose stands still (animation left out). */
+  private frozen = false;
+  private readonly stats = { frames: 0, calls: 0, triangles: 0, tickMs: 0, firstAt: 0, lastAt: 0 };
 
   private readonly env: Environment;
   private lanes: Lane[] = [];
@@ -185,6 +197,22 @@ export class Stage {
     this.dirty = true;
   }
 
+  /** The benchmark's profile: keep drawing every frame but stop posing (no mixer, no bone updates). */
+  setAnimating(on: boolean): void {
+    this.frozen = !on;
+    this.dirty = true;
+  }
+
+  /**
+   * Totals since the last call (for the benchmark): frames drawn, draw calls, triangles, ms in the
+   * frame loop, and when the first and last of those frames were drawn (performance.now()).
+   */
+  takeFrameStats(): FrameStats {
+    const out = { ...this.stats };
+    Object.assign(this.stats, { frames: 0, calls: 0, triangles: 0, tickMs: 0, firstAt: 0, lastAt: 0 });
+    return out;
+  }
+
   /** 1 for normal speed, 0.5 for half speed. */
   setSpeed(factor: number): void {
     if (!(factor > 0)) throw new Error(`speed must be positive, got ${factor}`);
@@ -249,13 +277,14 @@ export class Stage {
   };
 
   private readonly tick = (now: number): void => {
+    const started = performance.now();
     this.raf = requestAnimationFrame(this.tick);
     // A hidden tab gets no frames; do not count that gap as watched animation.
     const gap = this.last ? (now - this.last) / 1000 : 0;
     const dt = Math.min(gap, 0.5);
     this.last = now;
     const clock = this.clock;
-    if (clock) {
+    if (clock && !this.frozen) {
       const looped = clock.advance(dt);
       this.pose(clock.time);
       if (looped) this.events.onLoop?.(clock.loops);
@@ -267,6 +296,11 @@ export class Stage {
     this.dirty = false;
     this.draw();
     this.frames += 1;
+    const done = performance.now();
+    this.stats.frames += 1;
+    this.stats.tickMs += done - started;
+    if (!this.stats.firstAt) this.stats.firstAt = done;
+    this.stats.lastAt = done;
     if (clock?.playing && this.lanes.length && gap > 0 && gap < MAX_FRAME_GAP_S && document.visibilityState === "visible") {
       this.playedFrames += 1;
       this.playedSeconds += gap;
@@ -336,7 +370,7 @@ export class Stage {
     const rows = this.layout?.rows ?? 1;
     if (rows === 1) {
       this.renderer.setScissorTest(false);
-      this.renderer.render(this.scene, this.camera);
+      this.render();
       return;
     }
     const w = this.canvas.clientWidth || 1;
@@ -348,11 +382,18 @@ export class Stage {
       const y = (rows - 1 - r) * h;
       this.renderer.setViewport(0, y, w, h);
       this.renderer.setScissor(0, y, w, h);
-      this.renderer.render(this.scene, this.camera);
+      this.render();
     }
     for (const lane of this.lanes) lane.group.visible = this.charactersVisible;
     this.renderer.setScissorTest(false);
     this.renderer.setViewport(0, 0, w, h * rows);
+  }
+
+  private render(): void {
+    this.renderer.render(this.scene, this.camera);
+    const info = this.renderer.info.render; // reset by each render(): shadow pass and scene pass of this one
+    this.stats.calls += info.calls;
+    this.stats.triangles += info.triangles;
   }
 
   private fitCanvas(): void {
