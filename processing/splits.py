@@ -12,7 +12,7 @@ import numpy as np
 from processing.datasets.embedded import embedded_clips
 
 __all__ = ["MOTION_SUFFIXES", "SPLIT_NAMES", "Split", "dataset_files", "dataset_split", "default_split", "is_dataset",
-           "resolve_clips", "split_clips"]
+           "resolve_clips", "split_clips", "training_parts"]
 
 SPLIT_NAMES = ("train", "validation", "test")
 
@@ -145,3 +145,17 @@ def dataset_split(spec: str, split_file: str | None = None, seed: int = 0) -> Sp
             out.append(known[full])
         parts[name] = tuple(sorted(out))
     return Split(train=parts["train"], validation=parts["validation"], test=parts["test"], seed=seed)
+
+
+def training_parts(spec: str, split_file: str | None = None, seed: int = 0) -> tuple[list[str], list[str]]:
+    """The train and validation paths of a dataset folder or glob (:func:`dataset_split`), both non-empty.
+
+    For ``train-lstm --clips DIR``: a ValueError names the dataset and the empty part.
+    """
+    if not is_dataset(spec):
+        raise ValueError(f"{spec}: not a folder or glob of motion files")
+    split = dataset_split(spec, split_file, seed)
+    for name in ("train", "validation"):
+        if not split[name]:
+            raise ValueError(f"{spec}: the {name} part of its split is empty (give more files or a split file)")
+    return list(split.train), list(split.validation)

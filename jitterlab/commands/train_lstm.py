@@ -8,7 +8,7 @@ from typing import Any
 
 HELP = "train an LSTM smoother (thesis model or jitterlab's default) and write a .pt checkpoint"
 
-_PRESETS = ("default", "smpl", "perjoint", "thesis")  # processing.smoothing.lstm.config.PRESETS
+_PRESETS = ("default", "smpl", "conv", "perjoint", "thesis")  # processing.smoothing.lstm.config.PRESETS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -23,6 +23,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--train-clips", nargs="+", metavar="CLIP",
                         help="clip names or .npz/.txt paths to train on (default: the embedded split's train)")
     parser.add_argument("--validation-clips", nargs="+", metavar="CLIP", help="clips for early stopping and metrics")
+    parser.add_argument("--clips", metavar="DIR_OR_GLOB",
+                        help="a dataset folder or glob of motion files: train on its train part, validate on its "
+                             "validation part (training streamed in shards of clips)")
+    parser.add_argument("--split-file", metavar="FILE", help="with --clips: the split as JSON (as for evaluate)")
+    parser.add_argument("--split-seed", type=int, default=0, help="with --clips: seed of the 60/20/20 rule (0)")
     parser.add_argument("--seed", type=int, help="random seed (default 0)")
     parser.add_argument("--epochs", type=int, help="most epochs")
     parser.add_argument("--patience", type=int,
@@ -79,6 +84,15 @@ def resolve_configs(args: argparse.Namespace) -> tuple[Any, Any, dict[str, Any] 
                "epochs": args.epochs, "patience": args.patience, "acc_weight": args.acc_weight,
                "threads": args.threads}
     train_d.update({k: v for k, v in options.items() if v is not None})
+    if args.clips is not None:  # a dataset folder or glob: its split's train and validation parts
+        if args.train_clips or args.validation_clips:
+            raise ValueError("give --clips DIR or --train-clips/--validation-clips, not both")
+        from processing.splits import training_parts
+
+        train_d["train_clips"], train_d["validation_clips"] = training_parts(args.clips, args.split_file,
+                                                                             args.split_seed)
+    elif args.split_file is not None:
+        raise ValueError("--split-file needs --clips to be one dataset folder or glob")
     if args.noise is not None:
         train_d["noise"] = {"model": args.noise, "params": {}}
     train = TrainConfig.from_dict(train_d, where=f"{where}: train")

@@ -19,6 +19,7 @@ from processing.smoothing.lstm.evaluation import percent_left
 from processing.smoothing.lstm.infer import denoise, kept_joints, predict
 from processing.smoothing.lstm.loss import LossSpec, window_loss
 from processing.smoothing.lstm.model import Net, build_model
+from processing.smoothing.lstm.shards import SHARD_CLIPS, TrainingClips
 
 __all__ = ["EpochReport", "TrainResult", "train", "score", "resolve_split", "describe"]
 
@@ -109,7 +110,7 @@ def score(net: Net, model: ModelConfig, pairs: list[tuple[Motion, Motion]],
 
 
 def train(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[EpochReport], None] | None = None,
-          post_filter: dict[str, Any] | None = None) -> TrainResult:
+          post_filter: dict[str, Any] | None = None, shard_clips: int = SHARD_CLIPS) -> TrainResult:
     """Train ``model`` as ``train_cfg`` says.
 
     Each epoch draws its (augmented, noisy) training windows, takes Adam steps over them in a seeded random
@@ -121,12 +122,19 @@ def train(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[EpochR
     Returns
     -------
     TrainResult, with ``metrics`` from :func:`score` on the validation clips: the network alone, and with
-    ``post_filter`` after it (keys prefixed ``hybrid_``) when one is given.
+    ``post_filter`` after it (keys prefixed ``hybrid_``) when one is given. Training clips are loaded
+    ``shard_clips`` at a time (:mod:`processing.smoothing.lstm.shards`): a set of that many or fewer trains as
+    one shard. A scale network (``model.target == "scale"``) trains on its own target
+    (:mod:`processing.smoothing.lstm.train_scale`).
     """
+    if model.target == "scale":
+        from processing.smoothing.lstm.train_scale import train_scale
+
+        return train_scale(model, train_cfg, progress, post_filter)
     _deterministic(train_cfg.seed, train_cfg.threads)
     split = resolve_split(train_cfg)
-    train_clips = load_clips(split["train"])
-    skeleton = train_clips[0].skeleton
+    train_set = TrainingClips(split["train"], train_cfg, shard_clips)
+    skeleton = train_set.skeleton
     validation_clips = load_clips(split["validation"])
     if not validation_clips[0].skeleton.same_as(skeleton):
         raise ValueError(f"validation clips use skeleton {validation_clips[0].skeleton.name!r}, "
@@ -135,7 +143,6 @@ def train(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[EpochR
     validation_pairs = noisy_pairs(validation_clips, train_cfg,
                                    np.random.default_rng([train_cfg.seed, _STREAM_VALIDATION]), augmented=False)
     validation = make_windows(validation_pairs, model, stride=max(model.seq_len // 2, 1))
-    fixed_pairs = None if train_cfg.fresh_noise else noisy_pairs(train_clips, train_cfg, rng, augmented=True)
 
     net = build_model(model, skeleton.n_joints)
     optimiser = torch.optim.Adam(net.parameters(), lr=train_cfg.lr)
@@ -159,22 +166,23 @@ def train(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[EpochR
     best, best_state, stale = initial_criterion, copy.deepcopy(net.state_dict()), 0
     start = time.perf_counter()
     for epoch in range(1, train_cfg.epochs + 1):
-        pairs = fixed_pairs if fixed_pairs is not None else noisy_pairs(train_clips, train_cfg, rng, augmented=True)
-        windows = make_windows(pairs, model, stride=train_cfg.stride)
-        x_all, y_all = torch.from_numpy(windows.noisy), torch.from_numpy(windows.clean)
-        net.train()
-        total = 0.0
-        for idx in torch.randperm(len(windows), generator=order).split(train_cfg.batch_size):
-            x, y = x_all[idx], y_all[idx]
-            loss = window_loss(predict(net, x, fixed), y, spec)
-            optimiser.zero_grad(set_to_none=True)
-            loss.backward()
-            optimiser.step()
-            total += float(loss.detach()) * len(idx)
+        total, samples = 0.0, 0
+        for pairs in train_set.epoch(rng, train_cfg.seed):  # one shard at a time (usually the only one)
+            windows = make_windows(pairs, model, stride=train_cfg.stride)
+            x_all, y_all = torch.from_numpy(windows.noisy), torch.from_numpy(windows.clean)
+            net.train()
+            for idx in torch.randperm(len(windows), generator=order).split(train_cfg.batch_size):
+                x, y = x_all[idx], y_all[idx]
+                loss = window_loss(predict(net, x, fixed), y, spec)
+                optimiser.zero_grad(set_to_none=True)
+                loss.backward()
+                optimiser.step()
+                total += float(loss.detach()) * len(idx)
+            samples += len(windows)
         net.eval()
         val = _mean_loss(net, validation, spec, fixed, batch=256)
         criterion, extra = criterion_of(val)
-        row = {"epoch": epoch, "train_loss": total / len(windows), "validation_loss": val, **extra}
+        row = {"epoch": epoch, "train_loss": total / samples, "validation_loss": val, **extra}
         if criterion < best:
             best, best_state, stale, result.best_epoch = criterion, copy.deepcopy(net.state_dict()), 0, epoch
         else:
@@ -182,7 +190,7 @@ def train(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[EpochR
         result.history.append(row)
         if progress is not None:
             progress(EpochReport(epoch, train_cfg.epochs, row["train_loss"], val, criterion, best,
-                                 time.perf_counter() - start, len(windows)))
+                                 time.perf_counter() - start, samples))
         if stale >= train_cfg.patience:
             break
     net.load_state_dict(best_state)
