@@ -245,8 +245,11 @@ def main() -> None:
              if args.clips == 10000 else f"; projected 10,000 clips: {projected_full:.0f} s"))
     print(f"{full['frames_per_s']:,.0f} frames/s: {ratio_vs_loop:.1f}x the per-channel loop measured in this run "
           f"(target >= {TARGET_RATIO:.0f}x: {verdict(ratio_vs_loop >= TARGET_RATIO)})")
-    print(f"scaling on {n_scaling} clips, speed-up over {counts[0]} worker(s): {scaling}, per worker {per_worker} "
-          f"(target >= {TARGET_SCALING}: {verdict(min(per_worker.values()) >= TARGET_SCALING)})")
+    if len(counts) > 1:
+        print(f"scaling on {n_scaling} clips, speed-up over {counts[0]} worker(s): {scaling}, per worker "
+              f"{per_worker} (target >= {TARGET_SCALING}: {verdict(min(per_worker.values()) >= TARGET_SCALING)})")
+    else:
+        print("scaling: not timed (give --workers 1 2)")
     out = Path(args.json)
     out.write_text(json.dumps({
         "command": command,
