@@ -169,7 +169,8 @@ def _scale(s: Mapping[str, Any]) -> list[str]:
         base = s["scaling_runs"][0]["workers"]
         each = ", ".join(f"{k} workers {v:.2f}x ({s['scaling_per_worker'][k]:.2f} per worker)"
                          for k, v in s["scaling"].items())
-        scaling = f"- Scaling on {s['scaling_clips']} clips (wall time over {base} worker(s)): {each}."
+        scaling = (f"- Scaling on {s['scaling_clips']} clips (wall time over {base} worker(s)): {each}."
+                   if len(s["scaling"]) > 1 else "- Scaling over 1 worker: not timed in this run.")
     else:  # a file from before the whole-set run was separated from the scaling runs
         ratio = f"- Projected 10,000 clips at the last run's rate: {s['projected_10000_clips_min']:.1f} min."
         scaling = (f"- Scaling over 1 worker (wall time): "
