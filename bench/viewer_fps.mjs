@@ -21,14 +21,16 @@ const { values: opt } = parseArgs({
     seconds: { type: "string", default: "4" },
     rounds: { type: "string", default: "6" },
     "no-profile": { type: "boolean", default: false },
+    frames: { type: "string", default: "24" },
     width: { type: "string", default: "1280" },
     height: { type: "string", default: "720" },
   },
 });
 const seconds = Number(opt.seconds);
+const drawRounds = Number(opt.frames);
 const rounds = Number(opt.rounds);
 const viewport = { width: Number(opt.width), height: Number(opt.height) };
-for (const [name, v] of Object.entries({ seconds, rounds, width: viewport.width, height: viewport.height })) {
+for (const [name, v] of Object.entries({ seconds, rounds, frames: drawRounds, width: viewport.width, height: viewport.height })) {
   if (!Number.isFinite(v) || v <= 0) {
     console.error(`viewer_fps: --${name} must be a positive number`);
     process.exit(2);
@@ -127,6 +129,31 @@ try {
     }
     await page.evaluate(CONDITIONS.with);
   }
+  // Frame by frame: the conditions take turns every frame (order rotating), each frame drawn and waited for
+  // (a one-pixel read), so load from other processes cannot fall on one condition more than another. Render
+  // time only: the compositor's share of a frame is the same in every condition, so this ratio is the stricter.
+  const draws = await page.evaluate(async (n) => {
+    const j = window.__jitterlab;
+    const set = {
+      with: () => { j.setCharactersVisible(true); j.setCharacterShadows(true); return true; },
+      bare: () => { j.setCharactersVisible(false); j.setCharacterShadows(true); return true; },
+      noShadow: () => { j.setCharactersVisible(true); j.setCharacterShadows(false); return true; },
+      still: () => { j.setCharactersVisible(true); j.setCharacterShadows(true); return false; },
+    };
+    const names = Object.keys(set);
+    const out = Object.fromEntries(names.map((k) => [k, []]));
+    for (const k of names) j.timeDraw(set[k]()); // warm-up: every condition drawn once
+    for (let i = 0; i < n; i++) {
+      for (let k = 0; k < names.length; k++) {
+        const name = names[(i + k) % names.length];
+        out[name].push(j.timeDraw(set[name]()));
+      }
+      await new Promise((r) => setTimeout(r, 0)); // let the page's own frame loop run in between
+    }
+    set.with();
+    return out;
+  }, drawRounds);
+  const drawRatio = (name) => draws.bare.map((b, i) => b / draws[name][i]); // per round: frame-time ratio
   const ratios = pairs.map((p) => p.ratio);
   const fpsWith = pairs.map((p) => p.with.fps);
   const fpsBare = pairs.map((p) => p.bare.fps);
@@ -146,6 +173,13 @@ try {
     console.log(`profile, ${what}: fps / fps with them: ${spread(runs.map((r) => r.ratio))}; ` +
       `${median(runs.map((r) => r.p.calls)).toFixed(0)} draw calls, ${median(runs.map((r) => r.p.tickMs)).toFixed(1)} ms main thread`);
   }
+  const ms = (name) => median(draws[name]).toFixed(0);
+  console.log(`frame by frame (${drawRounds} rounds, render time, ms median): with ${ms("with")}, bare ${ms("bare")}, ` +
+    `no character shadows ${ms("noShadow")}, no animation ${ms("still")}`);
+  console.log(`  bare / with (the fps ratio of render time alone): ${spread(drawRatio("with"))}`);
+  console.log(`  character shadow pass: ${(median(draws.with) - median(draws.noShadow)).toFixed(0)} ms; animation (mixer, bones): ` +
+    `${(median(draws.with) - median(draws.still)).toFixed(0)} ms; rest of the characters (skinning, shading, draw calls): ` +
+    `${(median(draws.noShadow) - median(draws.bare)).toFixed(0)} ms`);
   console.log(`navigation -> all playing (reload):     ${Math.round(firstSync.ms)} ms  (target <= 2000)`);
   console.log(`"Begin" click -> all playing (set 1):    ${Math.round(beginToPlaying)} ms`);
   console.log(`character height / canvas height:       ${(firstSync.share * 100).toFixed(1)} %  (${firstSync.rows} rows; target >= 40 %)`);
@@ -153,7 +187,7 @@ try {
   console.log(JSON.stringify({
     viewport, seconds, rounds, fps_with: median(fpsWith), fps_without: median(fpsBare), ratio: median(ratios),
     ratio_iqr: [quantile(ratios, 0.25), quantile(ratios, 0.75)], ratio_range: [Math.min(...ratios), Math.max(...ratios)],
-    pairs, profile, navigation_to_playing_ms: firstSync.ms, begin_to_playing_ms: beginToPlaying, height_share: firstSync.share,
+    pairs, profile, draw_ms: draws, draw_ratio: median(drawRatio("with")), navigation_to_playing_ms: firstSync.ms, begin_to_playing_ms: beginToPlaying, height_share: firstSync.share,
     rows: firstSync.rows, bytes_per_set: firstSync.glbBytes, renderer: firstSync.renderer,
   }));
 } finally {

@@ -22,6 +22,7 @@ export interface JitterlabHooks {
   setCharacterShadows(cast: boolean): void;
   setAnimating(on: boolean): void;
   takeFrameStats(): FrameStats;
+  timeDraw(advance: boolean): number;
 }
 
 declare global {
@@ -49,6 +50,7 @@ function exposeHooks(stage: Stage): void {
     setCharacterShadows: (v) => stage.setCharacterShadows(v),
     setAnimating: (v) => stage.setAnimating(v),
     takeFrameStats: () => stage.takeFrameStats(),
+    timeDraw: (advance) => stage.timeDraw(advance),
     renderer: () => {
       const gl = stage.renderer.getContext();
       const ext = gl.getExtension("WEBGL_debug_renderer_info");

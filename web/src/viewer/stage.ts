@@ -102,6 +102,7 @@ export class Stage {
   private last = 0;
   private readonly resize: ResizeObserver;
   private readonly tmp = new THREE.Vector3();
+  private readonly pixel = new Uint8Array(4);
   /** Something changed that a paused stage must still draw (camera move, resize, new set). */
   private dirty = true;
 
@@ -211,6 +212,23 @@ export class Stage {
     const out = { ...this.stats };
     Object.assign(this.stats, { frames: 0, calls: 0, triangles: 0, tickMs: 0, firstAt: 0, lastAt: 0 });
     return out;
+  }
+
+  /**
+   * The benchmark's frame-by-frame timing: one frame posed (a frame of clip time on when `advance`)
+   * and drawn now, waited for until the renderer has finished it (a one-pixel read), in ms.
+   */
+  timeDraw(advance: boolean): number {
+    const started = performance.now();
+    const clock = this.clock;
+    if (clock && advance) {
+      clock.advance(1 / 30);
+      this.pose(clock.time);
+    }
+    this.draw();
+    const gl = this.renderer.getContext();
+    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, this.pixel);
+    return performance.now() - started;
   }
 
   /** 1 for normal speed, 0.5 for half speed. */
