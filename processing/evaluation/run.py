@@ -129,13 +129,17 @@ def score_all(cases: Sequence[Case] | CaseSet, variants: Sequence[tuple[str, dic
         if progress is not None:
             progress.update(len(r.frames), int(r.frames.sum()))
 
-    results = (engine or Engine()).map(fn, work, done)
-    rejected: dict[int, str] = {}
-    for r in results:
+    n = len(cases)
+    out = Scores(np.empty((n, len(variants), 2)), np.empty((n, 2)), np.empty(n, dtype=np.int64), np.empty(n))
+    start = 0
+    for r in (engine or Engine()).imap(fn, work, done):  # in task order, a bounded number in flight
+        stop = start + len(r.frames)
+        out.errors[start:stop], out.noise[start:stop], out.frames[start:stop], out.fps[start:stop] = (
+            r.errors, r.noise, r.frames, r.fps)
         for p, why in r.rejected.items():
-            rejected.setdefault(p, why)
-    return Scores(np.concatenate([r.errors for r in results]), np.concatenate([r.noise for r in results]),
-                  np.concatenate([r.frames for r in results]), np.concatenate([r.fps for r in results]), rejected)
+            out.rejected.setdefault(p, why)
+        start = stop
+    return out
 
 
 def evaluate(cases: Sequence[Case] | CaseSet, variants: Sequence[Variant],
