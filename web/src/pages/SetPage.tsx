@@ -45,35 +45,47 @@ interface PerSet {
   loopsBefore: number;
 }
 
-interface StoredPartial {
-  ranked: unknown[] | null;
-  loops: number;
-}
-
 function fresh(set: AssignedSet, key: string | null): PerSet {
   const labels = set.stimuli.map((s) => s.label);
   const stored = key ? readPartial(key) : null;
-  const ranking = stored?.ranked ? restoreRanking(labels, stored.ranked) : initialRanking(labels);
-  return { setId: set.set_id, ranking, loops: 0, loopsBefore: stored?.loops ?? 0 };
+  const ranking = stored ? restoreRanking(labels, stored) : initialRanking(labels);
+  return { setId: set.set_id, ranking, loops: 0, loopsBefore: key ? readLoops(key) : 0 };
 }
 
-function readPartial(key: string): StoredPartial | null {
+function readPartial(key: string): unknown[] | null {
   try {
-    const v = JSON.parse(localStorage.getItem(key) ?? "null") as { ranked?: unknown; loops?: unknown } | null;
-    if (!v) return null;
-    const loops = typeof v.loops === "number" && Number.isInteger(v.loops) && v.loops > 0 ? v.loops : 0;
-    return { ranked: Array.isArray(v.ranked) ? v.ranked : null, loops };
+    const v = JSON.parse(localStorage.getItem(key) ?? "null") as { ranked?: unknown } | null;
+    return v && Array.isArray(v.ranked) ? v.ranked : null;
   } catch {
     return null;
   }
 }
 
-function writePartial(key: string | null, ranking: RankingState, loops: number): void {
+function writePartial(key: string | null, ranking: RankingState): void {
   if (!key) return;
   try {
-    localStorage.setItem(key, JSON.stringify({ ranked: ranking.ranked, loops }));
+    localStorage.setItem(key, JSON.stringify({ ranked: ranking.ranked }));
   } catch {
     // A full or blocked storage only costs the reload safety net, never the answer itself.
+  }
+}
+
+// Loops have their own key: a loop finishing in one tab must never write a ranking the other tab
+// has moved on from (the ranking key is written by the participant's own changes only).
+const loopsKey = (key: string) => `${key}:loops`;
+
+function readLoops(key: string): number {
+  const n = Number(localStorage.getItem(loopsKey(key)));
+  return Number.isInteger(n) && n > 0 ? n : 0;
+}
+
+function writeLoops(key: string | null, loops: number): void {
+  if (!key) return;
+  try {
+    // Two tabs play the same set: keep the larger count.
+    localStorage.setItem(loopsKey(key), String(Math.max(loops, readLoops(key))));
+  } catch {
+    // As above: only the reload safety net.
   }
 }
 
@@ -85,7 +97,7 @@ export function SetPage(props: Props) {
   // other tab, which would echo back and forth), so a reload or a second tab finds the ranking.
   const rank = (ranking: RankingState) => {
     setPerSet({ ...current, ranking });
-    writePartial(key, ranking, current.loopsBefore + current.loops);
+    writePartial(key, ranking);
   };
 
   // Results are tagged with their set id, so nothing from the previous set shows while the next loads.
@@ -108,9 +120,8 @@ export function SetPage(props: Props) {
     const onStorage = (e: StorageEvent) => {
       if (e.key !== key || e.newValue === null) return;
       const stored = readPartial(key);
-      if (!stored?.ranked) return;
-      const ranked = stored.ranked;
-      setPerSet((p) => (p.setId === set.set_id ? { ...p, ranking: restoreRanking(p.ranking.labels, ranked) } : p));
+      if (!stored) return;
+      setPerSet((p) => (p.setId === set.set_id ? { ...p, ranking: restoreRanking(p.ranking.labels, stored) } : p));
     };
     window.addEventListener("storage", onStorage);
     return () => window.removeEventListener("storage", onStorage);
@@ -150,20 +161,21 @@ export function SetPage(props: Props) {
     [set.set_id],
   );
 
-  // Each finished loop is written through with the ranking, so a reload keeps the count (and does not ask
-  // for another loop before Next).
+  // Each finished loop is written through, so a reload keeps the count (and does not ask for another
+  // loop before Next).
   const watchedLoops = current.loopsBefore + current.loops;
   useEffect(() => {
-    if (current.loops > 0) writePartial(key, current.ranking, watchedLoops);
-    // Only a finished loop writes here; ranking changes are written by rank().
-    // eslint-disable-next-line react-hooks/exhaustive-deps
-  }, [current.loops]);
+    if (current.loops > 0) writeLoops(key, watchedLoops);
+  }, [key, current.loops, watchedLoops]);
 
   const complete = isComplete(current.ranking);
   const watched = watchedLoops >= 1;
   const submit = () => {
     // The answer goes to the retry queue (kept there until the server has it); the draft can go.
-    if (key) localStorage.removeItem(key);
+    if (key) {
+      localStorage.removeItem(key);
+      localStorage.removeItem(loopsKey(key));
+    }
     onNext({
       ranking: [...current.ranking.ranked],
       seconds_on_set: Math.round((performance.now() - shownAt.current) / 100) / 10,
