@@ -25,6 +25,8 @@ from processing.splits import dataset_files, dataset_split
 
 CLIPS = ["deepmimic/walk", "deepmimic/run", "deepmimic/jump", "deepmimic/punch", "deepmimic/kick"]
 BIN = Path(sys.executable).parent
+# How the README starts workers: Dask's nanny would set MALLOC_TRIM_THRESHOLD_ (see processing/evaluation/engine.py).
+NO_MALLOC_TRIM = {"DASK_DISTRIBUTED__NANNY__PRE_SPAWN_ENVIRON__MALLOC_TRIM_THRESHOLD_": "None"}
 
 
 @pytest.fixture(scope="module")
@@ -125,10 +127,11 @@ def _free_port() -> int:
 
 @pytest.fixture(scope="module")
 def cluster():
-    """A real `dask scheduler` and two `dask worker` processes on 127.0.0.1."""
+    """A real `dask scheduler` and two `dask worker` processes on 127.0.0.1, started as the README says."""
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
-    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    env = {k: v for k, v in os.environ.items() if k != "MALLOC_TRIM_THRESHOLD_"}
+    env.update({"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", **NO_MALLOC_TRIM})
     procs = [subprocess.Popen([str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(port),
                                "--no-dashboard"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     for _ in range(2):
@@ -181,6 +184,10 @@ def test_tune_and_evaluate_write_the_same_bytes_serially_and_on_a_cluster(datase
     assert _evaluate(dataset, tmp_path / "ev-cluster", "--scheduler", cluster) == ev_serial
     rows = json.loads(ev_serial)["tables"]["methods"]
     assert [len(r["per_case"]) for r in rows] == [10, 10, 10]
+    from distributed import Client
+
+    with Client(cluster, timeout=10) as client:  # the nanny told not to set it: full numpy speed
+        assert set(client.run(os.environ.get, "MALLOC_TRIM_THRESHOLD_").values()) == {None}
 
 
 def test_a_local_cluster_of_two_workers_writes_the_same_bytes(dataset, tmp_path) -> None:
