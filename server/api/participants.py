@@ -112,19 +112,54 @@ class _Ranker(NamedTuple):
     completed_at: object
 
 
-_ASSIGNED_MAX = 50_000
+_KNOWN_MAX = 50_000
 
 
-def _assigned_sets(participant_id: str, assignment_json: str) -> frozenset[str]:
-    # A participant's assignment never changes: its set ids are parsed once per process (the JSON was the largest
-    # single cost left in a PUT), kept per app by participant id.
-    cache = current_app.extensions.setdefault("jitterlab_assigned_sets", {})
+class _Known(NamedTuple):
+    pk: int
+    survey_id: str
+    sets: frozenset[str]
+
+
+def _known(participant_id: str) -> _Known | None:
+    """What never changes about a participant (its row id, survey and assigned sets), once a PUT has read its row."""
+    return current_app.extensions.get("jitterlab_known_participants", {}).get(participant_id)
+
+
+def _remember(participant_id: str, row: _Ranker) -> _Known:
+    # kept per app by participant id: parsing the assignment JSON was the largest single cost left in a PUT
+    cache = current_app.extensions.setdefault("jitterlab_known_participants", {})
     found = cache.get(participant_id)
     if found is None:
-        if len(cache) >= _ASSIGNED_MAX:
+        if len(cache) >= _KNOWN_MAX:
             cache.clear()
-        found = cache[participant_id] = frozenset(assignment.set_ids_in_order(json.loads(assignment_json)))
+        sets = frozenset(assignment.set_ids_in_order(json.loads(row.assignment_json)))
+        found = cache[participant_id] = _Known(row.id, row.survey_id, sets)
     return found
+
+
+def _row_values(pk: int, set_id: str, ranking_json: str, body: RankingBody) -> dict:
+    play, now = body.playback, dt.datetime.now(dt.UTC)
+    return {"participant_pk": pk, "set_id": set_id, "ranking_json": ranking_json,
+            "seconds_on_set": body.seconds_on_set, "loops_watched": body.loops_watched,
+            "playback_fps": play.fps if play else None, "playback_hidden": play.hidden if play else None,
+            "playback_frames": play.frames if play else None, "created_at": now, "updated_at": now}
+
+
+def _stored_in_one_statement(stmts: ranking_sql.RankingStatements, participant_id: str, set_id: str,
+                             body: RankingBody, digest: str) -> list[str] | None:
+    """The one-statement PUT for a participant this process knows; the ranking when it stored it, else None (the
+    full transaction then decides: an unknown participant, a wrong token, completion, the same answer again)."""
+    known = _known(participant_id) if stmts.single else None
+    if known is None or set_id not in known.sets:
+        return None
+    docs = current_app.extensions.get("jitterlab_participant_docs", {}).get(known.survey_id)
+    if docs is None or sorted(body.ranking) != sorted(docs.labels):
+        return None
+    ranking_json = json.dumps(body.ranking, separators=(",", ":"))
+    with stmts.transaction(autocommit=True) as db:
+        row = db.one("single", {**_row_values(known.pk, set_id, ranking_json, body), "digest": digest})
+    return body.ranking if row is not None else None
 
 
 def _docs_row(db: ranking_sql.Cursor, survey_id: str) -> survey_store.SurveyDocs | None:
@@ -139,30 +174,26 @@ def put_ranking(participant_id: str, set_id: str):
     # Parsed before the first query: on SQLite that query takes the write lock, which no parsing may hold.
     body = parse_body(RankingBody)
     digest = _bearer_digest()
-    play = body.playback
-    with ranking_sql.statements().transaction() as db:
+    stmts = ranking_sql.statements()
+    stored = _stored_in_one_statement(stmts, participant_id, set_id, body, digest)
+    if stored is not None:
+        return reply(RankingStored(set_id=set_id, ranking=stored, stored=True))
+    with stmts.transaction() as db:
         row = db.one("participant", {"pid": participant_id})
         participant = _check(_Ranker._make(row) if row else None, participant_id, digest)
-        if set_id not in _assigned_sets(participant_id, participant.assignment_json):
+        if set_id not in _remember(participant_id, participant).sets:
             raise ApiError(404, "set_not_assigned", f"set {set_id!r} is not in this participant's assignment")
         docs = _cached_docs(participant.survey_id, lambda: _docs_row(db, participant.survey_id))
         ranking = _check_ranking(body.ranking, docs.labels)
         ranking_json = json.dumps(ranking, separators=(",", ":"))
         if participant.completed_at is not None:
-            stored = db.one("stored", {"participant_pk": participant.id, "set_id": set_id})
-            if stored is None or stored[0] != ranking_json:
+            stored_row = db.one("stored", {"participant_pk": participant.id, "set_id": set_id})
+            if stored_row is None or stored_row[0] != ranking_json:
                 raise ApiError(409, "already_completed",
                                "this participant has completed the survey; answers can no longer change")
             return reply(RankingStored(set_id=set_id, ranking=ranking, stored=False))
-        now = dt.datetime.now(dt.UTC)
         # Before completion a participant may revise a set (for example after going back in the survey).
-        changed = db.one("upsert", {
-            "participant_pk": participant.id, "set_id": set_id, "ranking_json": ranking_json,
-            "seconds_on_set": body.seconds_on_set, "loops_watched": body.loops_watched,
-            "playback_fps": play.fps if play else None, "playback_hidden": play.hidden if play else None,
-            "playback_frames": play.frames if play else None, "created_at": now, "updated_at": now})
-        if changed is not None:
-            db.commit()
+        changed = db.one("upsert", _row_values(participant.id, set_id, ranking_json, body), commit=True)
     return reply(RankingStored(set_id=set_id, ranking=ranking, stored=changed is not None))
 
 

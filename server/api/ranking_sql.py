@@ -1,7 +1,9 @@
 """The ranking PUT's statements, compiled once per engine and run on the pool's own DBAPI connection.
 
 The PUT is the one request every participant sends per set, so its database work is kept to two statements in one
-transaction (the participant row ``FOR UPDATE``, then one upsert) plus ``BEGIN IMMEDIATE`` on SQLite. SQLAlchemy
+transaction (the participant row ``FOR UPDATE``, then one upsert) plus ``BEGIN IMMEDIATE`` on SQLite; on PostgreSQL,
+for a participant the process has seen before, one statement in autocommit (one round trip: psycopg sends BEGIN and
+COMMIT as round trips of their own, and each costs the server CPU time). SQLAlchemy
 builds and compiles them (with the dialect's own bind processors, so the stored values are exactly what the ORM
 stores); only their execution skips SQLAlchemy's per-call Connection and Session machinery, which was most of a
 PUT's remaining CPU time. Database errors are raised as SQLAlchemy's wrapped ``DBAPIError`` (the app answers 503),
@@ -17,6 +19,7 @@ from typing import Any, cast
 
 from flask import current_app
 from sqlalchemy import Engine, Table, bindparam, select
+from sqlalchemy import cast as sql_cast
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.exc import DBAPIError
 from sqlalchemy.sql import ClauseElement
@@ -38,7 +41,21 @@ def _statements(dialect_name: str) -> dict[str, ClauseElement]:
         index_elements=["participant_pk", "set_id"],
         set_={name: ins.excluded[name] for name in VALUES[2:] if name != "created_at"},
         where=_R.c.ranking_json != ins.excluded.ranking_json).returning(_R.c.id)
+    # PostgreSQL, for a participant this process knows already (its id, survey and assigned sets never change): the
+    # whole PUT as one statement in autocommit, one round trip. The row lock and the token and completion checks
+    # happen in it; a participant it does not find there (another token, completed, gone) gets no row, and so does
+    # the same answer again: the full transaction then decides (and answers the canonical error).
+    known = select(_P.id).where(_P.id == bindparam("participant_pk"), _P.token_sha256 == bindparam("digest"),
+                                _P.completed_at.is_(None)).with_for_update().cte("known")
+    # (typed: a NULL in a SELECT list would otherwise be text, not the column's type)
+    ins = insert(_R).from_select(list(VALUES), select(known.c.id, *[sql_cast(bindparam(n, type_=_R.c[n].type),
+                                                                             _R.c[n].type) for n in VALUES[1:]]))
+    single = ins.on_conflict_do_update(
+        index_elements=["participant_pk", "set_id"],
+        set_={name: ins.excluded[name] for name in VALUES[2:] if name != "created_at"},
+        where=_R.c.ranking_json != ins.excluded.ranking_json).returning(_R.c.id)
     return {
+        "single": single,
         # FOR UPDATE serialises a participant's writes on PostgreSQL (SQLite holds the write lock from BEGIN).
         "participant": select(_P.id, _P.survey_id, _P.token_sha256, _P.assignment_json, _P.completed_at)
         .where(_P.participant_id == bindparam("pid")).with_for_update(),
@@ -74,14 +91,15 @@ class Cursor:
     def __init__(self, connection: Any, cursor: Any, compiled: Mapping[str, _Compiled]) -> None:
         self.connection, self.cursor, self.compiled = connection, cursor, compiled
 
-    def one(self, name: str, params: Mapping[str, Any]) -> tuple | None:
+    def one(self, name: str, params: Mapping[str, Any], commit: bool = False) -> tuple | None:
+        """The first row of statement ``name`` (None without one); ``commit``: the transaction ends with it."""
         c = self.compiled[name]
         values = {k: (c.processors[k](v) if k in c.processors else v) for k, v in params.items()}
         self.cursor.execute(c.sql, [values[k] for k in c.names] if c.names is not None else values)
-        return self.cursor.fetchone()
-
-    def commit(self) -> None:
-        self.connection.commit()
+        row = self.cursor.fetchone()  # (SQLite: a RETURNING statement must finish before COMMIT)
+        if commit:
+            self.connection.commit()
+        return row
 
 
 class RankingStatements:
@@ -90,6 +108,7 @@ class RankingStatements:
     def __init__(self, engine: Engine) -> None:
         self.engine = engine
         self.sqlite = engine.dialect.name == "sqlite"
+        self.single = engine.dialect.name == "postgresql"  # the one-statement PUT for known participants
         self.compiled = {name: _compile(stmt, engine) for name, stmt in _statements(engine.dialect.name).items()}
         self.dbapi_error: type[Exception] = engine.dialect.loaded_dbapi.Error
 
@@ -97,15 +116,18 @@ class RankingStatements:
         return DBAPIError.instance(None, None, exc, self.dbapi_error, dialect=self.engine.dialect)
 
     @contextlib.contextmanager
-    def transaction(self) -> Iterator[Cursor]:
-        """A write transaction (``BEGIN IMMEDIATE`` on SQLite): committed by :meth:`Cursor.commit`, else rolled
-        back when the pooled connection is returned."""
+    def transaction(self, autocommit: bool = False) -> Iterator[Cursor]:
+        """A write transaction (``BEGIN IMMEDIATE`` on SQLite): committed by ``Cursor.one(..., commit=True)``,
+        else rolled back when the pooled connection is returned. ``autocommit`` (PostgreSQL): each statement is
+        its own transaction, with no BEGIN and COMMIT round trips."""
         try:
             conn = self.engine.raw_connection()
         except self.dbapi_error as exc:  # the pool does not wrap a failed connect (a server down, a read-only dir)
             raise self._wrapped(exc) from exc
         cursor = None
         try:
+            if autocommit:
+                cast(Any, conn.dbapi_connection).autocommit = True
             cursor = conn.cursor()
             if self.sqlite:
                 cursor.execute("BEGIN IMMEDIATE")
@@ -117,6 +139,9 @@ class RankingStatements:
             if cursor is not None:
                 with contextlib.suppress(self.dbapi_error):
                     cursor.close()
+            if autocommit and conn.dbapi_connection is not None:
+                with contextlib.suppress(self.dbapi_error):
+                    conn.dbapi_connection.autocommit = False  # the pool hands out transactional connections
             conn.close()  # back to the pool, which rolls back whatever was not committed
 
 
