@@ -2,13 +2,14 @@
 
     .venv/bin/python bench/bench_lstm.py [--seconds 3] [--threads 1 2]
 
-For the thesis's model (causal, 2 x 330, seq_len 5) and jitterlab's default (per-joint, centred windows),
+For the thesis's model (causal, 2 x 330, seq_len 5) and jitterlab's default (the per-joint scale network,
+centred windows; a window holds one sequence per joint),
 it times Adam steps on random windows of the real input width, and ``denoise`` on a 60 s noisy clip (the
 embedded walk tiled), with 1 and 2 torch threads. The ratio shows what a second thread buys on this machine.
 
 Then, in the same run, whole smoothers on the same clip, as the stimulus builder calls them: the committed
-default (``processing.smooth(clip, "lstm")``: run removal, Gaussian, the network through onnxruntime with one
-thread, Butterworth), the same network through torch, and Butterworth alone, in frames per second.
+default (``processing.smooth(clip, "lstm")``: the scale network through onnxruntime with one thread, run
+removal, Gaussian, Butterworth), the same network through torch, and Butterworth alone, in frames per second.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import time
 import torch
 
 import processing
-from processing.smoothing.lstm.config import default_model, thesis_model
+from processing.smoothing.lstm.config import default_model, scale_model, thesis_model
 from processing.smoothing.lstm.infer import denoise, kept_joints, predict
 from processing.smoothing.lstm.model import build_model
 
@@ -41,12 +42,13 @@ def bench(name: str, config, seconds: float, threads: int, clip: processing.Moti
     net = build_model(config, n_joints)
     opt = torch.optim.Adam(net.parameters(), lr=1e-3)
     batch = 64 if config.window == "causal" else 32
-    x = torch.randn(batch, config.seq_len, n_joints * config.feature_width * config.input_copies)
-    y = torch.randn(batch, config.seq_len, n_joints * config.feature_width)
+    scale = config.target == "scale"  # the default: one log-factor per joint, not rotation features
+    x = torch.randn(batch, config.seq_len, config.input_width(n_joints))
+    y = torch.randn(batch, config.seq_len, n_joints * (1 if scale else config.feature_width))
     fixed = kept_joints(clip.skeleton, config)
 
     def step() -> None:
-        loss = torch.mean((predict(net, x, fixed) - y) ** 2)
+        loss = torch.mean(((net(x) if scale else predict(net, x, fixed)) - y) ** 2)
         opt.zero_grad()
         loss.backward()
         opt.step()
@@ -66,7 +68,7 @@ def main() -> None:
     clip = processing.noise.apply(processing.load("deepmimic/walk").tile(60.0), "final", seed=0)
     print(f"CPU, torch {torch.__version__}; inference on a {clip.n_frames}-frame clip ({clip.duration:.0f} s)")
     print(f"{'model':8s} {'threads':>7s} {'train windows/s':>16s} {'train frames/s':>15s} {'infer frames/s':>15s}")
-    for name, config in (("thesis", thesis_model()), ("default", default_model())):
+    for name, config in (("thesis", thesis_model()), ("default", default_model()), ("scale", scale_model())):
         rows = [bench(name, config, args.seconds, t, clip) for t in args.threads]
         for r in rows:
             print(f"{name:8s} {r['threads']:7d} {r['train_windows_per_s']:16.0f} {r['train_frames_per_s']:15.0f} "

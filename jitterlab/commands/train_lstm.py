@@ -8,7 +8,7 @@ from typing import Any
 
 HELP = "train an LSTM smoother (thesis model or jitterlab's default) and write a .pt checkpoint"
 
-_PRESETS = ("default", "smpl", "conv", "perjoint", "thesis")  # processing.smoothing.lstm.config.PRESETS
+_PRESETS = ("default", "smpl", "scale", "perjoint", "thesis")  # processing.smoothing.lstm.config.PRESETS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

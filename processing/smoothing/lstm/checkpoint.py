@@ -95,7 +95,7 @@ def save(path: str | Path, result: Any, post_filter: dict[str, Any] | None = Non
     if onnx:
         from processing.smoothing.lstm.export import export_onnx
 
-        n_inputs = result.skeleton.n_joints * result.model.feature_width * result.model.input_copies
+        n_inputs = result.model.input_width(result.skeleton.n_joints)
         meta = {k: payload[k] for k in ("model", "train", "skeleton", "split", "metrics", "post_filter")}
         export_onnx(result.net, n_inputs, result.model.seq_len, path.with_suffix(".onnx"), meta)
     return path

@@ -16,8 +16,8 @@ from processing.smoothing.lstm.features import width
 
 __all__ = [
     "ModelConfig", "TrainConfig", "WINDOWS", "DEFAULT_POST_FILTER", "PERJOINT_POST_FILTER", "NOISE_MIX", "PRESETS",
-    "thesis_model", "default_model", "default_train", "perjoint_model", "perjoint_train", "residual_model",
-    "residual_train", "preset",
+    "thesis_model", "default_model", "default_train", "scale_model", "scale_train", "perjoint_model", "perjoint_train",
+    "residual_model", "residual_train", "preset",
 ]
 
 # "causal": the window ends at the predicted frame and only its last frame is used (the thesis, 3.4.2).
@@ -105,6 +105,10 @@ class ModelConfig(_Config):
     destep : None, or the parameters of :func:`processing.smoothing.lstm.destep.destep` (``{}`` for its
         defaults): the filters then run on the noisy pose with its detected distortion runs divided out, so an
         untrained network is run removal followed by its filter. Used only with ``filters``.
+    target : "pose" (the network outputs rotation features) or "scale" (:mod:`processing.smoothing.lstm.scalenet`:
+        it outputs each joint's distortion log-factor, which is divided out before ``filters`` smooth the pose;
+        needs ``destep``, a centred window and ``per_joint=False``; ``hidden_size`` channels, ``num_layers``
+        blocks; the root keeps the hand-made factor unless ``correct_root``).
     """
 
     representation: str = "axis_angle"
@@ -123,10 +127,15 @@ class ModelConfig(_Config):
     heading_frame: bool = False
     temporal: str = "lstm"
     destep: dict[str, float] | None = None
+    target: str = "pose"
 
     @model_validator(mode="after")
     def _check(self) -> ModelConfig:
         width(self.representation)
+        if self.target not in ("pose", "scale"):
+            raise ValueError(f"target must be 'pose' or 'scale', got {self.target!r}")
+        if self.target == "scale" and (self.destep is None or self.window != "centred" or self.per_joint):
+            raise ValueError("target='scale' needs destep, window='centred' and per_joint=False")
         if self.per_joint and (self.representation == "rot6d" or not self.filters or self.window != "centred"
                                or not self.bidirectional or self.residual or self.blend or self.detail_only):
             raise ValueError("per_joint=True needs representation 'axis_angle', 'rotvec' or 'rotvec_aligned', at least "
@@ -162,6 +171,14 @@ class ModelConfig(_Config):
     @property
     def feature_width(self) -> int:
         return width(self.representation)
+
+    def input_width(self, n_joints: int) -> int:
+        """Numbers per frame in the network's input for a skeleton of ``n_joints`` joints."""
+        if self.target == "scale":
+            from processing.smoothing.lstm.descale import INPUTS
+
+            return n_joints * INPUTS
+        return n_joints * self.feature_width * self.input_copies
 
     @property
     def input_copies(self) -> int:
@@ -370,15 +387,42 @@ def default_train(seed: int = 0, clips: tuple[list[str], list[str]] | None = Non
     return train
 
 
-PRESETS = ("default", "smpl", "perjoint", "thesis")
+def scale_model() -> ModelConfig:
+    """The learned run removal (tried; it does not beat the hand-made one, models/README.md): a scale network
+    (:mod:`processing.smoothing.lstm.scalenet`, 5 blocks of 32 channels, centred 128-frame windows, about 21 000
+    weights) corrects the hand-made run removal's log-factor of every joint but the root; the pose, runs divided
+    out, is then filtered by a Gaussian (sigma 2 frames)."""
+    from processing.smoothing.lstm.destep import DestepParams
+
+    return ModelConfig(target="scale", hidden_size=32, num_layers=5, window="centred", seq_len=128,
+                       correct_root=False, heading_frame=True, destep=DestepParams().to_dict(),
+                       filters=[{"method": "gaussian", "params": {"sigma": 2.0}}])
+
+
+def scale_train(seed: int = 0, clips: tuple[list[str], list[str]] | None = None) -> TrainConfig:
+    """Training for :func:`scale_model`: 64 fresh noisy copies of every training clip per epoch from
+    :data:`NOISE_MIX` (mirrored, turned, played 0.6 to 1.8 times as fast, tiled to 6 s), windows every 64 frames
+    in batches of 4 (each window is one sequence per joint), Adam from 2e-3 on a cosine schedule over 8 epochs;
+    the epoch kept is the best on the validation clips' MPJPE % + AAE % (5 draws) through the whole smoother,
+    the untrained network (the hand-made run removal) included."""
+    train = TrainConfig(noise_mix=[dict(n) for n in NOISE_MIX], fresh_noise=True, noise_copies=64,
+                        validation_copies=5, mirror=True, yaw=True, speed=[0.6, 1.8], tile_seconds=6.0, epochs=8,
+                        patience=8, select="metrics", batch_size=4, lr=2e-3, stride=64, seed=seed)
+    if clips is not None:
+        train = train.replace(train_clips=list(clips[0]), validation_clips=list(clips[1]))
+    return train
+
+
+PRESETS = ("default", "smpl", "scale", "perjoint", "thesis")
 
 
 def preset(name: str) -> tuple[ModelConfig, TrainConfig, dict[str, Any] | None]:
     """(model, training, post filter) of a named preset.
 
     ``"default"``: the DeepMimic default; ``"smpl"``: the same on the embedded clips retargeted to SMPL
-    (:mod:`processing.smoothing.lstm.smpl_data`); ``"perjoint"``: the previous default; ``"thesis"``: the
-    thesis's network (3.4).
+    (:mod:`processing.smoothing.lstm.smpl_data`); ``"scale"``: the learned run removal (a network predicting
+    each joint's distortion factor, trained on the true one; it did not beat the hand-made run removal);
+    ``"perjoint"``: the previous default; ``"thesis"``: the thesis's network (3.4).
     """
     if name == "default":
         return default_model(), default_train(), DEFAULT_POST_FILTER
@@ -387,6 +431,8 @@ def preset(name: str) -> tuple[ModelConfig, TrainConfig, dict[str, Any] | None]:
 
         split = smpl_split()
         return default_model(), default_train(clips=(split["train"], split["validation"])), DEFAULT_POST_FILTER
+    if name == "scale":
+        return scale_model(), scale_train(), DEFAULT_POST_FILTER
     if name == "perjoint":
         return perjoint_model(), perjoint_train(), PERJOINT_POST_FILTER
     if name == "thesis":

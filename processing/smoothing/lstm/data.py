@@ -7,6 +7,7 @@ by clip, copy by copy), so the same config gives the same windows.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -17,7 +18,8 @@ from processing.smoothing.lstm.config import ModelConfig, TrainConfig
 from processing.smoothing.lstm.features import encode
 from processing.smoothing.lstm.windows import cut
 
-__all__ = ["Windows", "noisy_pairs", "make_windows", "load_clips", "network_input", "heading_of", "turned_root"]
+__all__ = ["Windows", "noisy_pairs", "draw_copy", "make_windows", "load_clips", "network_input", "heading_of",
+           "turned_root"]
 
 
 @dataclass(frozen=True)
@@ -64,18 +66,26 @@ def noisy_pairs(clips: list[Motion], train: TrainConfig, rng: np.random.Generato
     pairs = []
     for clip in clips:
         for _ in range(train.noise_copies if augmented else train.validation_copies):
-            clean = clip
-            if augmented:
-                clean = augment(clip, rng, mirror_p=0.5 if train.mirror else 0.0, yaw=train.yaw,
-                                speed=(train.speed[0], train.speed[1]) if train.speed else None,
-                                tile_seconds=train.tile_seconds)
-            seed = int(rng.integers(2**31 - 1))
-            # Drawn only with a mix, so that a config without one keeps its stream (and its weights).
-            spec = train.noise_mix[int(rng.integers(len(train.noise_mix)))] if augmented and train.noise_mix \
-                else train.noise
+            clean, spec, seed = draw_copy(clip, train, rng, augmented)
             noisy = noise.apply(clean, spec["model"], seed=seed, **spec.get("params", {}))
             pairs.append((noisy, clean))
     return pairs
+
+
+def draw_copy(clip: Motion, train: TrainConfig, rng: np.random.Generator,
+              augmented: bool) -> tuple[Motion, dict[str, Any], int]:
+    """One noisy copy's clean motion (augmented, when ``augmented``), noise spec and noise seed, drawn from
+    ``rng`` in this order."""
+    clean = clip
+    if augmented:
+        clean = augment(clip, rng, mirror_p=0.5 if train.mirror else 0.0, yaw=train.yaw,
+                        speed=(train.speed[0], train.speed[1]) if train.speed else None,
+                        tile_seconds=train.tile_seconds)
+    seed = int(rng.integers(2**31 - 1))
+    # Drawn only with a mix, so that a config without one keeps its stream (and its weights).
+    spec = train.noise_mix[int(rng.integers(len(train.noise_mix)))] if augmented and train.noise_mix \
+        else train.noise
+    return clean, spec, seed
 
 
 def heading_of(motion: Motion, model: ModelConfig) -> np.ndarray:

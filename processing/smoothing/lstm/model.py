@@ -22,6 +22,7 @@ from torch import nn
 
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.perjoint import PerJointConvNet, PerJointNet
+from processing.smoothing.lstm.scalenet import ScaleNet
 
 __all__ = ["SmootherNet", "Net", "build_model"]
 
@@ -74,11 +75,13 @@ class SmootherNet(nn.Module):
 
 
 # Either network: both map (B, L, C * F) to (B, L, F) and expose n_features and base().
-Net = SmootherNet | PerJointNet | PerJointConvNet
+Net = SmootherNet | PerJointNet | PerJointConvNet | ScaleNet
 
 
 def build_model(config: ModelConfig, n_joints: int) -> Net:
     """The network that ``config`` describes for a skeleton of ``n_joints`` joints."""
+    if config.target == "scale":
+        return ScaleNet(n_joints, config.hidden_size, config.num_layers)
     if config.per_joint and config.temporal == "conv":
         return PerJointConvNet(n_joints, config.hidden_size, config.num_layers, config.input_copies)
     if config.per_joint:

@@ -25,7 +25,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-__all__ = ["PerJointNet", "PerJointConvNet", "EMBEDDING", "TEMPORAL"]
+__all__ = ["PerJointNet", "PerJointConvNet", "EMBEDDING", "TEMPORAL", "dilated_stack", "run_blocks"]
 
 # How a joint's sequence is read: a bidirectional LSTM, or a stack of dilated 1-D convolutions.
 TEMPORAL = ("lstm", "conv")
@@ -114,18 +114,30 @@ class PerJointConvNet(_PerJointBase):
 
     def __init__(self, n_joints: int, hidden_size: int, num_layers: int, input_copies: int) -> None:
         super().__init__(n_joints, input_copies)
-        self.inp = nn.Conv1d(INPUTS + EMBEDDING, hidden_size, 1)
-        self.blocks = nn.ModuleList(
-            nn.Conv1d(hidden_size, hidden_size, KERNEL, dilation=2 ** k, padding=2 ** k * (KERNEL // 2))
-            for k in range(num_layers)
-        )
-        self.head = nn.Conv1d(hidden_size, 4, 1)
-        nn.init.zeros_(self.head.weight)
-        if self.head.bias is not None:  # always: Conv1d has a bias by default
-            nn.init.zeros_(self.head.bias)
+        self.inp, self.blocks, self.head = dilated_stack(INPUTS + EMBEDDING, hidden_size, num_layers, 4)
 
     def read(self, seq: torch.Tensor) -> torch.Tensor:
-        h = self.inp(seq.transpose(1, 2))  # (N, C, L)
-        for conv in self.blocks:
-            h = h + torch.relu(conv(h))
-        return self.head(h).transpose(1, 2)
+        return self.head(run_blocks(self.blocks, self.inp(seq.transpose(1, 2)))).transpose(1, 2)
+
+
+def dilated_stack(inputs: int, hidden_size: int, num_layers: int,
+                  outputs: int) -> tuple[nn.Conv1d, nn.ModuleList, nn.Conv1d]:
+    """A 1 x 1 input convolution, ``num_layers`` dilated blocks (dilation 2^k, "same" zero padding) and a 1 x 1
+    head that starts at zero, created in that order (so a seed gives the same weights)."""
+    inp = nn.Conv1d(inputs, hidden_size, 1)
+    blocks = nn.ModuleList(
+        nn.Conv1d(hidden_size, hidden_size, KERNEL, dilation=2 ** k, padding=2 ** k * (KERNEL // 2))
+        for k in range(num_layers)
+    )
+    head = nn.Conv1d(hidden_size, outputs, 1)
+    nn.init.zeros_(head.weight)
+    if head.bias is not None:  # always: Conv1d has a bias by default
+        nn.init.zeros_(head.bias)
+    return inp, blocks, head
+
+
+def run_blocks(blocks: nn.ModuleList, h: torch.Tensor) -> torch.Tensor:
+    """``h`` (N, C, L) through residual blocks: h + ReLU(conv(h)) each."""
+    for conv in blocks:
+        h = h + torch.relu(conv(h))
+    return h

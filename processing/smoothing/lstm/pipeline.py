@@ -56,11 +56,14 @@ def denoise_with(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, m
     -------
     ndarray, shape (T, J, 4): unit quaternions, unrolled in time.
     """
+    if config.target == "scale":
+        return _descaled(run, config, motion)
     q = rot.unroll(motion.rotations, axis=0)
     heading = heading_of(motion, config)
     feats = network_input(turned_root(motion, rot.quat_conjugate(heading)), config)
     stride = 1 if config.window == "causal" else 0
-    windows = np.ascontiguousarray(cut(feats, config.seq_len, config.window, stride=stride), dtype=np.float32)
+    # A copy: one window of a short clip is a read-only view of the features, which torch warns about.
+    windows = np.array(cut(feats, config.seq_len, config.window, stride=stride), dtype=np.float32)
     n_features = motion.n_joints * config.feature_width
     out = np.concatenate([run(windows[i:i + BATCH_WINDOWS]) for i in range(0, len(windows), BATCH_WINDOWS)])
     keep = np.repeat(kept_mask(motion.skeleton, config), config.feature_width)
@@ -71,6 +74,23 @@ def denoise_with(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, m
     fixed = np.asarray(motion.skeleton.fixed)
     smoothed[:, fixed] = q[:, fixed]
     return rot.normalise(rot.unroll(smoothed, axis=0))
+
+
+def _descaled(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, motion: Motion) -> np.ndarray:
+    """:func:`denoise_with` for a scale network: the log-factors it predicts divided out, then the filters."""
+    from processing.smoothing import smooth
+    from processing.smoothing.lstm.descale import apply_logscale, scale_input
+
+    inp = scale_input(motion, config.destep)
+    windows = np.array(cut(inp.features, config.seq_len, config.window, stride=0), dtype=np.float32)
+    out = np.concatenate([run(windows[i:i + BATCH_WINDOWS]) for i in range(0, len(windows), BATCH_WINDOWS)])
+    logscale = stitch(out, motion.n_frames, config.seq_len, config.window)
+    keep = kept_mask(motion.skeleton, config)
+    logscale = np.where(keep, inp.levels, logscale)
+    smoothed = apply_logscale(motion, inp, logscale)
+    for f in config.filters:
+        smoothed = smooth(smoothed, f["method"], **f.get("params", {}))
+    return rot.normalise(rot.unroll(smoothed.rotations, axis=0))
 
 
 def check_skeleton(recorded: dict[str, Any], skeleton: Skeleton, path: str, where: str = "motion") -> None:

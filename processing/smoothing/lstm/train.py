@@ -21,7 +21,7 @@ from processing.smoothing.lstm.loss import LossSpec, window_loss
 from processing.smoothing.lstm.model import Net, build_model
 from processing.smoothing.lstm.shards import SHARD_CLIPS, TrainingClips
 
-__all__ = ["EpochReport", "TrainResult", "train", "score", "resolve_split", "describe"]
+__all__ = ["EpochReport", "TrainResult", "Keeper", "train", "score", "resolve_split", "describe"]
 
 # Separate random streams, so that e.g. the validation noise does not change when augmentation is switched on.
 _STREAM_TRAIN, _STREAM_VALIDATION = 0, 1
@@ -162,9 +162,7 @@ def train(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[EpochR
 
     # The untrained network is a candidate too ("epoch 0"): a residual network then equals its filter, so
     # training can only be kept where it beats that on the validation clips.
-    initial_criterion = criterion_of(initial)[0]
-    best, best_state, stale = initial_criterion, copy.deepcopy(net.state_dict()), 0
-    start = time.perf_counter()
+    keeper = Keeper(result, initial, criterion_of(initial)[0])
     for epoch in range(1, train_cfg.epochs + 1):
         total, samples = 0.0, 0
         for pairs in train_set.epoch(rng, train_cfg.seed):  # one shard at a time (usually the only one)
@@ -183,27 +181,54 @@ def train(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[EpochR
         val = _mean_loss(net, validation, spec, fixed, batch=256)
         criterion, extra = criterion_of(val)
         row = {"epoch": epoch, "train_loss": total / samples, "validation_loss": val, **extra}
-        if criterion < best:
-            best, best_state, stale, result.best_epoch = criterion, copy.deepcopy(net.state_dict()), 0, epoch
-        else:
-            stale += 1
-        result.history.append(row)
-        if progress is not None:
-            progress(EpochReport(epoch, train_cfg.epochs, row["train_loss"], val, criterion, best,
-                                 time.perf_counter() - start, samples))
-        if stale >= train_cfg.patience:
+        if keeper.keep(row, criterion, samples, progress):
             break
-    net.load_state_dict(best_state)
-    net.eval()
-    result.seconds = time.perf_counter() - start
-    kept_loss = result.history[result.best_epoch - 1]["validation_loss"] if result.best_epoch else initial
-    result.metrics = {"initial_validation_loss": initial, "validation_loss": kept_loss,
-                      "initial_criterion": initial_criterion, "best_criterion": best,
-                      **score(net, model, validation_pairs)}
-    if post_filter:
-        hybrid = score(net, model, validation_pairs, post_filter)
-        result.metrics.update({f"hybrid_{k}": v for k, v in hybrid.items()})
-    return result
+    return keeper.finish(validation_pairs, post_filter)
+
+
+class Keeper:
+    """The epoch kept (the lowest validation criterion so far; the untrained network is epoch 0), early
+    stopping, and the result's history and metrics; shared by both training loops."""
+
+    def __init__(self, result: TrainResult, initial_loss: float, initial_criterion: float) -> None:
+        self.result, self.net = result, result.net
+        self.initial_loss, self.initial_criterion = initial_loss, initial_criterion
+        self.best, self.state, self.stale = initial_criterion, copy.deepcopy(self.net.state_dict()), 0
+        self.start = time.perf_counter()
+
+    def keep(self, row: dict[str, float], criterion: float, samples: int,
+             progress: Callable[[EpochReport], None] | None) -> bool:
+        """Record epoch ``row["epoch"]``; True when training should stop (``patience`` epochs without a gain)."""
+        epoch = int(row["epoch"])
+        if criterion < self.best:
+            self.best, self.state, self.stale = criterion, copy.deepcopy(self.net.state_dict()), 0
+            self.result.best_epoch = epoch
+        else:
+            self.stale += 1
+        self.result.history.append(row)
+        train = self.result.train
+        if progress is not None:
+            progress(EpochReport(epoch, train.epochs, row["train_loss"], row["validation_loss"], criterion, self.best,
+                                 time.perf_counter() - self.start, samples))
+        return self.stale >= train.patience
+
+    def finish(self, validation_pairs: list[tuple[Motion, Motion]],
+               post_filter: dict[str, Any] | None) -> TrainResult:
+        """The result with the kept weights and :func:`score` on the validation pairs, without and with
+        ``post_filter`` (keys prefixed ``hybrid_``)."""
+        result, net = self.result, self.net
+        net.load_state_dict(self.state)
+        net.eval()
+        result.seconds = time.perf_counter() - self.start
+        kept_loss = result.history[result.best_epoch - 1]["validation_loss"] if result.best_epoch \
+            else self.initial_loss
+        result.metrics = {"initial_validation_loss": self.initial_loss, "validation_loss": kept_loss,
+                          "initial_criterion": self.initial_criterion, "best_criterion": self.best,
+                          **score(net, result.model, validation_pairs)}
+        if post_filter:
+            hybrid = score(net, result.model, validation_pairs, post_filter)
+            result.metrics.update({f"hybrid_{k}": v for k, v in hybrid.items()})
+        return result
 
 
 def describe(result: TrainResult) -> dict[str, Any]:

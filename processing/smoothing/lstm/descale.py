@@ -1,0 +1,146 @@
+"""The learned run removal's numpy side: what the scale network reads, how its output is applied, its target.
+
+The ``final`` noise multiplies a joint's rotation vector by one factor beta for a run of frames
+(:mod:`processing.smoothing.lstm.destep`); the hand-made run removal finds a run only where both of its edges
+are clear steps, which on the test split is about a quarter of the distorted frames (models/README.md). The
+scale network (:mod:`processing.smoothing.lstm.scalenet`) instead predicts, per joint and frame, the log-factor
+``log beta`` (0 outside runs) as a correction of the hand-made estimate, and is trained on the true factor,
+which the noise gives exactly: the same seed with the jitter switched off is the clean rotation vectors scaled
+by beta (every random draw is made either way, so the runs and factors are the same).
+
+Per joint and frame the network reads five numbers that do not depend on the pose itself (so a network trained
+on a few clips cannot learn their poses by heart): the frame-to-frame step of the rotation vector along the
+vector (radial) and across it (tangential), the log-length ``log(|r| + 0.05)`` and its step, and the hand-made
+run removal's log-factor. Everything is in the noise's own coordinates: canonical rotation vectors (angle in
+[0, pi]), the root relative to the clip's mean heading, the ``initial`` model's corrupted frames interpolated
+(:func:`processing.smoothing.lstm.destep.replace_outliers`) first.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from processing import rotations as rot
+from processing.motion import Motion
+from processing.noise import clip_heading
+from processing.smoothing.lstm.destep import DestepParams, replace_outliers, run_levels
+
+__all__ = ["INPUTS", "LEVEL_CHANNEL", "LEVEL_GAIN", "ScaleInput", "scale_input", "apply_logscale",
+           "true_logscale", "lever"]
+
+# Numbers per joint and frame; the channel holding the hand-made log-factor (times LEVEL_GAIN), which the
+# network's output corrects.
+INPUTS = 5
+LEVEL_CHANNEL = 4
+# Gains that bring each channel to the order of one: steps of a few hundredths of a radian, log-factors of 0.3.
+STEP_GAIN, LOG_STEP_GAIN, LEVEL_GAIN = 10.0, 3.0, 3.0
+# Radians added to a length before its log: jitter (0.01 rad) makes shorter lengths meaningless.
+LOG_FLOOR = 0.05
+# A training frame is scored only where the noise-free noisy vector is the clean one times a factor in this
+# range: not at frames scaled past pi (the canonical vector flips), corrupted or held frames.
+FACTOR_RANGE = (0.3, 3.0)
+
+
+@dataclass(frozen=True)
+class ScaleInput:
+    """A noisy motion in the noise's coordinates and the network's input for it.
+
+    Attributes
+    ----------
+    features : ndarray, shape (T, J * INPUTS) float32
+    rotvecs : ndarray, shape (T, J, 3): canonical rotation vectors, root in the heading frame, outliers replaced
+    heading : ndarray, shape (4,): the noisy clip's mean heading
+    levels : ndarray, shape (T, J): the hand-made run removal's log-factor
+    """
+
+    features: np.ndarray
+    rotvecs: np.ndarray
+    heading: np.ndarray
+    levels: np.ndarray
+
+
+def _local(motion: Motion, heading: np.ndarray) -> np.ndarray:
+    q = motion.rotations.copy()
+    q[:, 0] = rot.quat_multiply(rot.quat_conjugate(heading), q[:, 0])
+    return q
+
+
+def scale_input(motion: Motion, params: dict[str, float] | None = None) -> ScaleInput:
+    """The scale network's input for ``motion`` (rotations (T, J, 4)); ``params`` as for ``destep``."""
+    p = DestepParams.from_dict(params)
+    heading = clip_heading(motion.rotations[:, 0])
+    q = _local(motion, heading)
+    r = replace_outliers(q, rot.quat_to_rotvec(q), p.outlier)
+    moving = ~np.asarray(motion.skeleton.fixed)
+    levels = np.zeros(r.shape[:2])
+    levels[:, moving] = run_levels(r[:, moving], p)
+    length = np.linalg.norm(r, axis=-1)
+    log_len = np.log(length + LOG_FLOOR)
+    step = np.zeros_like(r)
+    step[1:] = np.diff(r, axis=0)
+    log_step = np.zeros_like(log_len)
+    log_step[1:] = np.diff(log_len, axis=0)
+    unit = r / np.maximum(length, 1e-9)[..., None]
+    radial = np.sum(step * unit, axis=-1)
+    tangential = np.linalg.norm(step - radial[..., None] * unit, axis=-1)
+    feats = np.stack([STEP_GAIN * radial, STEP_GAIN * tangential, log_len, LOG_STEP_GAIN * log_step,
+                      LEVEL_GAIN * levels], axis=-1)  # (T, J, INPUTS); LEVEL_CHANNEL last
+    return ScaleInput(np.ascontiguousarray(feats.reshape(len(r), -1), dtype=np.float32), r, heading, levels)
+
+
+def apply_logscale(motion: Motion, inp: ScaleInput, logscale: np.ndarray) -> Motion:
+    """``motion`` with each joint's rotation vector divided by ``exp(logscale)`` (T, J), turned back from the
+    heading frame; fixed joints and translation unchanged."""
+    out = rot.rotvec_to_quat(inp.rotvecs * np.exp(-logscale)[..., None])
+    out[:, 0] = rot.quat_multiply(inp.heading, out[:, 0])
+    fixed = np.asarray(motion.skeleton.fixed)
+    out[:, fixed] = motion.rotations[:, fixed]
+    return motion.replace(rotations=rot.normalise(rot.unroll(out, axis=0)))
+
+
+def lever(parents: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """(J,) the mean distance (m, rest pose) from each joint to the joints below it, over all J joints: a
+    rotation error of ``d`` rad at joint ``j`` moves the joints on average by about ``lever[j] * d``, what MPJPE
+    averages (a joint with nothing below it, such as an ankle or the neck, moves no joint)."""
+    n = len(parents)
+    rest = np.zeros((n, 3))
+    below = np.eye(n, dtype=bool)  # below[j, k]: k is j or under j
+    for k in range(n):  # parents come before children in every skeleton (formats.md)
+        p = int(parents[k])
+        if p >= 0:
+            rest[k] = rest[p] + offsets[k]
+            below[:, k] |= below[:, p]
+    dist = np.linalg.norm(rest[None] - rest[:, None], axis=-1)
+    return (below * dist).sum(axis=1) / n
+
+
+def true_logscale(clean: Motion, scaled: Motion, lost: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The training target: the log-factor of each joint and frame, and its weight.
+
+    Parameters
+    ----------
+    clean : Motion, rotations (T, J, 4)
+    scaled : the same noise (model, seed, parameters) drawn with ``jitter_mean=jitter_sd=0``
+    lost : (T,) bool frames the ``dropout`` model held, or None
+
+    Returns
+    -------
+    (ndarray (T, J) float32, ndarray (T, J) float32)
+        ``log beta`` and the weight ``min(|r|, 2)``: the rotation error a wrong log-factor makes is about ``|r|``
+        times its size. Weight 0 where the noise-free vector is not the clean one scaled by a
+        factor in :data:`FACTOR_RANGE` (scaled past pi, corrupted, held) and on fixed joints.
+    """
+    heading = clip_heading(clean.rotations[:, 0])  # the frame the noise acted in
+    rc = rot.quat_to_rotvec(_local(clean, heading))
+    rs = rot.quat_to_rotvec(_local(scaled, heading))
+    norm2 = np.sum(rc * rc, axis=-1)
+    factor = np.where(norm2 > 1e-8, np.sum(rs * rc, axis=-1) / np.maximum(norm2, 1e-12), 1.0)
+    exact = np.linalg.norm(rs - factor[..., None] * rc, axis=-1) < 1e-6
+    ok = exact & (factor > FACTOR_RANGE[0]) & (factor < FACTOR_RANGE[1])
+    ok[:, np.asarray(clean.skeleton.fixed)] = False
+    if lost is not None:
+        ok[lost] = False
+    target = np.log(np.clip(factor, *FACTOR_RANGE))
+    return target.astype(np.float32), np.where(ok, np.minimum(np.sqrt(norm2), 2.0), 0.0).astype(np.float32)

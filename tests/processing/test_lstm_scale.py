@@ -1,0 +1,89 @@
+"""The learned run removal (processing/smoothing/lstm/descale.py, scalenet.py, train_scale.py)."""
+
+import numpy as np
+import pytest
+import torch
+
+import processing
+from processing import noise
+from processing import rotations as rot
+from processing.smoothing.lstm import checkpoint, runtime
+from processing.smoothing.lstm.config import ModelConfig, scale_model, scale_train
+from processing.smoothing.lstm.descale import INPUTS, apply_logscale, scale_input, true_logscale
+from processing.smoothing.lstm.destep import destep
+from processing.smoothing.lstm.infer import denoise
+from processing.smoothing.lstm.model import build_model
+from processing.smoothing.lstm.train import train
+
+POST = {"method": "butterworth", "params": {"cutoff": 6.0}}
+
+
+def _angle(a, b):
+    return 2 * np.arccos(np.clip(np.abs(np.sum(a * b, axis=-1)), 0, 1))
+
+
+def test_dividing_out_the_true_factor_undoes_the_distortion():
+    clean = processing.load("deepmimic/punch")
+    scaled = noise.apply(clean, "final", seed=3, jitter_mean=0.0, jitter_sd=0.0)
+    target, weight = true_logscale(clean, scaled)
+    assert 0.2 < np.mean(np.abs(target[:, 1:]) > 1e-6) < 0.7  # runs cover about 43 % of frames (p 0.03 / 0.96)
+    undone = apply_logscale(scaled, scale_input(scaled, {"outlier": 0.0}), target)
+    scored = weight[:, 1:] > 0  # the root's frame is the noisy clip's heading here, not the clean one's
+    angle = _angle(undone.rotations[:, 1:], clean.rotations[:, 1:])
+    assert scored.mean() > 0.5 and angle[scored].max() < 1e-6
+    assert _angle(scaled.rotations[:, 1:], clean.rotations[:, 1:])[scored].max() > 0.1
+
+
+def test_target_weight_is_zero_on_held_and_corrupted_frames():
+    clean = processing.load("deepmimic/walk")
+    noisy, lost = noise.apply_with_mask(clean, "dropout", seed=1, dropout_p=0.1)
+    scaled = noise.apply(clean, "dropout", seed=1, dropout_p=0.1, jitter_mean=0.0, jitter_sd=0.0)
+    _, weight = true_logscale(clean, scaled, lost)
+    assert lost.any() and not weight[lost].any()
+    corrupted = noise.apply(clean, "initial", seed=2, jitter_mean=0.0, jitter_sd=0.0)
+    target, weight = true_logscale(clean, corrupted)
+    off = _angle(corrupted.rotations, clean.rotations) > 1e-3
+    assert off.any() and not weight[off].any() and np.abs(target[weight > 0]).max() < 1e-9
+
+
+def _tiny() -> ModelConfig:
+    return ModelConfig.from_dict({**scale_model().to_dict(), "hidden_size": 8, "num_layers": 2, "seq_len": 32})
+
+
+def test_untrained_scale_network_is_the_hand_made_run_removal_and_its_filter():
+    model = _tiny()
+    net = build_model(model, 15).eval()
+    noisy = noise.apply(processing.load("deepmimic/kick"), "final", seed=4)
+    by_net = denoise(net, model, noisy)
+    by_hand = processing.smooth(destep(noisy, model.destep), "gaussian", sigma=2.0).rotations
+    assert _angle(by_net, by_hand).max() < 1e-5
+    assert net(torch.zeros(1, 32, 15 * INPUTS)).shape == (1, 32, 15)
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    cfg = scale_train().replace(train_clips=["deepmimic/walk"], validation_clips=["deepmimic/kick"], epochs=1,
+                                  noise_copies=2, validation_copies=1, stride=16, seed=1)
+    result = train(_tiny(), cfg, post_filter=POST)
+    with torch.no_grad():  # a network that changes the pose, whatever the one epoch learned
+        for p in result.net.head.parameters():
+            p.copy_(0.05 * torch.randn(p.shape, generator=torch.Generator().manual_seed(0)))
+    return result, checkpoint.save(tmp_path_factory.mktemp("scale") / "tiny.pt", result, post_filter=POST)
+
+
+def test_training_records_the_untrained_network_as_a_candidate(trained):
+    result, _ = trained
+    assert result.metrics["best_criterion"] <= result.metrics["initial_criterion"]
+    assert np.isfinite(result.history[0]["train_loss"]) and result.history[0]["train_loss"] > 0
+
+
+def test_scale_onnx_equals_torch_and_the_method_runs_it(trained):
+    result, path = trained
+    noisy = noise.apply(processing.load("deepmimic/spinkick"), "final", seed=2)
+    by_torch = denoise(result.net, result.model, noisy)
+    by_onnx = runtime.denoise(runtime.load(path.with_suffix(".onnx")), noisy)
+    assert _angle(by_torch, rot.unroll(noisy.rotations, axis=0)).max() > 1e-2
+    np.testing.assert_allclose(by_onnx, by_torch, atol=1e-5)
+    out = processing.smooth(noisy, "lstm", checkpoint=str(path))
+    expected = processing.smooth(noisy.replace(rotations=by_onnx), "butterworth", cutoff=6.0)
+    np.testing.assert_allclose(out.rotations, expected.rotations, atol=1e-9)
