@@ -1,16 +1,18 @@
 #!/usr/bin/env node
 // Viewer benchmark: one headless Chromium run against the real server with the demo bundle.
 // Prints the frame rate of a set page with six characters playing and of the same page with the
-// same ground, lights and shadows but the characters hidden, measured interleaved (A B A B ...,
+// same ground, lights and shadows but the characters hidden, measured interleaved (A B B A ...,
 // --rounds pairs of --seconds each) so that load from other processes falls on both alike; the
 // ratio of each pair, their median and spread (the figure that counts under software GL, where
-// absolute frame rates mean little); a profile of where the characters' time goes (their shadow
-// pass, the animation on the main thread, draw calls and triangles per frame); the time from
+// absolute frame rates mean little); draw calls, triangles and main-thread ms per frame; the same
+// two conditions and a profile of where the characters' time goes (shadow pass, animation,
+// lighting, skinning, labels) timed frame by frame (--frames rounds, every condition drawn and
+// waited for in turn); the time from
 // navigation to the first frame with all six characters posed at one shared time (a reload that
 // resumes at a set; and the first set after "Begin"); the share of the canvas height a character
 // fills; and the bytes of the set's .glb files.
 //
-//   node bench/viewer_fps.mjs [--seconds 4] [--rounds 6] [--width 1280] [--height 720] [--no-profile]
+//   node bench/viewer_fps.mjs [--seconds 4] [--rounds 6] [--frames 24] [--width 1280] [--height 720] [--no-profile]
 //   (JITTERLAB_E2E_BUNDLE=DIR picks another bundle than build/demo)
 import { chromium } from "playwright-core";
 import { parseArgs } from "node:util";
@@ -51,10 +53,8 @@ async function measure(page, setup) {
 }
 
 const CONDITIONS = {
-  with: () => { const j = window.__jitterlab; j.setCharactersVisible(true); j.setCharacterShadows(true); j.setAnimating(true); },
-  bare: () => { const j = window.__jitterlab; j.setCharactersVisible(false); j.setCharacterShadows(true); j.setAnimating(true); },
-  noShadow: () => { const j = window.__jitterlab; j.setCharactersVisible(true); j.setCharacterShadows(false); j.setAnimating(true); },
-  frozen: () => { const j = window.__jitterlab; j.setCharactersVisible(true); j.setCharacterShadows(true); j.setAnimating(false); },
+  with: () => window.__jitterlab.setCharactersVisible(true),
+  bare: () => window.__jitterlab.setCharactersVisible(false),
 };
 
 const median = (a) => {
@@ -115,32 +115,23 @@ try {
     const [withChars, bare] = first === "with" ? [a, b] : [b, a];
     pairs.push({ with: withChars, bare, ratio: withChars.fps / bare.fps });
   }
-  // Where the characters' time goes: each profile condition next to a fresh "with" measurement.
-  const profile = {};
-  if (!opt["no-profile"]) {
-    for (const name of ["noShadow", "frozen"]) {
-      const runs = [];
-      for (let r = 0; r < Math.max(2, Math.ceil(rounds / 3)); r++) {
-        const w = await measure(page, CONDITIONS.with);
-        const p = await measure(page, CONDITIONS[name]);
-        runs.push({ ratio: p.fps / w.fps, p });
-      }
-      profile[name] = runs;
-    }
-    await page.evaluate(CONDITIONS.with);
-  }
   // Frame by frame: the conditions take turns every frame (order rotating), each frame drawn and waited for
   // (a one-pixel read), so load from other processes cannot fall on one condition more than another. Render
   // time only: the compositor's share of a frame is the same in every condition, so this ratio is the stricter.
-  const draws = await page.evaluate(async (n) => {
+  const draws = await page.evaluate(async ([n, profile]) => {
     const j = window.__jitterlab;
+    const as = (visible, shadows, mode) => { j.setCharactersVisible(visible); j.setCharacterShadows(shadows); j.setCharacterProfile(mode); };
     const set = {
-      with: () => { j.setCharactersVisible(true); j.setCharacterShadows(true); return true; },
-      bare: () => { j.setCharactersVisible(false); j.setCharacterShadows(true); return true; },
-      noShadow: () => { j.setCharactersVisible(true); j.setCharacterShadows(false); return true; },
-      still: () => { j.setCharactersVisible(true); j.setCharacterShadows(true); return false; },
+      with: () => (as(true, true, "normal"), true),
+      bare: () => (as(false, true, "normal"), true),
+      noShadow: () => (as(true, false, "normal"), true),
+      still: () => (as(true, true, "normal"), false),
+      unlit: () => (as(true, true, "unlit"), true),
+      unskinned: () => (as(true, true, "unskinned"), true),
+      blended: () => (as(true, true, "blended"), true),
+      noLabels: () => (as(true, true, "nolabels"), true),
     };
-    const names = Object.keys(set);
+    const names = profile ? Object.keys(set) : ["with", "bare"];
     const out = Object.fromEntries(names.map((k) => [k, []]));
     for (const k of names) j.timeDraw(set[k]()); // warm-up: every condition drawn once
     for (let i = 0; i < n; i++) {
@@ -152,7 +143,7 @@ try {
     }
     set.with();
     return out;
-  }, drawRounds);
+  }, [drawRounds, !opt["no-profile"]]);
   const drawRatio = (name) => draws.bare.map((b, i) => b / draws[name][i]); // per round: frame-time ratio
   const ratios = pairs.map((p) => p.ratio);
   const fpsWith = pairs.map((p) => p.with.fps);
@@ -167,19 +158,16 @@ try {
   console.log(`per frame, with / without characters:   ${per("calls", "with").toFixed(0)} / ${per("calls", "bare").toFixed(0)} draw calls, ` +
     `${(per("triangles", "with") / 1000).toFixed(1)}k / ${(per("triangles", "bare") / 1000).toFixed(1)}k triangles, ` +
     `${per("tickMs", "with").toFixed(1)} / ${per("tickMs", "bare").toFixed(1)} ms main thread (frame loop: pose + draw submission)`);
-  for (const [name, what] of [["noShadow", "characters casting no shadow"], ["frozen", "characters standing still (no animation)"]]) {
-    const runs = profile[name];
-    if (!runs) continue;
-    console.log(`profile, ${what}: fps / fps with them: ${spread(runs.map((r) => r.ratio))}; ` +
-      `${median(runs.map((r) => r.p.calls)).toFixed(0)} draw calls, ${median(runs.map((r) => r.p.tickMs)).toFixed(1)} ms main thread`);
-  }
   const ms = (name) => median(draws[name]).toFixed(0);
-  console.log(`frame by frame (${drawRounds} rounds, render time, ms median): with ${ms("with")}, bare ${ms("bare")}, ` +
-    `no character shadows ${ms("noShadow")}, no animation ${ms("still")}`);
+  console.log(`frame by frame (${drawRounds} rounds, render time, ms median): ` +
+    Object.keys(draws).map((k) => `${k} ${ms(k)}`).join(", "));
   console.log(`  bare / with (the fps ratio of render time alone): ${spread(drawRatio("with"))}`);
-  console.log(`  character shadow pass: ${(median(draws.with) - median(draws.noShadow)).toFixed(0)} ms; animation (mixer, bones): ` +
-    `${(median(draws.with) - median(draws.still)).toFixed(0)} ms; rest of the characters (skinning, shading, draw calls): ` +
-    `${(median(draws.noShadow) - median(draws.bare)).toFixed(0)} ms`);
+  // Paired within a round (the conditions of one round are drawn back to back): the median of the differences.
+  const cost = (name) => `${median(draws.with.map((w, i) => w - draws[name][i])).toFixed(0)} ms`;
+  if (!opt["no-profile"]) console.log(`  all six characters: ${cost("bare")}; of that, their shadow pass ${cost("noShadow")}, animation (mixer, bones) ` +
+    `${cost("still")}, lighting ${cost("unlit")}, skinning ${cost("unskinned")} (three's four-influence skinning would add ` +
+    `${median(draws.blended.map((b, i) => b - draws.with[i])).toFixed(0)} ms), labels ${cost("noLabels")} ` +
+    `(the rest: drawing the triangles)`);
   console.log(`navigation -> all playing (reload):     ${Math.round(firstSync.ms)} ms  (target <= 2000)`);
   console.log(`"Begin" click -> all playing (set 1):    ${Math.round(beginToPlaying)} ms`);
   console.log(`character height / canvas height:       ${(firstSync.share * 100).toFixed(1)} %  (${firstSync.rows} rows; target >= 40 %)`);
@@ -187,7 +175,7 @@ try {
   console.log(JSON.stringify({
     viewport, seconds, rounds, fps_with: median(fpsWith), fps_without: median(fpsBare), ratio: median(ratios),
     ratio_iqr: [quantile(ratios, 0.25), quantile(ratios, 0.75)], ratio_range: [Math.min(...ratios), Math.max(...ratios)],
-    pairs, profile, draw_ms: draws, draw_ratio: median(drawRatio("with")), navigation_to_playing_ms: firstSync.ms, begin_to_playing_ms: beginToPlaying, height_share: firstSync.share,
+    pairs, draw_ms: draws, draw_ratio: median(drawRatio("with")), navigation_to_playing_ms: firstSync.ms, begin_to_playing_ms: beginToPlaying, height_share: firstSync.share,
     rows: firstSync.rows, bytes_per_set: firstSync.glbBytes, renderer: firstSync.renderer,
   }));
 } finally {

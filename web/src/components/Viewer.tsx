@@ -20,9 +20,9 @@ export interface JitterlabHooks {
   duration(): number | null;
   playback(): Playback | null;
   setCharacterShadows(cast: boolean): void;
-  setAnimating(on: boolean): void;
   takeFrameStats(): FrameStats;
   timeDraw(advance: boolean): number;
+  setCharacterProfile(mode: "normal" | "unlit" | "unskinned" | "blended" | "nolabels"): void;
 }
 
 declare global {
@@ -48,9 +48,9 @@ function exposeHooks(stage: Stage): void {
     duration: () => stage.clock?.duration ?? null,
     playback: () => stage.playback(),
     setCharacterShadows: (v) => stage.setCharacterShadows(v),
-    setAnimating: (v) => stage.setAnimating(v),
     takeFrameStats: () => stage.takeFrameStats(),
     timeDraw: (advance) => stage.timeDraw(advance),
+    setCharacterProfile: (mode) => stage.setCharacterProfile(mode),
     renderer: () => {
       const gl = stage.renderer.getContext();
       const ext = gl.getExtension("WEBGL_debug_renderer_info");

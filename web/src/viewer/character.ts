@@ -4,6 +4,41 @@ import * as THREE from "three";
 import type { GLTF } from "three/examples/jsm/loaders/GLTFLoader.js";
 import * as SkeletonUtils from "three/examples/jsm/utils/SkeletonUtils.js";
 
+/**
+ * Each vertex of a stimulus follows exactly one joint (weights 1, 0, 0, 0: processing/stimuli/gltf.py),
+ * so the vertex shader needs one bone matrix, not four: three fetches fewer per vertex and frame, a
+ * measurable share of a software renderer's skinning time (bench/viewer_fps.mjs, "skinning").
+ */
+const RIGID_SKINNING: [string, string][] = [
+  ["#include <skinbase_vertex>", "#ifdef USE_SKINNING\n\tmat4 boneMatX = getBoneMatrix( skinIndex.x );\n#endif"],
+  [
+    "#include <skinnormal_vertex>",
+    "#ifdef USE_SKINNING\n\tmat4 skinMatrix = bindMatrixInverse * boneMatX * bindMatrix;\n" +
+      "\tobjectNormal = vec4( skinMatrix * vec4( objectNormal, 0.0 ) ).xyz;\n#endif",
+  ],
+  [
+    "#include <skinning_vertex>",
+    "#ifdef USE_SKINNING\n\ttransformed = ( bindMatrixInverse * ( boneMatX * ( bindMatrix * vec4( transformed, 1.0 ) ) ) ).xyz;\n#endif",
+  ],
+];
+
+/** True when every vertex of `mesh` is weighted to its first joint only. */
+function rigidlySkinned(mesh: THREE.Mesh): boolean {
+  const w = mesh.geometry.getAttribute("skinWeight");
+  if (!w) return false;
+  for (let i = 0; i < w.count; i++) {
+    if (w.getX(i) < 0.9999 || w.getY(i) > 0 || w.getZ(i) > 0 || w.getW(i) > 0) return false;
+  }
+  return true;
+}
+
+function applyRigidSkinning(material: THREE.Material): void {
+  material.onBeforeCompile = (shader) => {
+    for (const [from, to] of RIGID_SKINNING) shader.vertexShader = shader.vertexShader.replace(from, to);
+  };
+  material.customProgramCacheKey = () => "rigid-skinning";
+}
+
 /** "truth" and "variant" are the preview's overlay: ground truth in green under a translucent red. */
 export type Look = "default" | "truth" | "variant";
 
@@ -30,6 +65,9 @@ export class Character {
       // Skinned meshes move far from their bind-pose bounds; culling them would make them vanish.
       mesh.frustumCulled = false;
       mesh.material = look === "default" ? this.plainMaterial(mesh.material) : this.overlayMaterial(look);
+      if ((mesh as THREE.SkinnedMesh).isSkinnedMesh && rigidlySkinned(mesh)) {
+        for (const m of Array.isArray(mesh.material) ? mesh.material : [mesh.material]) applyRigidSkinning(m);
+      }
     });
     if (!bone) throw new Error(`${source}: the file holds no skeleton`);
     this.rootBone = bone;
@@ -61,6 +99,48 @@ export class Character {
             depthWrite: false,
           });
     if (look === "variant") this.root.renderOrder = 1;
+    this.ownMaterials.push(m);
+    return m;
+  }
+
+  /**
+   * The benchmark's profile only: draw as made ("normal"), unlit, without skinning (the rest pose
+   * carried rigidly by the root bone, so it covers about as many pixels), or with three's stock
+   * four-influence skinning ("blended").
+   */
+  setProfile(mode: "normal" | "unlit" | "unskinned" | "blended"): void {
+    this.root.traverse((o) => {
+      const mesh = o as THREE.SkinnedMesh;
+      if (!mesh.isSkinnedMesh && !mesh.userData.profileSkinned) return;
+      const saved = mesh.userData as { profileMaterial?: THREE.Material | THREE.Material[]; profileSkinned?: boolean };
+      saved.profileMaterial ??= mesh.material;
+      saved.profileSkinned = true;
+      mesh.material = mode === "unlit" ? this.unlit() : mode === "blended" ? this.blended(saved.profileMaterial) : saved.profileMaterial;
+      Object.assign(mesh, { isSkinnedMesh: mode !== "unskinned" });
+      mesh.matrixAutoUpdate = mode !== "unskinned";
+      if (mode === "unskinned") {
+        // Stored positions are grid units that the inverse bind matrices scale to metres: apply one.
+        this.root.updateMatrixWorld(true);
+        const parent = mesh.parent?.matrixWorld ?? new THREE.Matrix4();
+        mesh.matrix.copy(parent).invert().multiply(this.rootBone.matrixWorld).multiply(mesh.skeleton.boneInverses[0]);
+        mesh.matrixWorldNeedsUpdate = true;
+      } else {
+        mesh.updateMatrix();
+      }
+    });
+  }
+
+  /** A copy of `from` with three's own four-influence skinning (what rigid skinning saves). */
+  private blended(from: THREE.Material | THREE.Material[]): THREE.Material {
+    const m = (Array.isArray(from) ? from[0] : from).clone();
+    m.onBeforeCompile = () => undefined;
+    m.customProgramCacheKey = () => "blended-skinning";
+    this.ownMaterials.push(m);
+    return m;
+  }
+
+  private unlit(): THREE.Material {
+    const m = new THREE.MeshBasicMaterial({ vertexColors: true });
     this.ownMaterials.push(m);
     return m;
   }

@@ -88,8 +88,6 @@ export class Stage {
   private playedSeconds = 0;
   private hiddenDuringSet = false;
   private playing = true;
-  /** The benchmark's profile: frames keep drawing while the pose stands still (animation left out). */
-  private frozen = false;
   private readonly stats = { frames: 0, calls: 0, triangles: 0, tickMs: 0, firstAt: 0, lastAt: 0 };
 
   private readonly env: Environment;
@@ -198,9 +196,12 @@ export class Stage {
     this.dirty = true;
   }
 
-  /** The benchmark's profile: keep drawing every frame but stop posing (no mixer, no bone updates). */
-  setAnimating(on: boolean): void {
-    this.frozen = !on;
+  /** The benchmark's profile: characters as made, unlit, unskinned, stock-skinned, or with their labels hidden. */
+  setCharacterProfile(mode: "normal" | "unlit" | "unskinned" | "blended" | "nolabels"): void {
+    for (const lane of this.lanes) {
+      lane.label.visible = mode !== "nolabels";
+      for (const c of lane.characters) c.setProfile(mode === "nolabels" ? "normal" : mode);
+    }
     this.dirty = true;
   }
 
@@ -302,7 +303,7 @@ export class Stage {
     const dt = Math.min(gap, 0.5);
     this.last = now;
     const clock = this.clock;
-    if (clock && !this.frozen) {
+    if (clock) {
       const looped = clock.advance(dt);
       this.pose(clock.time);
       if (looped) this.events.onLoop?.(clock.loops);
