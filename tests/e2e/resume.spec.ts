@@ -86,7 +86,7 @@ test("loops watched survive a reload with the partial ranking, and reach the CSV
   await waitForFullLoop(page);
   await page.getByRole("button", { name: "Pause" }).click();
   for (const label of ["B", "D"]) await page.getByTestId(`pool-${label}`).click();
-  const before = await page.evaluate(() => window.__jitterlab.loops());
+  const before = await page.evaluate(() => window.__jitterlab?.loops() ?? 0);
   expect(before).toBeGreaterThanOrEqual(1);
   await expect(page.getByTestId("loops")).toHaveText(before === 1 ? "Watched once" : `Watched ${before} times`);
 
@@ -95,7 +95,7 @@ test("loops watched survive a reload with the partial ranking, and reach the CSV
   await page.getByRole("button", { name: "Pause" }).click();
   await expect.poll(() => rankedOrder(page)).toEqual(["B", "D"]);
   // This page's clock starts again; the count shown is what was watched before plus what played since.
-  const since = await page.evaluate(() => window.__jitterlab.loops());
+  const since = await page.evaluate(() => window.__jitterlab?.loops() ?? 0);
   const watched = before + since;
   await expect(page.getByTestId("loops")).toHaveText(watched === 1 ? "Watched once" : `Watched ${watched} times`);
   // Already watched: Next needs the ranking only, not another loop.
