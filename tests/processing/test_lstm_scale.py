@@ -9,7 +9,7 @@ from processing import noise
 from processing import rotations as rot
 from processing.smoothing.lstm import checkpoint, runtime
 from processing.smoothing.lstm.config import ModelConfig, scale_model, scale_train
-from processing.smoothing.lstm.descale import INPUTS, apply_logscale, scale_input, true_logscale
+from processing.smoothing.lstm.descale import INPUTS, LEVEL_GAIN, apply_logscale, scale_input, true_logscale
 from processing.smoothing.lstm.destep import destep
 from processing.smoothing.lstm.infer import denoise
 from processing.smoothing.lstm.model import build_model
@@ -87,3 +87,18 @@ def test_scale_onnx_equals_torch_and_the_method_runs_it(trained):
     out = processing.smooth(noisy, "lstm", checkpoint=str(path))
     expected = processing.smooth(noisy.replace(rotations=by_onnx), "butterworth", cutoff=6.0)
     np.testing.assert_allclose(out.rotations, expected.rotations, atol=1e-9)
+
+
+def test_scale_network_drops_small_corrections_at_inference_only():
+    from processing.smoothing.lstm.scalenet import ScaleNet
+
+    net = ScaleNet(4, 8, 2, min_correction=0.2)
+    x = torch.randn(2, 16, 4 * INPUTS)
+    level = x.reshape(2, 16, 4, INPUTS)[..., -1] / LEVEL_GAIN  # the hand-made log-factor channel
+    for size, kept in ((0.1, False), (0.3, True)):
+        with torch.no_grad():
+            net.head.bias.fill_(float(np.arctanh(size)))
+        net.eval()
+        np.testing.assert_allclose(net(x).detach(), level + (size if kept else 0.0), atol=1e-6)
+        net.train()
+        np.testing.assert_allclose(net(x).detach(), level + size, atol=1e-6)

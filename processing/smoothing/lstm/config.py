@@ -109,6 +109,8 @@ class ModelConfig(_Config):
         it outputs each joint's distortion log-factor, which is divided out before ``filters`` smooth the pose;
         needs ``destep``, a centred window and ``per_joint=False``; ``hidden_size`` channels, ``num_layers``
         blocks; the root keeps the hand-made factor unless ``correct_root``).
+    min_correction : with ``target="scale"``, corrections of the log-factor smaller than this are dropped at
+        inference (chosen on the training and validation splits).
     """
 
     representation: str = "axis_angle"
@@ -128,12 +130,14 @@ class ModelConfig(_Config):
     temporal: str = "lstm"
     destep: dict[str, float] | None = None
     target: str = "pose"
+    min_correction: float = 0.0
 
     @model_validator(mode="after")
     def _check(self) -> ModelConfig:
         width(self.representation)
         if self.target not in ("pose", "scale"):
             raise ValueError(f"target must be 'pose' or 'scale', got {self.target!r}")
+        _check_float("min_correction", self.min_correction, 0.0, 1.0)
         if self.target == "scale" and (self.destep is None or self.window != "centred" or self.per_joint):
             raise ValueError("target='scale' needs destep, window='centred' and per_joint=False")
         if self.per_joint and (self.representation == "rot6d" or not self.filters or self.window != "centred"
@@ -390,11 +394,11 @@ def default_train(seed: int = 0, clips: tuple[list[str], list[str]] | None = Non
 def scale_model() -> ModelConfig:
     """The learned run removal (tried; it does not beat the hand-made one, models/README.md): a scale network
     (:mod:`processing.smoothing.lstm.scalenet`, 5 blocks of 32 channels, centred 128-frame windows, about 21 000
-    weights) corrects the hand-made run removal's log-factor of every joint but the root; the pose, runs divided
-    out, is then filtered by a Gaussian (sigma 2 frames)."""
+    weights) corrects the hand-made run removal's log-factor of every joint but the root, where the correction is
+    at least 0.2; the pose, runs divided out, is then filtered by a Gaussian (sigma 2 frames)."""
     from processing.smoothing.lstm.destep import DestepParams
 
-    return ModelConfig(target="scale", hidden_size=32, num_layers=5, window="centred", seq_len=128,
+    return ModelConfig(target="scale", min_correction=0.2, hidden_size=32, num_layers=5, window="centred", seq_len=128,
                        correct_root=False, heading_frame=True, destep=DestepParams().to_dict(),
                        filters=[{"method": "gaussian", "params": {"sigma": 2.0}}])
 

@@ -81,7 +81,7 @@ Net = SmootherNet | PerJointNet | PerJointConvNet | ScaleNet
 def build_model(config: ModelConfig, n_joints: int) -> Net:
     """The network that ``config`` describes for a skeleton of ``n_joints`` joints."""
     if config.target == "scale":
-        return ScaleNet(n_joints, config.hidden_size, config.num_layers)
+        return ScaleNet(n_joints, config.hidden_size, config.num_layers, config.min_correction)
     if config.per_joint and config.temporal == "conv":
         return PerJointConvNet(n_joints, config.hidden_size, config.num_layers, config.input_copies)
     if config.per_joint:

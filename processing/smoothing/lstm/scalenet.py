@@ -4,7 +4,8 @@ Input (B, L, J * INPUTS) features of :func:`processing.smoothing.lstm.descale.sc
 log-factors ``log beta``. Weights are shared by all joints (each joint is its own sequence, with a learned
 joint embedding), read by residual blocks of dilated 1-D convolutions (kernel 5, dilation 1, 2, 4, ...: 5
 blocks see 125 frames, both ends of a 25-frame run). The output is the hand-made estimate (the input's level
-channel) plus ``tanh`` of a head that starts at zero, so the untrained network is the hand-made run removal.
+channel) plus ``tanh`` of a head that starts at zero, so the untrained network is the hand-made run removal; in
+eval mode a correction smaller than ``min_correction`` (in log-factor) is dropped.
 """
 
 from __future__ import annotations
@@ -21,8 +22,9 @@ __all__ = ["ScaleNet"]
 class ScaleNet(nn.Module):
     """(B, L, J * INPUTS) features to (B, L, J) log-factors; ``hidden_size`` channels, ``num_layers`` blocks."""
 
-    def __init__(self, n_joints: int, hidden_size: int, num_layers: int) -> None:
+    def __init__(self, n_joints: int, hidden_size: int, num_layers: int, min_correction: float = 0.0) -> None:
         super().__init__()
+        self.min_correction = min_correction
         self.n_joints = n_joints
         self.n_features = n_joints * INPUTS
         self.embedding = nn.Embedding(n_joints, EMBEDDING)
@@ -35,4 +37,8 @@ class ScaleNet(nn.Module):
         emb = self.embedding.weight[None, None].expand(b, length, j, EMBEDDING)
         seq = torch.cat([feats, emb], dim=-1).permute(0, 2, 3, 1).reshape(b * j, INPUTS + EMBEDDING, length)
         correction = torch.tanh(self.head(run_blocks(self.blocks, self.inp(seq)))).reshape(b, j, length).transpose(1, 2)
+        if not self.training and self.min_correction > 0:
+            # A decision, not an average: a squared-error fit hedges (a half correction where a run is
+            # uncertain), which costs MPJPE; smaller corrections than this are dropped at inference.
+            correction = torch.where(correction.abs() > self.min_correction, correction, torch.zeros_like(correction))
         return feats[..., LEVEL_CHANNEL] / LEVEL_GAIN + correction
