@@ -49,6 +49,7 @@ export class Character {
   readonly duration: number;
   private readonly rootBone: THREE.Object3D;
   private readonly ownMaterials: THREE.Material[] = [];
+  private readonly profileMaterials: { blended?: THREE.Material; unlit?: THREE.Material } = {};
 
   constructor(gltf: GLTF, look: Look, source: string) {
     const clip = gltf.animations[0];
@@ -67,6 +68,11 @@ export class Character {
       mesh.material = look === "default" ? this.plainMaterial(mesh.material) : this.overlayMaterial(look);
       if ((mesh as THREE.SkinnedMesh).isSkinnedMesh && rigidlySkinned(mesh)) {
         for (const m of Array.isArray(mesh.material) ? mesh.material : [mesh.material]) applyRigidSkinning(m);
+        // The shadow pass too: its depth material skins every vertex again.
+        const depth = new THREE.MeshDepthMaterial();
+        applyRigidSkinning(depth);
+        mesh.customDepthMaterial = depth;
+        this.ownMaterials.push(depth);
       }
     });
     if (!bone) throw new Error(`${source}: the file holds no skeleton`);
@@ -112,10 +118,16 @@ export class Character {
     this.root.traverse((o) => {
       const mesh = o as THREE.SkinnedMesh;
       if (!mesh.isSkinnedMesh && !mesh.userData.profileSkinned) return;
-      const saved = mesh.userData as { profileMaterial?: THREE.Material | THREE.Material[]; profileSkinned?: boolean };
-      saved.profileMaterial ??= mesh.material;
+      const saved = mesh.userData as {
+        profileMaterial?: THREE.Material | THREE.Material[];
+        profileDepth?: THREE.Material;
+        profileSkinned?: boolean;
+      };
+      if (!saved.profileSkinned) [saved.profileMaterial, saved.profileDepth] = [mesh.material, mesh.customDepthMaterial];
       saved.profileSkinned = true;
-      mesh.material = mode === "unlit" ? this.unlit() : mode === "blended" ? this.blended(saved.profileMaterial) : saved.profileMaterial;
+      mesh.customDepthMaterial = mode === "blended" ? undefined : saved.profileDepth;
+      const made = saved.profileMaterial ?? mesh.material;
+      mesh.material = mode === "unlit" ? this.unlit() : mode === "blended" ? this.blended(made) : made;
       Object.assign(mesh, { isSkinnedMesh: mode !== "unskinned" });
       mesh.matrixAutoUpdate = mode !== "unskinned";
       if (mode === "unskinned") {
@@ -132,17 +144,22 @@ export class Character {
 
   /** A copy of `from` with three's own four-influence skinning (what rigid skinning saves). */
   private blended(from: THREE.Material | THREE.Material[]): THREE.Material {
-    const m = (Array.isArray(from) ? from[0] : from).clone();
-    m.onBeforeCompile = () => undefined;
-    m.customProgramCacheKey = () => "blended-skinning";
-    this.ownMaterials.push(m);
-    return m;
+    if (!this.profileMaterials.blended) {
+      const m = (Array.isArray(from) ? from[0] : from).clone();
+      m.onBeforeCompile = () => undefined;
+      m.customProgramCacheKey = () => "blended-skinning";
+      this.ownMaterials.push(m);
+      this.profileMaterials.blended = m;
+    }
+    return this.profileMaterials.blended;
   }
 
   private unlit(): THREE.Material {
-    const m = new THREE.MeshBasicMaterial({ vertexColors: true });
-    this.ownMaterials.push(m);
-    return m;
+    if (!this.profileMaterials.unlit) {
+      this.profileMaterials.unlit = new THREE.MeshBasicMaterial({ vertexColors: true });
+      this.ownMaterials.push(this.profileMaterials.unlit);
+    }
+    return this.profileMaterials.unlit;
   }
 
   /** Pose the character at clip time `t` seconds. */
