@@ -269,4 +269,12 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    # Run as the module bench_scale, not __main__: cloudpickle sends a function of __main__ by value, with the
+    # globals it uses (the loaded source clips), in every task; by reference the worker imports it once.
+    # (Measured: the driver's peak grew from 249 MB at 1,000 clips to 469 MB at 3,000 by value.)
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import bench_scale
+
+    bench_scale.main()
