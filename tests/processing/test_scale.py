@@ -202,3 +202,25 @@ def test_scale_options_are_one_line_errors(dataset, tmp_path, capsys) -> None:
     assert "--split-file needs --clips to be one dataset folder or glob" in capsys.readouterr().err
     assert main(["evaluate", "--clips", str(tmp_path / "*.npz"), "--no-progress", "--out", str(tmp_path)]) == 2
     assert "no file matches the pattern" in capsys.readouterr().err
+
+
+def test_the_speed_section_reads_the_bench_file_old_and_new() -> None:
+    from processing.evaluation.report import _scale
+
+    sample = {"clips": 2, "frames": 300, "seconds": 1.0, "cpu_seconds": 1.0, "frames_per_s": 300.0,
+              "frames_per_cpu_s": 300.0}
+    run = {"workers": 2, "clips": 10, "frames": 1500, "seconds": 2.0, "frames_per_s": 750.0,
+           "frames_per_cpu_s": 400.0, "peak_mb_driver": 140.2, "peak_mb_workers": [160.0, 161.0]}
+    one = {**run, "workers": 1, "seconds": 3.9, "peak_mb_workers": [158.0]}
+    new = {"command": "python bench/bench_scale.py", "machine": "x", "load_average_at_start": [0.5, 0, 0],
+           "load_average_at_end": [1.5, 0, 0], "loop_sample": sample, "sample_fitpack": sample,
+           "sample_spline": sample, "full": run, "scaling_runs": [one, run], "scaling_clips": 10,
+           "scaling": {"1": 1.0, "2": 1.95}, "scaling_per_worker": {"1": 1.0, "2": 0.97}, "ratio_vs_loop": 2.5}
+    text = "\n".join(_scale(new))
+    assert "| 2 | 10 | 1500 | 2.0 | 750 | 400 | 140 | 160, 161 |" in text and "| 1 | 10 |" in text
+    assert "2.5x the per-channel loop" in text and "2 workers 1.95x (0.97 per worker)" in text
+    old = {k: v for k, v in new.items() if k not in ("full", "scaling_runs")}
+    old.update(runs=[{k: v for k, v in run.items() if k != "peak_mb_driver"}], scaling={"2": 1.0},
+               projected_10000_clips_min=10.8)
+    text = "\n".join(_scale(old))
+    assert "| 2 | 10 | 1500 | 2.0 | 750 | 400 | - | 160, 161 |" in text and "not timed in this run" in text
