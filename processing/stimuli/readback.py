@@ -1,6 +1,7 @@
 """Reading a stimulus ``.glb`` back: its animation as arrays, and its skinned mesh posed at any frame.
 
-Used by the tests (a written file must hold exactly the Motion it was made from) and by the preview renderer.
+Used by the tests (a written file holds the Motion it was made from, within the quantisation bound of
+:mod:`processing.stimuli.gltf`), by the set bounds and by the preview renderer.
 """
 
 from __future__ import annotations
