@@ -82,9 +82,16 @@ def batch_errors(estimate: np.ndarray, reference: np.ndarray) -> tuple[np.ndarra
         raise ValueError(f"estimate and reference must both have shape (B, T, J, 3), got {est.shape} and {ref.shape}")
     if est.shape[1] < 3:
         raise ValueError(f"acceleration error needs at least 3 frames, got {est.shape[1]}")
-    if not (np.all(np.isfinite(est)) and np.all(np.isfinite(ref))):
-        raise ValueError("estimate and reference must be finite")
     err = est - ref
-    mpjpe_b = np.linalg.norm(err, axis=-1).mean(axis=(1, 2)) * _MM
-    aae_b = np.linalg.norm(np.diff(err, n=2, axis=1), axis=-1).mean(axis=(1, 2)) * _MM
-    return mpjpe_b, aae_b
+    dist = _norm3(err)
+    # A NaN or infinity in either input makes its distance non-finite: one check instead of two full passes.
+    if not np.all(np.isfinite(dist)):
+        raise ValueError("estimate and reference must be finite")
+    return dist.mean(axis=(1, 2)) * _MM, _norm3(np.diff(err, n=2, axis=1)).mean(axis=(1, 2)) * _MM
+
+
+def _norm3(v: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis of 3, bit for bit ``np.linalg.norm(v, axis=-1)`` but without its
+    reduction over a short strided axis (about twice as fast)."""
+    x, y, z = v[..., 0], v[..., 1], v[..., 2]
+    return np.sqrt(x * x + y * y + z * z)

@@ -64,7 +64,8 @@ def smooth_rotations_batch(q: np.ndarray, fps: float, method: str | Method, used
         b, t, j = np.argwhere(bad)[0]
         raise ValueError(f"method {m.name!r} produced a zero or non-finite quaternion (clip {b}, frame {t}, "
                          f"joint {j}); its parameters smooth too little data to renormalise")
-    return rotations.normalise(filtered)
+    # The norms just checked renormalise too (what rotations.normalise computes: the same bits, one pass less).
+    return filtered / norms[..., None]
 
 
 def smooth_translation_batch(x: np.ndarray, fps: float, method: str | Method, used: dict[str, Any]) -> np.ndarray:

@@ -224,3 +224,17 @@ def test_the_speed_section_reads_the_bench_file_old_and_new() -> None:
                projected_10000_clips_min=10.8)
     text = "\n".join(_scale(old))
     assert "| 2 | 10 | 1500 | 2.0 | 750 | 400 | - | 160, 161 |" in text and "not timed in this run" in text
+
+
+def test_batch_metrics_are_linalg_norms_bit_for_bit_and_refuse_non_finite_input() -> None:
+    rng = np.random.default_rng(3)
+    est, ref = rng.normal(size=(3, 40, 22, 3)), rng.normal(size=(3, 40, 22, 3))
+    mpjpe, aae = metrics.batch_errors(est, ref)
+    err = est - ref
+    assert mpjpe.tobytes() == (np.linalg.norm(err, axis=-1).mean(axis=(1, 2)) * 1000).tobytes()
+    assert aae.tobytes() == (np.linalg.norm(np.diff(err, n=2, axis=1), axis=-1).mean(axis=(1, 2)) * 1000).tobytes()
+    for bad in (np.nan, np.inf):
+        broken = ref.copy()
+        broken[1, 7, 3, 2] = bad
+        with pytest.raises(ValueError, match="must be finite"):
+            metrics.batch_errors(est, broken)
