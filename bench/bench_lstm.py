@@ -2,8 +2,8 @@
 
     .venv/bin/python bench/bench_lstm.py [--seconds 3] [--threads 1 2]
 
-For the thesis's model (causal, 2 x 330, seq_len 5) and jitterlab's default (the per-joint scale network,
-centred windows; a window holds one sequence per joint),
+For the thesis's model (causal, 2 x 330, seq_len 5), the per-joint pose network (``conv``: the SMPL default)
+and jitterlab's DeepMimic default (the per-joint scale network; a window holds one sequence per joint),
 it times Adam steps on random windows of the real input width, and ``denoise`` on a 60 s noisy clip (the
 embedded walk tiled), with 1 and 2 torch threads. The ratio shows what a second thread buys on this machine.
 
@@ -68,7 +68,7 @@ def main() -> None:
     clip = processing.noise.apply(processing.load("deepmimic/walk").tile(60.0), "final", seed=0)
     print(f"CPU, torch {torch.__version__}; inference on a {clip.n_frames}-frame clip ({clip.duration:.0f} s)")
     print(f"{'model':8s} {'threads':>7s} {'train windows/s':>16s} {'train frames/s':>15s} {'infer frames/s':>15s}")
-    for name, config in (("thesis", thesis_model()), ("default", default_model()), ("scale", scale_model())):
+    for name, config in (("thesis", thesis_model()), ("conv", default_model()), ("default", scale_model())):
         rows = [bench(name, config, args.seconds, t, clip) for t in args.threads]
         for r in rows:
             print(f"{name:8s} {r['threads']:7d} {r['train_windows_per_s']:16.0f} {r['train_frames_per_s']:15.0f} "

@@ -8,7 +8,7 @@ from typing import Any
 
 HELP = "train an LSTM smoother (thesis model or jitterlab's default) and write a .pt checkpoint"
 
-_PRESETS = ("default", "smpl", "scale", "perjoint", "thesis")  # processing.smoothing.lstm.config.PRESETS
+_PRESETS = ("default", "smpl", "conv", "perjoint", "thesis")  # processing.smoothing.lstm.config.PRESETS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -17,8 +17,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="train the default DeepMimic-humanoid model (models/README.md); other options refine it")
     parser.add_argument("--preset", choices=_PRESETS, default=None,
                         help="start from jitterlab's default DeepMimic model, its SMPL twin (trained on the embedded "
-                             "clips retargeted to SMPL), the previous per-joint default, or the thesis's (causal, "
-                             "axis-angle, 2 x 330)")
+                             "clips retargeted to SMPL), the previous defaults (conv, perjoint), or the thesis's "
+                             "(causal, axis-angle, 2 x 330)")
     parser.add_argument("--config", type=Path, help="YAML file with `model:`, `train:` and `post_filter:` sections")
     parser.add_argument("--train-clips", nargs="+", metavar="CLIP",
                         help="clip names or .npz/.txt paths to train on (default: the embedded split's train)")

@@ -358,7 +358,8 @@ NOISE_MIX: list[dict[str, Any]] = [
 
 
 def default_model() -> ModelConfig:
-    """jitterlab's default: run removal, a Gaussian filter, and a per-joint network correcting both.
+    """The SMPL default (preset ``"smpl"``) and the previous DeepMimic one (``"conv"``): run removal, a Gaussian
+    filter, and a per-joint network correcting both.
 
     The noisy pose has its detected distortion runs divided out (:mod:`processing.smoothing.lstm.destep`) and
     is filtered by a Gaussian (sigma 2 frames); a per-joint network (weights shared by all joints, five residual
@@ -392,7 +393,7 @@ def default_train(seed: int = 0, clips: tuple[list[str], list[str]] | None = Non
 
 
 def scale_model() -> ModelConfig:
-    """The learned run removal (tried; it does not beat the hand-made one, models/README.md): a scale network
+    """jitterlab's DeepMimic default (preset ``"default"``), the learned run removal: a scale network
     (:mod:`processing.smoothing.lstm.scalenet`, 5 blocks of 32 channels, centred 128-frame windows, about 21 000
     weights) corrects the hand-made run removal's log-factor of every joint but the root, where the correction is
     at least 0.2; the pose, runs divided out, is then filtered by a Gaussian (sigma 2 frames)."""
@@ -417,26 +418,28 @@ def scale_train(seed: int = 0, clips: tuple[list[str], list[str]] | None = None)
     return train
 
 
-PRESETS = ("default", "smpl", "scale", "perjoint", "thesis")
+PRESETS = ("default", "smpl", "conv", "perjoint", "thesis")
 
 
 def preset(name: str) -> tuple[ModelConfig, TrainConfig, dict[str, Any] | None]:
     """(model, training, post filter) of a named preset.
 
-    ``"default"``: the DeepMimic default; ``"smpl"``: the same on the embedded clips retargeted to SMPL
-    (:mod:`processing.smoothing.lstm.smpl_data`); ``"scale"``: the learned run removal (a network predicting
-    each joint's distortion factor, trained on the true one; it did not beat the hand-made run removal);
-    ``"perjoint"``: the previous default; ``"thesis"``: the thesis's network (3.4).
+    ``"default"``: the DeepMimic default, the learned run removal (:func:`scale_model`); ``"smpl"``: the SMPL
+    default, :func:`default_model` on the embedded clips retargeted to SMPL
+    (:mod:`processing.smoothing.lstm.smpl_data`; the learned run removal trained so failed on the BEDLAM clip,
+    models/README.md); ``"conv"``: the previous DeepMimic default (:func:`default_model`, a per-joint network
+    correcting the pose, which never beat its untrained state); ``"perjoint"``: the one before; ``"thesis"``:
+    the thesis's network (3.4).
     """
     if name == "default":
-        return default_model(), default_train(), DEFAULT_POST_FILTER
+        return scale_model(), scale_train(), DEFAULT_POST_FILTER
     if name == "smpl":
         from processing.smoothing.lstm.smpl_data import smpl_split
 
         split = smpl_split()
         return default_model(), default_train(clips=(split["train"], split["validation"])), DEFAULT_POST_FILTER
-    if name == "scale":
-        return scale_model(), scale_train(), DEFAULT_POST_FILTER
+    if name == "conv":
+        return default_model(), default_train(), DEFAULT_POST_FILTER
     if name == "perjoint":
         return perjoint_model(), perjoint_train(), PERJOINT_POST_FILTER
     if name == "thesis":
