@@ -25,6 +25,7 @@ import numpy as np
 from processing import rotations as rot
 from processing.motion import Motion
 from processing.noise import clip_heading
+from processing.skeletons import Skeleton
 from processing.smoothing.lstm.destep import DestepParams, replace_outliers, run_levels
 
 __all__ = ["INPUTS", "LEVEL_CHANNEL", "LEVEL_GAIN", "ScaleInput", "scale_input", "apply_logscale",
@@ -100,20 +101,20 @@ def apply_logscale(motion: Motion, inp: ScaleInput, logscale: np.ndarray) -> Mot
     return motion.replace(rotations=rot.normalise(rot.unroll(out, axis=0)))
 
 
-def lever(parents: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+def lever(skeleton: Skeleton) -> np.ndarray:
     """(J,) the mean distance (m, rest pose) from each joint to the joints below it, over all J joints: a
     rotation error of ``d`` rad at joint ``j`` moves the joints on average by about ``lever[j] * d``, what MPJPE
     averages (a joint with nothing below it, such as an ankle or the neck, moves no joint)."""
-    n = len(parents)
-    rest = np.zeros((n, 3))
-    below = np.eye(n, dtype=bool)  # below[j, k]: k is j or under j
-    for k in range(n):  # parents come before children in every skeleton (formats.md)
-        p = int(parents[k])
-        if p >= 0:
-            rest[k] = rest[p] + offsets[k]
-            below[:, k] |= below[:, p]
+    # imported here: only training calls this, and inference should not load the stimuli package
+    from processing.stimuli.character import rest_positions
+
+    rest = rest_positions(skeleton)
+    below = np.eye(skeleton.n_joints, dtype=bool)  # below[j, k]: k is j or under j
+    for d in range(1, int(skeleton.depth.max()) + 1):  # over tree depth, not joints
+        js = np.flatnonzero(skeleton.depth == d)
+        below[:, js] |= below[:, skeleton.parents[js]]
     dist = np.linalg.norm(rest[None] - rest[:, None], axis=-1)
-    return (below * dist).sum(axis=1) / n
+    return (below * dist).sum(axis=1) / skeleton.n_joints
 
 
 def true_logscale(clean: Motion, scaled: Motion, lost: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:

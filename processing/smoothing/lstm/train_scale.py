@@ -52,7 +52,7 @@ def scale_windows(clips: list[Motion], model: ModelConfig, train: TrainConfig, r
             noisy, lost = noise.apply_with_mask(clean, spec["model"], seed=seed, **params)
             scaled = noise.apply(clean, spec["model"], seed=seed, **{**params, "jitter_mean": 0.0, "jitter_sd": 0.0})
             target, weight = true_logscale(clean, scaled, lost)
-            weight = weight * lever(clean.skeleton.parents, clean.skeleton.offsets)[None].astype(np.float32)
+            weight = weight * lever(clean.skeleton)[None].astype(np.float32)
             if not model.correct_root:
                 weight[:, 0] = 0.0
             pairs.append((noisy, clean))
