@@ -34,13 +34,16 @@ VALUES = ("participant_pk", "set_id", "ranking_json", "seconds_on_set", "loops_w
 
 def _statements(dialect_name: str) -> dict[str, ClauseElement]:
     insert = postgresql.insert if dialect_name == "postgresql" else sqlite.insert
-    ins = insert(_R).values({name: bindparam(name) for name in VALUES})
-    # ON CONFLICT ... DO UPDATE ... WHERE the ranking changed, RETURNING id: a row comes back when this call stored
-    # something (a new answer or a revision), none when the same answer was already stored.
-    upsert = ins.on_conflict_do_update(
-        index_elements=["participant_pk", "set_id"],
-        set_={name: ins.excluded[name] for name in VALUES[2:] if name != "created_at"},
-        where=_R.c.ranking_json != ins.excluded.ranking_json).returning(_R.c.id)
+
+    def upserted(ins: Any) -> ClauseElement:
+        # ON CONFLICT ... DO UPDATE ... WHERE the ranking changed, RETURNING id: a row comes back when this call
+        # stored something (a new answer or a revision), none when the same answer was already stored.
+        return ins.on_conflict_do_update(
+            index_elements=["participant_pk", "set_id"],
+            set_={name: ins.excluded[name] for name in VALUES[2:] if name != "created_at"},
+            where=_R.c.ranking_json != ins.excluded.ranking_json).returning(_R.c.id)
+
+    upsert = upserted(insert(_R).values({name: bindparam(name) for name in VALUES}))
     # PostgreSQL, for a participant this process knows already (its id, survey and assigned sets never change): the
     # whole PUT as one statement in autocommit, one round trip. The row lock and the token and completion checks
     # happen in it; a participant it does not find there (another token, completed, gone) gets no row, and so does
@@ -48,12 +51,8 @@ def _statements(dialect_name: str) -> dict[str, ClauseElement]:
     known = select(_P.id).where(_P.id == bindparam("participant_pk"), _P.token_sha256 == bindparam("digest"),
                                 _P.completed_at.is_(None)).with_for_update().cte("known")
     # (typed: a NULL in a SELECT list would otherwise be text, not the column's type)
-    ins = insert(_R).from_select(list(VALUES), select(known.c.id, *[sql_cast(bindparam(n, type_=_R.c[n].type),
-                                                                             _R.c[n].type) for n in VALUES[1:]]))
-    single = ins.on_conflict_do_update(
-        index_elements=["participant_pk", "set_id"],
-        set_={name: ins.excluded[name] for name in VALUES[2:] if name != "created_at"},
-        where=_R.c.ranking_json != ins.excluded.ranking_json).returning(_R.c.id)
+    single = upserted(insert(_R).from_select(list(VALUES), select(
+        known.c.id, *[sql_cast(bindparam(n, type_=_R.c[n].type), _R.c[n].type) for n in VALUES[1:]])))
     return {
         "single": single,
         # FOR UPDATE serialises a participant's writes on PostgreSQL (SQLite holds the write lock from BEGIN).
