@@ -243,7 +243,9 @@ class Motion:
 
         The last frame of a cycle repeats the first pose one stride on, so a cycle is frames ``0 .. T-2``, and
         cycle ``k`` is cycle 0 moved by ``k`` times the stride: the horizontal displacement and the change of
-        heading between the first and the last frame. The vertical coordinate is not carried forward.
+        heading between the first and the last frame. The vertical coordinate is not carried forward. Before
+        it is repeated the cycle is closed (:meth:`closed_cycle`), so that a clip whose last frame is not
+        exactly its first pose one stride on has no jump at the seams.
         """
         n_out = int(round(seconds * self.fps))
         if n_out < 1:
@@ -259,19 +261,19 @@ class Motion:
             raise ValueError(f"{self.clip or self.source}: a looping clip needs at least 3 frames to tile")
         up = 1
         period = self.n_frames - 1
-        root = self.rotations[:, 0]
-        heading = rot.quat_multiply(rot.yaw_quaternion(root[-1]), rot.quat_conjugate(rot.yaw_quaternion(root[0])))
-        start, end = self.translation[0], self.translation[-1]
+        heading = self._cycle_heading()
+        cycle_rotations, cycle_translation = self.closed_cycle()
+        start, end = cycle_translation[0], cycle_translation[-1]
         n_cycles = -(-n_out // period)
         rots, trans = [], []
         step = rot.IDENTITY
         origin = start.copy()
         for _ in range(n_cycles):  # a handful of cycles, each one vectorised over its frames
-            rel = self.translation[:period] - start
+            rel = cycle_translation[:period] - start
             rel[:, up] = 0.0
             moved = _rotate(step, rel) + origin
-            moved[:, up] = self.translation[:period, up]
-            r = self.rotations[:period].copy()
+            moved[:, up] = cycle_translation[:period, up]
+            r = cycle_rotations[:period].copy()
             r[:, 0] = rot.quat_multiply(step, r[:, 0])
             rots.append(r)
             trans.append(moved)
@@ -281,6 +283,55 @@ class Motion:
             step = rot.quat_multiply(heading, step)
         rotations = rot.unroll(np.concatenate(rots)[:n_out], axis=0)
         return self.replace(rotations=rot.normalise(rotations), translation=np.concatenate(trans)[:n_out])
+
+    def _cycle_heading(self) -> np.ndarray:
+        """(4,) the change of heading over one cycle: the root's yaw at the last frame over its yaw at the first."""
+        root = self.rotations[:, 0]
+        return rot.quat_multiply(rot.yaw_quaternion(root[-1]), rot.quat_conjugate(rot.yaw_quaternion(root[0])))
+
+    def closed_cycle(self) -> tuple[np.ndarray, np.ndarray]:
+        """The looping clip's frames with its closure error spread over the cycle (what :meth:`tile` repeats).
+
+        A looping clip's last frame ``T-1`` should be its first pose one stride on: the root's rotation turned by
+        the cycle's change of heading, the other joints' rotations and the root's height as at frame 0 (the
+        horizontal position is the stride's end by definition). Captured cycles miss it, and a tiled clip would
+        jump by that much at every seam (the embedded DeepMimic loops by up to 58 degrees at a joint, spinkick).
+        As the loop closure of animation tools, the error is spread linearly over the cycle: joint ``j`` at frame
+        ``t`` (0 .. T-1) is rotated, in its parent's frame (the world for the root), by ``-(t / (T-1)) e_j``,
+        where ``e_j`` is the rotation vector of ``q_j[T-1] z_j^-1`` (``z`` the first pose one stride on); the
+        root's height is moved by ``-(t / (T-1))`` times its own closure error. Nothing else changes (the
+        horizontal translation, the fixed joints' rotations when they close).
+
+        Frame 0 is unchanged and frame T-1 becomes the first pose one stride on, so positions are continuous
+        across a seam. A linear correction adds one constant velocity to a whole cycle (exactly for the height
+        and a rotation about a fixed axis, to first order in the error otherwise), so it adds no velocity jump at
+        a seam: the velocity across it is the clip's own, its last step followed by its first, and a clip whose
+        last step differs from its first keeps that difference (measured in models/README.md). Each joint's
+        rotation is changed by at most the angle of its closure error (at frame T-1; in a tiled clip, which
+        repeats frames 0 .. T-2, by (T-2)/(T-1) of it); the embedded DeepMimic loops' joints move by at most
+        437 mm (spinkick), the walker clips' by 168 mm. A clip that closes exactly is returned unchanged up to
+        rounding (1e-12, ``tests/processing/test_motion_loop.py``).
+
+        Returns
+        -------
+        rotations : ndarray, shape (T, J, 4)
+            Unit quaternions, unrolled in time.
+        translation : ndarray, shape (T, 3)
+            Metres.
+        """
+        if self.n_frames < 2:
+            raise ValueError(f"{self.clip or self.source}: a cycle needs at least 2 frames, got {self.n_frames}")
+        up = 1
+        q = rot.unroll(self.rotations, axis=0)
+        first = q[0].copy()
+        first[0] = rot.quat_multiply(self._cycle_heading(), first[0])
+        closure = rot.quat_to_rotvec(rot.quat_multiply(q[-1], rot.quat_conjugate(first)))  # (J, 3) radians
+        share = np.arange(self.n_frames, dtype=np.float64) / (self.n_frames - 1)  # (T,) 0 .. 1
+        fix = rot.rotvec_to_quat(-share[:, None, None] * closure[None])  # (T, J, 4)
+        rotations = rot.unroll(rot.normalise(rot.quat_multiply(fix, q)), axis=0)
+        translation = self.translation.copy()
+        translation[:, up] -= share * (translation[-1, up] - translation[0, up])
+        return rotations, translation
 
     def ground_offset(self) -> float:
         """Height of the lowest sole over the whole clip: subtract it to put the motion on the floor."""

@@ -104,8 +104,10 @@ def test_tile_carries_root_forward_and_repeats_pose():
     period = walk.n_frames - 1
     tiled = walk.tile(5.0)
     assert tiled.n_frames == 150
-    # the second cycle's local joint rotations equal the first's (up to sign)
-    a, b = walk.rotations[:period, 1:], tiled.rotations[period : 2 * period, 1:]
+    # the second cycle's local joint rotations equal the first's (up to sign); the first is the clip closed
+    a, b = tiled.rotations[:period, 1:], tiled.rotations[period : 2 * period, 1:]
+    closed, _ = walk.closed_cycle()
+    np.testing.assert_allclose(np.abs(np.sum(a * closed[:period, 1:], axis=-1)), 1.0, atol=1e-9)
     np.testing.assert_allclose(np.abs(np.sum(a * b, axis=-1)), 1.0, atol=1e-9)
     # the root has moved on by one stride at the start of cycle 2
     stride = walk.translation[-1] - walk.translation[0]

@@ -258,7 +258,9 @@ def test_ground_truth_stands_on_the_floor_and_variants_share_its_offset(built):
     truth = read_glb(files["ground_truth"])
     feet = np.all(truth.colors == np.array(SHOES, np.uint8), axis=1)
     lowest = min(truth.skinned(t)[feet, 1].min() for t in range(len(truth.times)))
-    assert abs(lowest) < 1e-5
+    # Grounded on the float motion, read back quantised: within the vertex bound (0.016 mm measured after the loop
+    # closure of Motion.tile, 0.01 mm before).
+    assert abs(lowest) < VERTEX_MM / 1000
     noisy_glb = read_glb(files["noisy"])
     np.testing.assert_array_equal(noisy_glb.translation, truth.translation)
 
