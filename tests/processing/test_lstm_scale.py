@@ -9,7 +9,14 @@ from processing import noise
 from processing import rotations as rot
 from processing.smoothing.lstm import checkpoint, runtime
 from processing.smoothing.lstm.config import ModelConfig, scale_model, scale_train
-from processing.smoothing.lstm.descale import INPUTS, LEVEL_GAIN, apply_logscale, scale_input, true_logscale
+from processing.smoothing.lstm.descale import (
+    INPUTS,
+    LEVEL_GAIN,
+    apply_logscale,
+    bound_logscale,
+    scale_input,
+    true_logscale,
+)
 from processing.smoothing.lstm.destep import destep
 from processing.smoothing.lstm.infer import denoise
 from processing.smoothing.lstm.model import build_model
@@ -102,3 +109,38 @@ def test_scale_network_drops_small_corrections_at_inference_only():
         np.testing.assert_allclose(net(x).detach(), level + (size if kept else 0.0), atol=1e-6)
         net.train()
         np.testing.assert_allclose(net(x).detach(), level + size, atol=1e-6)
+
+
+def test_bound_logscale_clips_the_correction_not_the_hand_made_estimate():
+    levels = np.array([[0.0, 1.5, -2.0, 0.5]])
+    wild = np.array([[9.0, 9.0, 9.0, -9.0]])
+    low, high = -1.2040, 1.0035  # the exact targets' range, measured (descale.TARGET_RANGE)
+    np.testing.assert_array_equal(bound_logscale(wild, levels), [[high, 1.5, high, low]])
+    np.testing.assert_array_equal(bound_logscale(-wild, levels), [[low, low, -2.0, high]])
+    inside = np.array([[0.3, 1.2, -1.9, -0.7]])
+    np.testing.assert_array_equal(bound_logscale(inside, levels), inside)
+    with pytest.raises(ValueError, match="bounds"):
+        bound_logscale(inside, levels, (0.5, 1.0))
+    with pytest.raises(ValueError, match="logscale and levels"):
+        bound_logscale(inside[0], levels)
+
+
+@pytest.mark.parametrize("wild", [50.0, -50.0])
+def test_a_wild_network_output_cannot_push_the_factor_past_the_bound(wild):
+    """Whatever the network says, each moving joint's rotation vector is divided by at most exp(1.0035) and
+    multiplied by at most exp(1.2040) beyond what the hand-made estimate does."""
+    from processing.smoothing.lstm.pipeline import denoise_with
+
+    model = ModelConfig.from_dict({**_tiny().to_dict(), "filters": []})
+    noisy = noise.apply(processing.load("deepmimic/walk").tile(5.0), "final", seed=2)
+    out = denoise_with(lambda w: np.full(w.shape[:2] + (15,), wild, np.float32), model, noisy)
+    inp = scale_input(noisy, model.destep)
+    moving = np.flatnonzero(~np.asarray(noisy.skeleton.fixed))[1:]  # the root keeps the hand-made factor
+    r_in = np.linalg.norm(inp.rotvecs[:, moving], axis=-1)
+    r_out = np.linalg.norm(rot.quat_to_rotvec(out[:, moving]), axis=-1)
+    levels = inp.levels[:, moving]
+    expected = np.maximum(1.0035, levels) if wild > 0 else np.minimum(-1.2040, levels)
+    ok = (r_in > 1e-3) & (r_in * np.exp(-expected) < 3.0)  # away from 0 and from pi (where the length folds)
+    assert ok.mean() > 0.5
+    factor = np.log(r_in[ok] / r_out[ok])  # the log-factor divided out, measured on the result
+    np.testing.assert_allclose(factor, expected[ok], atol=1e-6)

@@ -28,8 +28,8 @@ from processing.noise import clip_heading
 from processing.skeletons import Skeleton
 from processing.smoothing.lstm.destep import DestepParams, replace_outliers, run_levels
 
-__all__ = ["INPUTS", "LEVEL_CHANNEL", "LEVEL_GAIN", "ScaleInput", "scale_input", "apply_logscale",
-           "true_logscale", "lever"]
+__all__ = ["INPUTS", "LEVEL_CHANNEL", "LEVEL_GAIN", "TARGET_RANGE", "ScaleInput", "scale_input", "bound_logscale",
+           "apply_logscale", "true_logscale", "lever"]
 
 # Numbers per joint and frame; the channel holding the hand-made log-factor (times LEVEL_GAIN), which the
 # network's output corrects.
@@ -42,6 +42,10 @@ LOG_FLOOR = 0.05
 # A training frame is scored only where the noise-free noisy vector is the clean one times a factor in this
 # range: not at frames scaled past pi (the canonical vector flips), corrupted or held frames.
 FACTOR_RANGE = (0.3, 3.0)
+# The log-factors the exact training targets take (the scored joint-frames of one epoch of the default training's
+# draws, 3.0 M of 5.2 M: every noise of the mix, distortion sd 0.5 included): from -1.2040 (log 0.3, the floor
+# of FACTOR_RANGE) to 1.0035. The hand-made estimate alone reaches -2.34 and 1.88 on the same draws.
+TARGET_RANGE = (-1.2040, 1.0035)
 
 
 @dataclass(frozen=True)
@@ -89,6 +93,34 @@ def scale_input(motion: Motion, params: dict[str, float] | None = None) -> Scale
     feats = np.stack([STEP_GAIN * radial, STEP_GAIN * tangential, log_len, LOG_STEP_GAIN * log_step,
                       LEVEL_GAIN * levels], axis=-1)  # (T, J, INPUTS); LEVEL_CHANNEL last
     return ScaleInput(np.ascontiguousarray(feats.reshape(len(r), -1), dtype=np.float32), r, heading, levels)
+
+
+def bound_logscale(logscale: np.ndarray, levels: np.ndarray,
+                   bounds: tuple[float, float] = TARGET_RANGE) -> np.ndarray:
+    """The network's log-factors with its correction bounded: never past ``bounds`` unless the hand-made
+    estimate already is, and then no further from them than it.
+
+    Parameters
+    ----------
+    logscale : ndarray, shape (T, J)
+        The network's output: the hand-made log-factor plus its correction.
+    levels : ndarray, shape (T, J)
+        The hand-made log-factor (:attr:`ScaleInput.levels`).
+    bounds : (low, high)
+        The log-factors a correction may reach, ``low <= 0 <= high``; default :data:`TARGET_RANGE`.
+
+    Returns
+    -------
+    ndarray, shape (T, J): ``logscale`` clipped to ``[min(low, levels), max(high, levels)]`` per joint and frame.
+    """
+    low, high = bounds
+    if not low <= 0.0 <= high:
+        raise ValueError(f"bounds must satisfy low <= 0 <= high, got {bounds!r}")
+    logscale = np.asarray(logscale, dtype=np.float64)
+    levels = np.asarray(levels, dtype=np.float64)
+    if logscale.shape != levels.shape or logscale.ndim != 2:
+        raise ValueError(f"logscale and levels must both be (T, J), got {logscale.shape} and {levels.shape}")
+    return np.clip(logscale, np.minimum(low, levels), np.maximum(high, levels))
 
 
 def apply_logscale(motion: Motion, inp: ScaleInput, logscale: np.ndarray) -> Motion:

@@ -79,12 +79,13 @@ def denoise_with(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, m
 def _descaled(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, motion: Motion) -> np.ndarray:
     """:func:`denoise_with` for a scale network: the log-factors it predicts divided out, then the filters."""
     from processing.smoothing import smooth
-    from processing.smoothing.lstm.descale import apply_logscale, scale_input
+    from processing.smoothing.lstm.descale import apply_logscale, bound_logscale, scale_input
 
     inp = scale_input(motion, config.destep)
     windows = np.array(cut(inp.features, config.seq_len, config.window, stride=0), dtype=np.float32)
     out = np.concatenate([run(windows[i:i + BATCH_WINDOWS]) for i in range(0, len(windows), BATCH_WINDOWS)])
-    logscale = stitch(out, motion.n_frames, config.seq_len, config.window)
+    # The correction bounded to the factors the noise gives (a guard: on BEDLAM this design made large wrong ones).
+    logscale = bound_logscale(stitch(out, motion.n_frames, config.seq_len, config.window), inp.levels)
     keep = kept_mask(motion.skeleton, config)
     logscale = np.where(keep, inp.levels, logscale)
     smoothed = apply_logscale(motion, inp, logscale)
