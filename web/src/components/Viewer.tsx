@@ -3,7 +3,7 @@
 import { useEffect, useRef, useState, type RefObject } from "react";
 import { texts } from "../texts";
 import type { SetBounds } from "../viewer/layout";
-import { Stage, type FrameStats, type LaneSpec, type Playback } from "../viewer/stage";
+import { Stage, type FrameStats, type LaneSpec, type Playback, type ProfileMode } from "../viewer/stage";
 
 export interface JitterlabHooks {
   times(): number[];
@@ -22,7 +22,7 @@ export interface JitterlabHooks {
   setCharacterShadows(cast: boolean): void;
   takeFrameStats(): FrameStats;
   timeDraw(advance: boolean): number;
-  setCharacterProfile(mode: "normal" | "unlit" | "unskinned" | "blended" | "nolabels"): void;
+  setCharacterProfile(mode: ProfileMode): void;
 }
 
 declare global {

@@ -2,8 +2,9 @@
 // phone-sized window or a machine that cannot draw the scene smoothly would change what the
 // participant judges, so they are told so in plain words (and the server records why they stopped).
 
-import { CapsuleGeometry, Mesh, MeshLambertMaterial, PerspectiveCamera, Scene, WebGLRenderer } from "three";
+import { CapsuleGeometry, Mesh, PerspectiveCamera, Scene, WebGLRenderer } from "three";
 import { buildEnvironment } from "../viewer/environment";
+import { gouraudMaterial, vertexLights } from "../viewer/gouraud";
 
 export type ScreenoutReason = "no_webgl" | "low_fps" | "small_screen" | "declined";
 
@@ -49,7 +50,8 @@ async function probeFps(seconds: number, width: number, height: number): Promise
   camera.position.set(0, 3, 60);
   camera.lookAt(0, 0.9, 0);
   const geometry = new CapsuleGeometry(0.3, 1.2, 8, 16);
-  const material = new MeshLambertMaterial({ color: "#3a6fc4" });
+  // Shaded as the viewer shades its characters (per vertex).
+  const material = gouraudMaterial(vertexLights(env.hemi, env.sun), { color: "#3a6fc4" });
   for (let i = 0; i < 6; i++) {
     const m = new Mesh(geometry, material);
     m.position.set((i - 2.5) * 1.2, 0.9, 0);

@@ -3,6 +3,7 @@
 import * as THREE from "three";
 import type { GLTF } from "three/examples/jsm/loaders/GLTFLoader.js";
 import * as SkeletonUtils from "three/examples/jsm/utils/SkeletonUtils.js";
+import { chainCompile, gouraudMaterial, type VertexLights } from "./gouraud";
 
 /**
  * Each vertex of a stimulus follows exactly one joint (weights 1, 0, 0, 0: processing/stimuli/gltf.py),
@@ -33,10 +34,9 @@ function rigidlySkinned(mesh: THREE.Mesh): boolean {
 }
 
 function applyRigidSkinning(material: THREE.Material): void {
-  material.onBeforeCompile = (shader) => {
+  chainCompile(material, "rigid-skinning", (shader) => {
     for (const [from, to] of RIGID_SKINNING) shader.vertexShader = shader.vertexShader.replace(from, to);
-  };
-  material.customProgramCacheKey = () => "rigid-skinning";
+  });
 }
 
 /** "truth" and "variant" are the preview's overlay: ground truth in green under a translucent red. */
@@ -49,9 +49,16 @@ export class Character {
   readonly duration: number;
   private readonly rootBone: THREE.Object3D;
   private readonly ownMaterials: THREE.Material[] = [];
-  private readonly profileMaterials: { blended?: THREE.Material; unlit?: THREE.Material } = {};
+  private readonly profileMaterials: { blended?: THREE.Material; unlit?: THREE.Material; perpixel?: THREE.Material } = {};
+  /** The file's material's colour parameters (the profile's materials are made from them). */
+  private readonly surface: { color: THREE.Color; vertexColors: boolean } = { color: new THREE.Color(0xffffff), vertexColors: false };
 
-  constructor(gltf: GLTF, look: Look, source: string) {
+  constructor(
+    gltf: GLTF,
+    look: Look,
+    source: string,
+    private readonly lights: VertexLights,
+  ) {
     const clip = gltf.animations[0];
     if (!clip) throw new Error(`${source}: the file holds no animation clip`);
     this.root = SkeletonUtils.clone(gltf.scene);
@@ -83,13 +90,15 @@ export class Character {
   }
 
   /**
-   * The file's matte vertex-coloured material as Lambert shading: no image-based lighting and no
-   * specular term, so a software renderer spends far less per character pixel (measured in
-   * bench/viewer_fps.mjs).
+   * The file's matte vertex-coloured material as Lambert shading lit per vertex (gouraud.ts): no
+   * image-based lighting, no specular term and no per-pixel lighting, so a software renderer spends
+   * far less per character pixel (measured in bench/viewer_fps.mjs).
    */
   private plainMaterial(from: THREE.Material | THREE.Material[]): THREE.Material {
     const src = (Array.isArray(from) ? from[0] : from) as THREE.MeshStandardMaterial;
-    const m = new THREE.MeshLambertMaterial({ color: src.color ?? 0xffffff, vertexColors: src.vertexColors });
+    this.surface.color = src.color?.clone() ?? new THREE.Color(0xffffff);
+    this.surface.vertexColors = src.vertexColors;
+    const m = gouraudMaterial(this.lights, { ...this.surface });
     this.ownMaterials.push(m);
     return m;
   }
@@ -111,10 +120,10 @@ export class Character {
 
   /**
    * The benchmark's profile only: draw as made ("normal"), unlit, without skinning (the rest pose
-   * carried rigidly by the root bone, so it covers about as many pixels), or with three's stock
-   * four-influence skinning ("blended").
+   * carried rigidly by the root bone, so it covers about as many pixels), with three's stock
+   * four-influence skinning ("blended"), or lit per pixel by three's Lambert material ("perpixel").
    */
-  setProfile(mode: "normal" | "unlit" | "unskinned" | "blended"): void {
+  setProfile(mode: "normal" | "unlit" | "unskinned" | "blended" | "perpixel"): void {
     this.root.traverse((o) => {
       const mesh = o as THREE.SkinnedMesh;
       if (!mesh.isSkinnedMesh && !mesh.userData.profileSkinned) return;
@@ -127,7 +136,14 @@ export class Character {
       saved.profileSkinned = true;
       mesh.customDepthMaterial = mode === "blended" ? undefined : saved.profileDepth;
       const made = saved.profileMaterial ?? mesh.material;
-      mesh.material = mode === "unlit" ? this.unlit() : mode === "blended" ? this.blended(made) : made;
+      const profiles = {
+        // three's own four-influence skinning (what rigid skinning saves)
+        blended: () => this.profileMaterial("blended", false, () => gouraudMaterial(this.lights, { ...this.surface })),
+        unlit: () => this.profileMaterial("unlit", true, () => new THREE.MeshBasicMaterial({ ...this.surface })),
+        // three's Lambert material, lit per pixel (what lighting per vertex saves)
+        perpixel: () => this.profileMaterial("perpixel", true, () => new THREE.MeshLambertMaterial({ ...this.surface })),
+      };
+      mesh.material = mode === "normal" || mode === "unskinned" ? made : profiles[mode]();
       Object.assign(mesh, { isSkinnedMesh: mode !== "unskinned" });
       mesh.matrixAutoUpdate = mode !== "unskinned";
       if (mode === "unskinned") {
@@ -142,24 +158,16 @@ export class Character {
     });
   }
 
-  /** A copy of `from` with three's own four-influence skinning (what rigid skinning saves). */
-  private blended(from: THREE.Material | THREE.Material[]): THREE.Material {
-    if (!this.profileMaterials.blended) {
-      const m = (Array.isArray(from) ? from[0] : from).clone();
-      m.onBeforeCompile = () => undefined;
-      m.customProgramCacheKey = () => "blended-skinning";
+  /** A profile's material, made once: `make` builds it, `rigid` adds the one-bone skinning. */
+  private profileMaterial(name: keyof Character["profileMaterials"], rigid: boolean, make: () => THREE.Material): THREE.Material {
+    let m = this.profileMaterials[name];
+    if (!m) {
+      m = make();
+      if (rigid) applyRigidSkinning(m);
       this.ownMaterials.push(m);
-      this.profileMaterials.blended = m;
+      this.profileMaterials[name] = m;
     }
-    return this.profileMaterials.blended;
-  }
-
-  private unlit(): THREE.Material {
-    if (!this.profileMaterials.unlit) {
-      this.profileMaterials.unlit = new THREE.MeshBasicMaterial({ vertexColors: true });
-      this.ownMaterials.push(this.profileMaterials.unlit);
-    }
-    return this.profileMaterials.unlit;
+    return m;
   }
 
   /** Pose the character at clip time `t` seconds. */

@@ -5,8 +5,12 @@ import type { GLTF } from "three/examples/jsm/loaders/GLTFLoader.js";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
 import { Character, makeLabel, type Look } from "./character";
 import { SharedClock } from "./clock";
-import { buildEnvironment, fitShadow, type Environment } from "./environment";
+import { buildEnvironment, fitShadow, FLOOR_RENDER_ORDER, type Environment } from "./environment";
+import { vertexLights, type VertexLights } from "./gouraud";
 import { computeLayout, LABEL_AHEAD_M, sampleAt, type Layout, type SetBounds } from "./layout";
+
+/** The benchmark's ways of drawing the characters (see setCharacterProfile). */
+export type ProfileMode = "normal" | "unlit" | "unskinned" | "blended" | "perpixel" | "nolabels" | "floorfirst";
 
 export interface LaneSpec {
   label: string;
@@ -91,6 +95,8 @@ export class Stage {
   private readonly stats = { frames: 0, calls: 0, triangles: 0, tickMs: 0, firstAt: 0, lastAt: 0 };
 
   private readonly env: Environment;
+  /** The scene's lights for the characters' per-vertex shading (the sun's direction never changes). */
+  private readonly lights: VertexLights;
   private lanes: Lane[] = [];
   private layout: Layout | null = null;
   private bounds: SetBounds | null = null;
@@ -115,6 +121,7 @@ export class Stage {
     this.renderer.shadowMap.type = THREE.PCFShadowMap;
     this.renderer.toneMapping = THREE.ACESFilmicToneMapping;
     this.env = buildEnvironment(this.scene);
+    this.lights = vertexLights(this.env.hemi, this.env.sun);
     this.controls = new OrbitControls(this.camera, canvas);
     this.controls.maxPolarAngle = Math.PI / 2 - 0.05; // never look from under the floor
     this.controls.addEventListener("change", this.invalidate);
@@ -139,7 +146,7 @@ export class Stage {
     for (const spec of specs) {
       const group = new THREE.Group();
       group.name = `lane-${spec.label}`;
-      const characters = spec.layers.map((l) => new Character(l.gltf, l.look, l.source));
+      const characters = spec.layers.map((l) => new Character(l.gltf, l.look, l.source, this.lights));
       for (const c of characters) {
         group.add(c.root);
         duration = Math.max(duration, c.duration);
@@ -196,11 +203,15 @@ export class Stage {
     this.dirty = true;
   }
 
-  /** The benchmark's profile: characters as made, unlit, unskinned, stock-skinned, or with their labels hidden. */
-  setCharacterProfile(mode: "normal" | "unlit" | "unskinned" | "blended" | "nolabels"): void {
+  /**
+   * The benchmark's profile: characters as made, unlit, unskinned, stock-skinned, with their labels
+   * hidden, or with the floor drawn before them (three's own order: the floor's material is older).
+   */
+  setCharacterProfile(mode: ProfileMode): void {
+    this.env.ground.renderOrder = mode === "floorfirst" ? 0 : FLOOR_RENDER_ORDER;
     for (const lane of this.lanes) {
       lane.label.visible = mode !== "nolabels";
-      for (const c of lane.characters) c.setProfile(mode === "nolabels" ? "normal" : mode);
+      for (const c of lane.characters) c.setProfile(mode === "nolabels" || mode === "floorfirst" ? "normal" : mode);
     }
     this.dirty = true;
   }
