@@ -38,9 +38,11 @@ SHOES = _linear((40, 32, 28))
 FACE = _linear((120, 70, 60))
 
 # Sphere tessellation: rings of latitude (odd, so that no ring sits on the equator where a capsule is split)
-# and meridians. 9 x 14 keeps a 15-joint character near 2,000 vertices.
-_N_LAT = 9
-_N_LON = 14
+# and meridians. 7 x 12: about 1,300 vertices and 2,600 triangles for a 15-joint character. Under software GL
+# the viewer's cost per character is mostly its triangles (drawn twice: shadow map and picture); 9 x 14 had
+# 1.6x as many (bench/viewer_fps.mjs). At the 250-350 px a character is drawn, a 12-sided limb still reads round.
+_N_LAT = 7
+_N_LON = 12
 
 _TORSO = re.compile(r"pelvis|root|^hips$|spine|chest|torso|abdomen|back")
 _LEG_ROOT = re.compile(r"hip|thigh|upleg")
