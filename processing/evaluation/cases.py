@@ -53,7 +53,8 @@ class Case:
 
 
 def prepare_clip(source: str, tile_seconds: float = DEFAULT_TILE_SECONDS) -> Motion:
-    """Load ``source`` (embedded name or path); a looping clip shorter than ``tile_seconds`` is tiled to it.
+    """Load ``source`` (embedded name or path); a looping clip shorter than ``tile_seconds`` is tiled to it
+    (:meth:`Motion.tile`: its cycle closed first, so that the clean clip has no jump at the seams).
 
     ``tile_seconds=0`` leaves every clip as it is. Non-looping clips are never changed.
     """

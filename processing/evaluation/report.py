@@ -217,7 +217,9 @@ def results_markdown(
         "## Setup",
         "",
         f"- Clips: {', '.join(config['clips'])} (the test split of the embedded DeepMimic clips, split seed "
-        f"{config['split_seed']}); looping clips shorter than {config['tile_seconds']:g} s are tiled to it:",
+        f"{config['split_seed']}); looping clips shorter than {config['tile_seconds']:g} s are tiled to it, "
+        "each cycle's closure error spread over the cycle so that the clean clip does not jump at the seams "
+        "(`Motion.tile`):",
         "",
         "  | Clip | Frames | fps |",
         "  |---|---:|---:|",
