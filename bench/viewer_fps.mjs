@@ -6,7 +6,7 @@
 // ratio of each pair, their median and spread (the figure that counts under software GL, where
 // absolute frame rates mean little); draw calls, triangles and main-thread ms per frame; the same
 // two conditions and a profile of where the characters' time goes (shadow pass, animation,
-// lighting, per-pixel lighting, skinning, labels, drawing the floor first) timed frame by frame (--frames rounds, every condition drawn and
+// lighting, per-pixel lighting, skinning, labels) timed frame by frame (--frames rounds, every condition drawn and
 // waited for in turn); the time from
 // navigation to the first frame with all six characters posed at one shared time (a reload that
 // resumes at a set; and the first set after "Begin"); the share of the canvas height a character
@@ -130,7 +130,6 @@ try {
       unskinned: () => (as(true, true, "unskinned"), true),
       blended: () => (as(true, true, "blended"), true),
       noLabels: () => (as(true, true, "nolabels"), true),
-      floorFirst: () => (as(true, true, "floorfirst"), true),
       perPixel: () => (as(true, true, "perpixel"), true),
     };
     const names = profile ? Object.keys(set) : ["with", "bare"];
@@ -170,8 +169,7 @@ try {
     `${cost("still")}, lighting ${cost("unlit")}, skinning ${cost("unskinned")} (three's four-influence skinning would add ` +
     `${median(draws.blended.map((b, i) => b - draws.with[i])).toFixed(0)} ms), labels ${cost("noLabels")} ` +
     `(the rest: drawing the triangles); lighting them per pixel (three's Lambert) instead of per vertex would add ` +
-    `${median(draws.perPixel.map((b, i) => b - draws.with[i])).toFixed(0)} ms, drawing the floor before them instead of after ` +
-    `${median(draws.floorFirst.map((b, i) => b - draws.with[i])).toFixed(0)} ms`);
+    `${median(draws.perPixel.map((b, i) => b - draws.with[i])).toFixed(0)} ms`);
   console.log(`navigation -> all playing (reload):     ${Math.round(firstSync.ms)} ms  (target <= 2000)`);
   console.log(`"Begin" click -> all playing (set 1):    ${Math.round(beginToPlaying)} ms`);
   console.log(`character height / canvas height:       ${(firstSync.share * 100).toFixed(1)} %  (${firstSync.rows} rows; target >= 40 %)`);

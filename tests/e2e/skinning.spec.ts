@@ -2,13 +2,11 @@
 // instead of three.js's four: the characters must look exactly as three's own skinning draws them.
 // A paused frame is drawn both ways and the canvas pixels compared (a shader that scales the
 // skinned position by 1.3 made them differ when tried by hand; the control here: no characters).
-// The same holds for the floor drawn after the characters (so that the depth test spares the floor
-// pixels they cover) instead of before them, three's own order.
 import { expect, test, type Page } from "@playwright/test";
 import { participantUrl, totalSets, waitForSet } from "./helpers";
 import { consentAndBegin } from "./participant";
 
-async function canvasWith(page: Page, mode: "normal" | "blended" | "floorfirst"): Promise<Buffer> {
+async function canvasWith(page: Page, mode: "normal" | "blended"): Promise<Buffer> {
   await page.evaluate((m) => {
     window.__jitterlab?.setCharacterProfile(m);
     window.__jitterlab?.timeDraw(false);
@@ -29,8 +27,6 @@ test("one-bone skinning draws the same pixels as three's four-influence skinning
   const again = await canvasWith(page, "normal");
   expect(Buffer.compare(rigid, again), "a paused frame is drawn the same twice").toBe(0);
   expect(Buffer.compare(rigid, stock), "one-bone and four-influence skinning differ").toBe(0);
-  const floorFirst = await canvasWith(page, "floorfirst");
-  expect(Buffer.compare(rigid, floorFirst), "the floor drawn first or last gives other pixels").toBe(0);
   // The comparison can fail: the characters hidden give another picture.
   await page.evaluate(() => window.__jitterlab?.setCharactersVisible(false));
   const empty = await canvasWith(page, "normal");

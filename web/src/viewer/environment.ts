@@ -42,14 +42,6 @@ export interface Environment {
   dispose(): void;
 }
 
-/**
- * The floor is drawn after the characters. Three sorts opaque objects by material before depth, and the
- * floor's material is the oldest, so by default it came first and every pixel a character covers was
- * shaded twice: floor (texture, shadow map taps) and then character. Drawn last, the depth test rejects
- * those floor pixels before they are shaded; the picture is the same.
- */
-export const FLOOR_RENDER_ORDER = 1;
-
 export function buildEnvironment(scene: THREE.Scene): Environment {
   const background = new THREE.Color("#e4e7eb");
   scene.background = background;
@@ -78,7 +70,6 @@ export function buildEnvironment(scene: THREE.Scene): Environment {
   const ground = new THREE.Mesh(new THREE.PlaneGeometry(GROUND_SIZE_M, GROUND_SIZE_M), groundMat);
   ground.rotation.x = -Math.PI / 2;
   ground.receiveShadow = true;
-  ground.renderOrder = FLOOR_RENDER_ORDER;
   ground.name = "ground";
   scene.add(ground);
 

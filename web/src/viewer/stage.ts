@@ -5,12 +5,12 @@ import type { GLTF } from "three/examples/jsm/loaders/GLTFLoader.js";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
 import { Character, makeLabel, type Look } from "./character";
 import { SharedClock } from "./clock";
-import { buildEnvironment, fitShadow, FLOOR_RENDER_ORDER, type Environment } from "./environment";
+import { buildEnvironment, fitShadow, type Environment } from "./environment";
 import { vertexLights, type VertexLights } from "./gouraud";
 import { computeLayout, LABEL_AHEAD_M, sampleAt, type Layout, type SetBounds } from "./layout";
 
 /** The benchmark's ways of drawing the characters (see setCharacterProfile). */
-export type ProfileMode = "normal" | "unlit" | "unskinned" | "blended" | "perpixel" | "nolabels" | "floorfirst";
+export type ProfileMode = "normal" | "unlit" | "unskinned" | "blended" | "perpixel" | "nolabels";
 
 export interface LaneSpec {
   label: string;
@@ -203,15 +203,11 @@ export class Stage {
     this.dirty = true;
   }
 
-  /**
-   * The benchmark's profile: characters as made, unlit, unskinned, stock-skinned, with their labels
-   * hidden, or with the floor drawn before them (three's own order: the floor's material is older).
-   */
+  /** The benchmark's profile: characters as made, unlit, unskinned, stock-skinned, lit per pixel, or with their labels hidden. */
   setCharacterProfile(mode: ProfileMode): void {
-    this.env.ground.renderOrder = mode === "floorfirst" ? 0 : FLOOR_RENDER_ORDER;
     for (const lane of this.lanes) {
       lane.label.visible = mode !== "nolabels";
-      for (const c of lane.characters) c.setProfile(mode === "nolabels" || mode === "floorfirst" ? "normal" : mode);
+      for (const c of lane.characters) c.setProfile(mode === "nolabels" ? "normal" : mode);
     }
     this.dirty = true;
   }
