@@ -11,24 +11,35 @@ const RANKINGS = /\/api\/v1\/participants\/[^/]+\/rankings\/([^/?]+)$/;
 interface Stores {
   /** set id -> the server's `stored` flag of every successful ranking PUT for it */
   flags: Map<string, boolean[]>;
-  /** set ids in the order the server stored them */
+  /** set ids in the order the server's acknowledgements arrived */
   order: string[];
 }
 
-function watchStores(context: BrowserContext): Stores {
-  const stores: Stores = { flags: new Map(), order: [] };
-  context.on("response", async (r) => {
+/**
+ * Watch the ranking PUTs from now on; the function returned gives their record once every response body
+ * seen so far has been read (a body read is another round trip, which can end after the test's checks).
+ */
+function watchStores(context: BrowserContext): () => Promise<Stores> {
+  const seen: { id: string; stored: Promise<boolean> }[] = [];
+  context.on("response", (r) => {
     const m = r.url().match(RANKINGS);
     if (!m || r.request().method() !== "PUT" || r.status() !== 200) return;
-    const body = (await r.json()) as { stored: boolean };
-    stores.flags.set(m[1], [...(stores.flags.get(m[1]) ?? []), body.stored]);
-    if (body.stored) stores.order.push(m[1]);
+    seen.push({ id: m[1], stored: r.json().then((body: { stored: boolean }) => body.stored) });
   });
-  return stores;
+  return async () => {
+    const stores: Stores = { flags: new Map(), order: [] };
+    for (const { id, stored } of seen) {
+      const flag = await stored;
+      stores.flags.set(id, [...(stores.flags.get(id) ?? []), flag]);
+      if (flag) stores.order.push(id);
+    }
+    return stores;
+  };
 }
 
 /** Each set was stored by exactly one request, in the order given. */
-function storedOnce(stores: Stores, setIds: string[]): void {
+async function storedOnce(record: () => Promise<Stores>, setIds: string[]): Promise<void> {
+  const stores = await record();
   for (const id of setIds) expect(stores.flags.get(id)?.filter(Boolean), `set ${id} stored`).toHaveLength(1);
   expect(stores.order).toEqual(setIds);
 }
@@ -43,7 +54,7 @@ async function answered(context: BrowserContext, s: { participantId: string; tok
 
 test("answers refused with 503 are kept and delivered exactly once", async ({ page, context }) => {
   const total = totalSets();
-  const stores = watchStores(context);
+  const record = watchStores(context);
   await page.goto(participantUrl(`refused-${Date.now()}`));
   await consentAndBegin(page);
   const first = await waitForSet(page, 1, total);
@@ -67,12 +78,12 @@ test("answers refused with 503 are kept and delivered exactly once", async ({ pa
   await expect.poll(() => refusals, { timeout: 30_000 }).toBe(3);
   await expect.poll(() => answered(context, s), { timeout: 60_000 }).toEqual({ [first.setId]: orderFor(3) });
   await expect(page.getByTestId("pending")).toHaveCount(0);
-  storedOnce(stores, [first.setId]);
+  await storedOnce(record, [first.setId]);
 });
 
 test("two sets answered offline arrive once each, in order, when the network returns", async ({ page, context }) => {
   const total = totalSets();
-  const stores = watchStores(context);
+  const record = watchStores(context);
   await page.goto(participantUrl(`offline2-${Date.now()}`));
   await consentAndBegin(page);
   const first = await waitForSet(page, 1, total);
@@ -90,12 +101,12 @@ test("two sets answered offline arrive once each, in order, when the network ret
     .poll(() => answered(context, s), { timeout: 60_000 })
     .toEqual({ [first.setId]: orderFor(4), [second.setId]: orderFor(5) });
   await expect(page.getByTestId("pending")).toHaveCount(0);
-  storedOnce(stores, [first.setId, second.setId]);
+  await storedOnce(record, [first.setId, second.setId]);
 });
 
 test("an answer queued when the tab closes is delivered once when it is reopened", async ({ context }) => {
   const total = totalSets();
-  const stores = watchStores(context);
+  const record = watchStores(context);
   const page = await context.newPage();
   await page.goto(participantUrl(`closed-${Date.now()}`));
   await consentAndBegin(page);
@@ -116,5 +127,5 @@ test("an answer queued when the tab closes is delivered once when it is reopened
   expect((await session(reopened)).participantId).toBe(s.participantId);
   await reopened.reload(); // a reload after delivery sends nothing again
   await waitForSet(reopened, 2, total);
-  storedOnce(stores, [first.setId]);
+  await storedOnce(record, [first.setId]);
 });
