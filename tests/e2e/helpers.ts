@@ -4,6 +4,7 @@ import { expect, type Page } from "@playwright/test";
 import { readFileSync } from "node:fs";
 import { join } from "node:path";
 import { ADMIN, bundlePath } from "./harness.mjs";
+import { consentAndBegin } from "./participant";
 
 export const BASE = () => {
   const b = process.env.JL_E2E_BASE_URL;
@@ -52,6 +53,16 @@ export async function waitForSet(page: Page, n: number, total: number): Promise<
   await page.waitForFunction(() => (window.__jitterlab?.lanes().length ?? 0) === 6, null, { timeout: 90_000 });
   const lanes = await page.evaluate(() => window.__jitterlab?.lanes() ?? []);
   return { setId, lanes };
+}
+
+/** A new participant `name` at 1280 x 720 on the first set, its six characters drawn and playback paused. */
+export async function pausedOnFirstSet(page: Page, name: string): Promise<void> {
+  await page.setViewportSize({ width: 1280, height: 720 });
+  await page.goto(participantUrl(`${name}-${Date.now()}`));
+  await consentAndBegin(page);
+  await waitForSet(page, 1, totalSets());
+  await page.waitForFunction(() => window.__jitterlab?.firstSyncedFrameAt() != null);
+  await page.getByRole("button", { name: "Pause" }).click();
 }
 
 /** Over several rendered frames, all six characters show one and the same animation time. */

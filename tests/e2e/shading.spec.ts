@@ -3,8 +3,7 @@
 // both ways and the characters' pixels compared. The control: the same characters unlit differ far
 // more, so the comparison can fail (a shader that dropped the sun's term failed it when tried by hand).
 import { expect, test, type Page } from "@playwright/test";
-import { participantUrl, totalSets, waitForSet } from "./helpers";
-import { consentAndBegin } from "./participant";
+import { pausedOnFirstSet } from "./helpers";
 
 type Mode = "normal" | "perpixel" | "unlit";
 
@@ -50,12 +49,7 @@ function compare(a: number[], b: number[], mask: number[], bare: number[]): { pi
 }
 
 test("per-vertex lighting draws the characters as three's per-pixel Lambert does, within interpolation", async ({ page }) => {
-  await page.setViewportSize({ width: 1280, height: 720 });
-  await page.goto(participantUrl(`shading-${Date.now()}`));
-  await consentAndBegin(page);
-  await waitForSet(page, 1, totalSets());
-  await page.waitForFunction(() => window.__jitterlab?.firstSyncedFrameAt() != null);
-  await page.getByRole("button", { name: "Pause" }).click();
+  await pausedOnFirstSet(page, "shading");
   const bare = await pixels(page, "normal", false);
   const vertex = await pixels(page, "normal");
   const pixel = await pixels(page, "perpixel");

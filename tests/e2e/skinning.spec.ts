@@ -3,8 +3,7 @@
 // A paused frame is drawn both ways and the canvas pixels compared (a shader that scales the
 // skinned position by 1.3 made them differ when tried by hand; the control here: no characters).
 import { expect, test, type Page } from "@playwright/test";
-import { participantUrl, totalSets, waitForSet } from "./helpers";
-import { consentAndBegin } from "./participant";
+import { pausedOnFirstSet } from "./helpers";
 
 async function canvasWith(page: Page, mode: "normal" | "blended"): Promise<Buffer> {
   await page.evaluate((m) => {
@@ -16,12 +15,7 @@ async function canvasWith(page: Page, mode: "normal" | "blended"): Promise<Buffe
 }
 
 test("one-bone skinning draws the same pixels as three's four-influence skinning", async ({ page }) => {
-  await page.setViewportSize({ width: 1280, height: 720 });
-  await page.goto(participantUrl(`skinning-${Date.now()}`));
-  await consentAndBegin(page);
-  await waitForSet(page, 1, totalSets());
-  await page.waitForFunction(() => window.__jitterlab?.firstSyncedFrameAt() != null);
-  await page.getByRole("button", { name: "Pause" }).click();
+  await pausedOnFirstSet(page, "skinning");
   const rigid = await canvasWith(page, "normal");
   const stock = await canvasWith(page, "blended");
   const again = await canvasWith(page, "normal");
