@@ -135,7 +135,7 @@ def test_a_wild_network_output_cannot_push_the_factor_past_the_bound(wild):
     noisy = noise.apply(processing.load("deepmimic/walk").tile(5.0), "final", seed=2)
     out = denoise_with(lambda w: np.full(w.shape[:2] + (15,), wild, np.float32), model, noisy)
     inp = scale_input(noisy, model.destep)
-    moving = np.flatnonzero(~np.asarray(noisy.skeleton.fixed))[1:]  # the root keeps the hand-made factor
+    moving = np.flatnonzero(~np.asarray(noisy.skeleton.fixed))[1:]  # the root: test_lstm_root_fade.py
     r_in = np.linalg.norm(inp.rotvecs[:, moving], axis=-1)
     r_out = np.linalg.norm(rot.quat_to_rotvec(out[:, moving]), axis=-1)
     levels = inp.levels[:, moving]

@@ -8,6 +8,7 @@ survey schema; ``from_dict`` turns a validation error into one line naming the k
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -111,6 +112,10 @@ class ModelConfig(_Config):
         blocks; the root keeps the hand-made factor unless ``correct_root``).
     min_correction : with ``target="scale"``, corrections of the log-factor smaller than this are dropped at
         inference (chosen on the training and validation splits).
+    root_fade : with ``target="scale"`` and ``correct_root``, None or (low, high) radians: the network's root
+        correction fades linearly to the hand-made factor as the root's angle in the heading frame goes from
+        ``low`` to ``high`` (:func:`processing.smoothing.lstm.descale.fade_root`): near pi its rotation vector
+        folds, and a clip that turns far from its mean heading (a spin, a cartwheel) gets wrong corrections there.
     """
 
     representation: str = "axis_angle"
@@ -131,6 +136,7 @@ class ModelConfig(_Config):
     destep: dict[str, float] | None = None
     target: str = "pose"
     min_correction: float = 0.0
+    root_fade: list[float] | None = None
 
     @model_validator(mode="after")
     def _check(self) -> ModelConfig:
@@ -138,6 +144,10 @@ class ModelConfig(_Config):
         if self.target not in ("pose", "scale"):
             raise ValueError(f"target must be 'pose' or 'scale', got {self.target!r}")
         _check_float("min_correction", self.min_correction, 0.0, 1.0)
+        if self.root_fade is not None and not (len(self.root_fade) == 2
+                                               and 0.0 <= self.root_fade[0] < self.root_fade[1] <= math.pi):
+            raise ValueError("root_fade must be (low, high) radians with 0 <= low < high <= pi (3.1416), "
+                             f"got {self.root_fade!r}")
         if self.target == "scale" and (self.destep is None or self.window != "centred" or self.per_joint):
             raise ValueError("target='scale' needs destep, window='centred' and per_joint=False")
         if self.per_joint and (self.representation == "rot6d" or not self.filters or self.window != "centred"
@@ -395,12 +405,13 @@ def default_train(seed: int = 0, clips: tuple[list[str], list[str]] | None = Non
 def scale_model() -> ModelConfig:
     """jitterlab's DeepMimic default (preset ``"default"``), the learned run removal: a scale network
     (:mod:`processing.smoothing.lstm.scalenet`, 5 blocks of 32 channels, centred 128-frame windows, about 21 000
-    weights) corrects the hand-made run removal's log-factor of every joint but the root, where the correction is
-    at least 0.2; the pose, runs divided out, is then filtered by a Gaussian (sigma 2 frames)."""
+    weights) corrects the hand-made run removal's log-factor of every joint, where the correction is at least
+    0.2, the root's fading out between 2.0 and 2.5 rad from the clip's mean heading; the pose, runs divided out,
+    is then filtered by a Gaussian (sigma 2 frames)."""
     from processing.smoothing.lstm.destep import DestepParams
 
     return ModelConfig(target="scale", min_correction=0.2, hidden_size=32, num_layers=5, window="centred", seq_len=128,
-                       correct_root=False, heading_frame=True, destep=DestepParams().to_dict(),
+                       correct_root=True, root_fade=[2.0, 2.5], heading_frame=True, destep=DestepParams().to_dict(),
                        filters=[{"method": "gaussian", "params": {"sigma": 2.0}}])
 
 

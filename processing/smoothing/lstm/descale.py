@@ -18,6 +18,7 @@ run removal's log-factor. Everything is in the noise's own coordinates: canonica
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,8 +29,8 @@ from processing.noise import clip_heading
 from processing.skeletons import Skeleton
 from processing.smoothing.lstm.destep import DestepParams, replace_outliers, run_levels
 
-__all__ = ["INPUTS", "LEVEL_CHANNEL", "LEVEL_GAIN", "TARGET_RANGE", "ScaleInput", "scale_input", "bound_logscale",
-           "apply_logscale", "true_logscale", "lever"]
+__all__ = ["INPUTS", "LEVEL_CHANNEL", "LEVEL_GAIN", "TARGET_RANGE", "ROOT_FADE_FRAMES", "ScaleInput", "scale_input",
+           "bound_logscale", "fade_root", "apply_logscale", "true_logscale", "lever"]
 
 # Numbers per joint and frame; the channel holding the hand-made log-factor (times LEVEL_GAIN), which the
 # network's output corrects.
@@ -46,6 +47,9 @@ FACTOR_RANGE = (0.3, 3.0)
 # draws, 3.0 M of 5.2 M: every noise of the mix, distortion sd 0.5 included): from -1.2040 (log 0.3, the floor
 # of FACTOR_RANGE) to 1.0035. The hand-made estimate alone reaches -2.34 and 1.88 on the same draws.
 TARGET_RANGE = (-1.2040, 1.0035)
+# fade_root takes each frame's weight as the smallest within this many frames around it: the canonical vector
+# jumps where the angle passes pi, and the windowed network's output is wrong a few frames either side of that.
+ROOT_FADE_FRAMES = 9
 
 
 @dataclass(frozen=True)
@@ -121,6 +125,40 @@ def bound_logscale(logscale: np.ndarray, levels: np.ndarray,
     if logscale.shape != levels.shape or logscale.ndim != 2:
         raise ValueError(f"logscale and levels must both be (T, J), got {logscale.shape} and {levels.shape}")
     return np.clip(logscale, np.minimum(low, levels), np.maximum(high, levels))
+
+
+def fade_root(logscale: np.ndarray, levels: np.ndarray, angle: np.ndarray, fade: Sequence[float],
+              frames: int = ROOT_FADE_FRAMES) -> np.ndarray:
+    """The root's log-factor: the network's where the root's angle is small, the hand-made one near pi.
+
+    Parameters
+    ----------
+    logscale, levels : ndarray, shape (T,)
+        The network's log-factor of the root and the hand-made run removal's.
+    angle : ndarray, shape (T,)
+        The root's rotation angle in the heading frame, radians in [0, pi] (``|ScaleInput.rotvecs[:, 0]|``).
+    fade : (low, high)
+        Below ``low`` the network's factor is kept, above ``high`` the hand-made one, linearly in between.
+    frames : int
+        Odd; each frame's weight is the smallest in the ``frames`` frames centred on it.
+
+    Returns
+    -------
+    ndarray, shape (T,): ``levels + w (logscale - levels)``, ``w`` in [0, 1].
+    """
+    from scipy.ndimage import minimum_filter1d
+
+    if len(fade) != 2 or not fade[0] < fade[1]:
+        raise ValueError(f"fade must be (low, high) with low < high, got {fade!r}")
+    if not (isinstance(frames, int) and frames >= 1 and frames % 2 == 1):
+        raise ValueError(f"frames must be an odd positive integer, got {frames!r}")
+    low, high = float(fade[0]), float(fade[1])
+    logscale, levels, angle = (np.asarray(a, dtype=np.float64) for a in (logscale, levels, angle))
+    if not logscale.shape == levels.shape == angle.shape or logscale.ndim != 1:
+        raise ValueError(f"logscale, levels and angle must all be (T,), got {logscale.shape}, {levels.shape} and "
+                         f"{angle.shape}")
+    weight = minimum_filter1d(np.clip((high - angle) / (high - low), 0.0, 1.0), frames, mode="nearest")
+    return levels + weight * (logscale - levels)
 
 
 def apply_logscale(motion: Motion, inp: ScaleInput, logscale: np.ndarray) -> Motion:

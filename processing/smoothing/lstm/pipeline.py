@@ -79,7 +79,7 @@ def denoise_with(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, m
 def _descaled(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, motion: Motion) -> np.ndarray:
     """:func:`denoise_with` for a scale network: the log-factors it predicts divided out, then the filters."""
     from processing.smoothing import smooth
-    from processing.smoothing.lstm.descale import apply_logscale, bound_logscale, scale_input
+    from processing.smoothing.lstm.descale import apply_logscale, bound_logscale, fade_root, scale_input
 
     inp = scale_input(motion, config.destep)
     windows = np.array(cut(inp.features, config.seq_len, config.window, stride=0), dtype=np.float32)
@@ -88,6 +88,9 @@ def _descaled(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, moti
     logscale = bound_logscale(stitch(out, motion.n_frames, config.seq_len, config.window), inp.levels)
     keep = kept_mask(motion.skeleton, config)
     logscale = np.where(keep, inp.levels, logscale)
+    if config.correct_root and config.root_fade is not None:
+        logscale[:, 0] = fade_root(logscale[:, 0], inp.levels[:, 0], np.linalg.norm(inp.rotvecs[:, 0], axis=-1),
+                                   config.root_fade)
     smoothed = apply_logscale(motion, inp, logscale)
     for f in config.filters:
         smoothed = smooth(smoothed, f["method"], **f.get("params", {}))
