@@ -9,7 +9,9 @@ one noise seed (looping clips tiled to 5 s, as ``jitterlab evaluate`` does). A m
 frame-weighted % of the noise's MPJPE (and AAE) left over all cases; its 95 % CI is the percentile bootstrap over
 cases (``scipy.stats.bootstrap``, 2000 resamples, seeded), so clips and seeds both vary. "best filter" is, per
 condition and measure, the lowest of the tuned filters (every method and weight of ``models/tune.json``), and
-"learned - best" is the paired difference (the same resampled cases for both), with its CI.
+"learned - best" is the paired difference (the same resampled cases for both), with its CI. ``--baseline CKPT``
+adds the paired difference of the learned smoother and another checkpoint (a previous default, say:
+``git show REV:models/deepmimic_lstm.onnx > old.onnx``) on the same cases.
 
 Targets (the final model): MPJPE <= 75 %, AAE <= 10 %; every condition: learned - best filter <= 1 point.
 """
@@ -28,7 +30,7 @@ import numpy as np
 from processing.evaluation.conditions import CONDITIONS
 from processing.motion import Motion
 
-__all__ = ["case_table", "summarise", "main"]
+__all__ = ["case_table", "summarise", "paired_difference", "main"]
 
 _WALKER = ("0walk_forward", "turn_left0", "turn_left1", "turn_right0", "turn_right1")
 
@@ -77,6 +79,14 @@ def _ci(stat: Callable[[np.ndarray], np.ndarray], n: int, seed: int = 0) -> np.n
     return np.stack([res.confidence_interval.low, res.confidence_interval.high], axis=-1)
 
 
+def paired_difference(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``a`` minus ``b`` in % of the noise's MPJPE and AAE over the same cases (arrays (cases, 4) as
+    :func:`case_table` gives), and its (2 measures, 2 bounds) 95 % CI, both resampled together."""
+    if a.shape != b.shape:
+        raise ValueError(f"a and b must hold the same cases, got shapes {a.shape} and {b.shape}")
+    return _pct(a[None])[0] - _pct(b[None])[0], _ci(lambda i: _pct(a[i][None])[0] - _pct(b[i][None])[0], len(a))
+
+
 def summarise(table: dict[str, np.ndarray], learned: str) -> dict[str, dict[str, Any]]:
     """Figures and CIs of ``learned`` and of the best filter per measure, and their paired difference."""
     n = len(table[learned])
@@ -108,6 +118,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--conditions", nargs="+", default=list(CONDITIONS), choices=list(CONDITIONS))
     parser.add_argument("--sets", nargs="+", default=["test", "unseen"], choices=["test", "unseen"],
                         help="clip sets: the test split, clips never seen (walker / BEDLAM)")
+    parser.add_argument("--baseline", help="another checkpoint (.onnx or .pt): adds learned - baseline, paired")
     parser.add_argument("--out", type=Path, help="also write the Markdown table here")
     args = parser.parse_args(argv)
     from processing import smooth
@@ -126,16 +137,22 @@ def main(argv: Sequence[str] | None = None) -> int:
             sets["unseen (BEDLAM fixture)"] = [str(args.bedlam)]
     sets = {k: v for k, v in sets.items() if k.split()[0] in args.sets}
     methods = {"learned": lambda m: smooth(m, "lstm", checkpoint=args.checkpoint), **_filters(args.tune)}
+    extra = ""
+    if args.baseline:
+        methods["baseline"] = lambda m: smooth(m, "lstm", checkpoint=args.baseline)
+        extra = " learned - baseline, MPJPE [CI] | learned - baseline, AAE [CI] |"
     lines = ["| clips | noise | learned MPJPE % [95 % CI] | learned AAE % [95 % CI] | best filter MPJPE % | "
-             "learned - best, MPJPE [CI] | best filter AAE % | learned - best, AAE [CI] |",
-             "|---|---|---:|---:|---:|---:|---:|---:|"]
+             "learned - best, MPJPE [CI] | best filter AAE % | learned - best, AAE [CI] |" + extra,
+             "|---|---|---:|---:|---:|---:|---:|---:|" + ("---:|---:|" if extra else "")]
     seeds = list(range(args.seeds))
     try:
         for set_name, names in sets.items():
             clips = _smpl_files(names) if names[0].startswith("smpl:") else names
             for cond in args.conditions:
                 model, params = CONDITIONS[cond]
-                s = summarise(case_table(clips, seeds, methods, model, params), "learned")
+                table = case_table(clips, seeds, methods, model, params)
+                baseline = table.pop("baseline", None)
+                s = summarise(table, "learned")
                 lr, ci = s["learned"]["pct"], s["learned"]["ci"]
                 bm, ba = s["best_mpjpe"], s["best_aae"]
                 line = (f"| {set_name} | {cond} | {lr[0]:.1f} [{ci[0][0]:.1f}, {ci[0][1]:.1f}] | "
@@ -143,6 +160,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                         f"{bm['diff']:+.1f} [{bm['diff_ci'][0]:+.1f}, {bm['diff_ci'][1]:+.1f}] | "
                         f"{ba['pct']:.1f} ({ba['method']}) | "
                         f"{ba['diff']:+.1f} [{ba['diff_ci'][0]:+.1f}, {ba['diff_ci'][1]:+.1f}] |")
+                if baseline is not None:
+                    d, dci = paired_difference(table["learned"], baseline)
+                    line += "".join(f" {d[k]:+.2f} [{dci[k][0]:+.2f}, {dci[k][1]:+.2f}] |" for k in range(2))
                 print(line if len(lines) > 2 else "\n".join([*lines, line]), flush=True)
                 lines.append(line)
     except (ValueError, FileNotFoundError) as exc:
