@@ -39,10 +39,11 @@ def test_fade_validation(kwargs, message):
         fade_root(np.zeros(3), np.zeros(3), np.zeros(3), **kwargs)
 
 
-@pytest.mark.parametrize("bad", [[2.5, 2.0], [1.0], [0.0, 4.0]])
+@pytest.mark.parametrize("bad", [{"root_fade": [2.5, 2.0]}, {"root_fade": [1.0]}, {"root_fade": [0.0, 4.0]},
+                                 {"correct_root": False}])
 def test_root_fade_config_is_checked(bad):
     with pytest.raises(ValueError, match="root_fade"):
-        ModelConfig.from_dict({**scale_model().to_dict(), "root_fade": bad})
+        ModelConfig.from_dict({**scale_model().to_dict(), **bad})
 
 
 def test_a_wild_root_correction_applies_away_from_pi_and_never_near_it():

@@ -148,6 +148,9 @@ class ModelConfig(_Config):
                                                and 0.0 <= self.root_fade[0] < self.root_fade[1] <= math.pi):
             raise ValueError("root_fade must be (low, high) radians with 0 <= low < high <= pi (3.1416), "
                              f"got {self.root_fade!r}")
+        if self.root_fade is not None and (self.target != "scale" or not self.correct_root):
+            raise ValueError("root_fade needs target='scale' and correct_root=True (it fades the root's correction); "
+                             "with correct_root=False set root_fade to null")
         if self.target == "scale" and (self.destep is None or self.window != "centred" or self.per_joint):
             raise ValueError("target='scale' needs destep, window='centred' and per_joint=False")
         if self.per_joint and (self.representation == "rot6d" or not self.filters or self.window != "centred"
