@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable, Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -114,18 +113,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.seeds < 1:
         parser.error("--seeds must be at least 1")
-    import pybullet_data
+    from processing.smoothing.lstm.targets import _ci, _pct, deepmimic_sets
 
-    from processing.smoothing.lstm.targets import _WALKER, _ci, _pct
-    from processing.splits import default_split
-
-    walker = Path(pybullet_data.getDataPath()) / "data" / "motions" / "walker"
-    sets = {"test": ("test split", list(default_split()["test"])),
-            "unseen": ("unseen (pybullet walker)", [str(walker / f"{w}.txt") for w in _WALKER])}
+    sets = {k: v for k, v in deepmimic_sets().items() if k.split()[0] in args.sets}
     print("| clips | final noise, AAE left as % of the noise's [95 % CI] | MPJPE % |\n|---|---|---:|")
     try:
-        for key in args.sets:
-            name, clips = sets[key]
+        for name, clips in sets.items():
             for label, table in bound_rows(clips, range(args.seeds), checkpoint=args.checkpoint).items():
 
                 def pct_of(i: np.ndarray, t: np.ndarray = table) -> np.ndarray:

@@ -88,7 +88,7 @@ def _descaled(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, moti
     logscale = bound_logscale(stitch(out, motion.n_frames, config.seq_len, config.window), inp.levels)
     keep = kept_mask(motion.skeleton, config)
     logscale = np.where(keep, inp.levels, logscale)
-    if config.correct_root and config.root_fade is not None:
+    if config.root_fade is not None:  # only with correct_root (ModelConfig checks)
         logscale[:, 0] = fade_root(logscale[:, 0], inp.levels[:, 0], np.linalg.norm(inp.rotvecs[:, 0], axis=-1),
                                    config.root_fade)
     smoothed = apply_logscale(motion, inp, logscale)

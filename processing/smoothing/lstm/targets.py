@@ -30,7 +30,7 @@ import numpy as np
 from processing.evaluation.conditions import CONDITIONS
 from processing.motion import Motion
 
-__all__ = ["case_table", "summarise", "paired_difference", "main"]
+__all__ = ["case_table", "summarise", "deepmimic_sets", "paired_difference", "main"]
 
 _WALKER = ("0walk_forward", "turn_left0", "turn_left1", "turn_right0", "turn_right1")
 
@@ -77,6 +77,18 @@ def _ci(stat: Callable[[np.ndarray], np.ndarray], n: int, seed: int = 0) -> np.n
     res = bootstrap((np.arange(n),), lambda i: stat(i.astype(np.int64)).T, vectorized=False, n_resamples=2000,
                     method="percentile", random_state=np.random.default_rng(seed))
     return np.stack([res.confidence_interval.low, res.confidence_interval.high], axis=-1)
+
+
+def deepmimic_sets() -> dict[str, list[str]]:
+    """The DeepMimic humanoid's clip sets: the test split, and pybullet's walker clips (never seen by any model,
+    tuning or choice)."""
+    import pybullet_data
+
+    from processing.splits import default_split
+
+    walker = Path(pybullet_data.getDataPath()) / "data" / "motions" / "walker"
+    return {"test split": list(default_split()["test"]),
+            "unseen (pybullet walker)": [str(walker / f"{w}.txt") for w in _WALKER]}
 
 
 def paired_difference(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -127,10 +139,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     test = list(default_split()["test"])
     sets: dict[str, list[str]] = {}
     if args.skeleton == "deepmimic_humanoid":
-        import pybullet_data
-
-        walker = Path(pybullet_data.getDataPath()) / "data" / "motions" / "walker"
-        sets = {"test split": test, "unseen (pybullet walker)": [str(walker / f"{w}.txt") for w in _WALKER]}
+        sets = deepmimic_sets()
     else:
         sets = {"test split (retargeted)": ["smpl:" + c for c in test]}
         if args.bedlam:
