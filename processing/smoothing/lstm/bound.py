@@ -11,7 +11,8 @@ over cases as in :mod:`targets`):
 * ``clean through its filters`` the clean clip through the same filters: what the filters take from real motion;
 * ``runs removed exactly`` the same noise seed with the distortion runs switched off (jitter only; the draws are
   the same, so this is the final noise with perfect run removal) through the same filters;
-* ``best filter per case`` the lowest AAE of :data:`GRID` (Gaussian, Butterworth and both), chosen *per case
+* ``best filter per case`` the lowest AAE of :data:`GRID` (64 settings: Gaussian, Butterworth and both,
+  Savitzky-Golay with and without Butterworth, One Euro, smoothing splines), chosen *per case
   with the clean clip known*, after the learned run removal;
 * ``... runs removed exactly`` the same, on jitter only: no filter of the grid, after perfect run removal,
   tuned to each clip and seed by looking at the answer.
@@ -33,12 +34,21 @@ from processing.motion import Motion
 
 __all__ = ["GRID", "jitter_only", "bound_rows", "main"]
 
-# (name, [(method, params), ...]): the filters the per-case oracle chooses from; "default" is the shipped pair.
+# (name, [(method, params), ...]): the filters the per-case oracle chooses from (64). The low-pass pair the
+# default ships, and the other families the thesis and the tuned baselines use: local polynomials (Savitzky-
+# Golay, which keep a quadratic to quartic trend and so take less from fast motion), the speed-adaptive One Euro
+# filter and smoothing splines; so that the bound is not one family's.
 GRID: list[tuple[str, list[tuple[str, dict[str, Any]]]]] = [
     *[(f"gaussian {s}", [("gaussian", {"sigma": s})]) for s in (0.5, 1.0, 1.5, 2.0, 3.0, 4.0)],
     *[(f"butterworth {c}", [("butterworth", {"cutoff": c})]) for c in (3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0)],
     *[(f"gaussian {s} + butterworth {c}", [("gaussian", {"sigma": s}), ("butterworth", {"cutoff": c})])
       for s in (1.0, 2.0) for c in (4.0, 6.0, 8.0, 12.0)],
+    *[(f"savgol {w}/{o}{tail}", [("savgol", {"window_length": w, "polyorder": o}), *extra])
+      for w in ("0.3s", "0.4s", "0.5s", "0.6s", "0.8s") for o in (2, 3, 4)
+      for tail, extra in (("", []), (" + butterworth 6.0", [("butterworth", {"cutoff": 6.0})]))],
+    *[(f"one_euro {m}/{b}", [("one_euro", {"min_cutoff": m, "beta": b})]) for m in (1.0, 2.0, 4.0)
+      for b in (0.5, 2.0, 8.0)],
+    *[(f"spline {s}", [("spline", {"s": s})]) for s in (0.005, 0.01, 0.02, 0.04)],
 ]
 
 
