@@ -38,14 +38,16 @@ __all__ = ["GRID", "jitter_only", "bound_rows", "main"]
 # default ships, and the other families the thesis and the tuned baselines use: local polynomials (Savitzky-
 # Golay, which keep a quadratic to quartic trend and so take less from fast motion), the speed-adaptive One Euro
 # filter and smoothing splines; so that the bound is not one family's.
-GRID: list[tuple[str, list[tuple[str, dict[str, Any]]]]] = [
+_Chain = list[tuple[str, dict[str, Any]]]
+_AFTER_SAVGOL: list[tuple[str, _Chain]] = [("", []), (" + butterworth 6.0", [("butterworth", {"cutoff": 6.0})])]
+GRID: list[tuple[str, _Chain]] = [
     *[(f"gaussian {s}", [("gaussian", {"sigma": s})]) for s in (0.5, 1.0, 1.5, 2.0, 3.0, 4.0)],
     *[(f"butterworth {c}", [("butterworth", {"cutoff": c})]) for c in (3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0)],
     *[(f"gaussian {s} + butterworth {c}", [("gaussian", {"sigma": s}), ("butterworth", {"cutoff": c})])
       for s in (1.0, 2.0) for c in (4.0, 6.0, 8.0, 12.0)],
     *[(f"savgol {w}/{o}{tail}", [("savgol", {"window_length": w, "polyorder": o}), *extra])
       for w in ("0.3s", "0.4s", "0.5s", "0.6s", "0.8s") for o in (2, 3, 4)
-      for tail, extra in (("", []), (" + butterworth 6.0", [("butterworth", {"cutoff": 6.0})]))],
+      for tail, extra in _AFTER_SAVGOL],
     *[(f"one_euro {m}/{b}", [("one_euro", {"min_cutoff": m, "beta": b})]) for m in (1.0, 2.0, 4.0)
       for b in (0.5, 2.0, 8.0)],
     *[(f"spline {s}", [("spline", {"s": s})]) for s in (0.005, 0.01, 0.02, 0.04)],
