@@ -35,9 +35,10 @@ from processing.motion import Motion
 __all__ = ["GRID", "jitter_only", "bound_rows", "main"]
 
 # (name, [(method, params), ...]): the filters the per-case oracle chooses from (64). The low-pass pair the
-# default ships, and the other families the thesis and the tuned baselines use: local polynomials (Savitzky-
-# Golay, which keep a quadratic to quartic trend and so take less from fast motion), the speed-adaptive One Euro
-# filter and smoothing splines; so that the bound is not one family's.
+# default ships, and three more families of the tuned baselines: local polynomials (Savitzky-Golay, which keep a
+# quadratic to quartic trend and so take less from fast motion), the speed-adaptive One Euro filter and smoothing
+# splines; so that the bound is not one family's. Not the B-spline (a smoothing spline on another basis) nor DES
+# (one-sided: it lags, which costs both measures).
 _Chain = list[tuple[str, dict[str, Any]]]
 _AFTER_SAVGOL: list[tuple[str, _Chain]] = [("", []), (" + butterworth 6.0", [("butterworth", {"cutoff": 6.0})])]
 GRID: list[tuple[str, _Chain]] = [
