@@ -20,9 +20,9 @@ import time
 import torch
 
 import processing
-from processing.smoothing.lstm.config import default_model, scale_model, thesis_model
 from processing.smoothing.lstm.infer import denoise, kept_joints, predict
 from processing.smoothing.lstm.model import build_model
+from processing.smoothing.lstm.presets import default_model, scale_model, thesis_model
 
 
 def _timed(fn, seconds: float) -> float:

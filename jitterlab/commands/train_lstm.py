@@ -8,7 +8,7 @@ from typing import Any
 
 HELP = "train an LSTM smoother (thesis model or jitterlab's default) and write a .pt checkpoint"
 
-_PRESETS = ("default", "smpl", "conv", "perjoint", "thesis")  # processing.smoothing.lstm.config.PRESETS
+_PRESETS = ("default", "smpl", "conv", "perjoint", "thesis")  # processing.smoothing.lstm.presets.PRESETS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -69,7 +69,8 @@ def _load_yaml(path: Path) -> dict[str, Any]:
 
 def resolve_configs(args: argparse.Namespace) -> tuple[Any, Any, dict[str, Any] | None]:
     """(ModelConfig, TrainConfig, post_filter) from the preset, then the YAML file, then the options."""
-    from processing.smoothing.lstm.config import ModelConfig, TrainConfig, preset
+    from processing.smoothing.lstm.config import ModelConfig, TrainConfig
+    from processing.smoothing.lstm.presets import preset
 
     file = _load_yaml(args.config) if args.config else {}
     if args.default and (args.preset not in (None, "default") or args.config):

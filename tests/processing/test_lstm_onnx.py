@@ -16,10 +16,11 @@ import torch
 import processing
 from processing import rotations as rot
 from processing.smoothing.lstm import checkpoint, runtime
-from processing.smoothing.lstm.config import ModelConfig, TrainConfig, default_model
+from processing.smoothing.lstm.config import ModelConfig, TrainConfig
 from processing.smoothing.lstm.data import turned_root
 from processing.smoothing.lstm.features import encode
 from processing.smoothing.lstm.infer import denoise
+from processing.smoothing.lstm.presets import default_model
 from processing.smoothing.lstm.train import train
 
 # float32 networks evaluated by two libraries in different operation orders: quaternions agree to this.

@@ -9,8 +9,9 @@ import torch
 import processing
 from processing import rotations as rot
 from processing.smoothing.lstm.augment import mirror, resample, turn
-from processing.smoothing.lstm.config import ModelConfig, TrainConfig, preset
+from processing.smoothing.lstm.config import ModelConfig, TrainConfig
 from processing.smoothing.lstm.features import decode_matrices, encode, forward_kinematics
+from processing.smoothing.lstm.presets import preset
 from processing.smoothing.lstm.windows import cut, stitch
 
 

@@ -8,7 +8,7 @@ import processing
 from processing import noise
 from processing import rotations as rot
 from processing.smoothing.lstm import checkpoint, runtime
-from processing.smoothing.lstm.config import ModelConfig, scale_model, scale_train
+from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.descale import (
     INPUTS,
     LEVEL_GAIN,
@@ -20,6 +20,7 @@ from processing.smoothing.lstm.descale import (
 from processing.smoothing.lstm.destep import destep
 from processing.smoothing.lstm.infer import denoise
 from processing.smoothing.lstm.model import build_model
+from processing.smoothing.lstm.presets import scale_model, scale_train
 from processing.smoothing.lstm.train import train
 
 POST = {"method": "butterworth", "params": {"cutoff": 6.0}}

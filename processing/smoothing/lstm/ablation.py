@@ -16,7 +16,8 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from processing.smoothing.lstm.config import ModelConfig, TrainConfig, residual_model, residual_train
+from processing.smoothing.lstm.config import ModelConfig, TrainConfig
+from processing.smoothing.lstm.presets import residual_model, residual_train
 
 __all__ = ["VARIANTS", "variants", "main"]
 
