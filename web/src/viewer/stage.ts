@@ -7,7 +7,12 @@ import { Character, makeLabel, type Look } from "./character";
 import { SharedClock } from "./clock";
 import { buildEnvironment, fitShadow, type Environment } from "./environment";
 import { vertexLights, type VertexLights } from "./gouraud";
+import { softwareRenderer } from "./gpu";
 import { computeLayout, LABEL_AHEAD_M, sampleAt, type Layout, type SetBounds } from "./layout";
+import { rootPath, screenRect, type ScreenRect } from "./measure";
+import { FrameCounter, PlaybackMeter, type FrameStats, type Playback } from "./meters";
+
+export type { FrameStats, Playback } from "./meters";
 
 /** The benchmark's ways of drawing the characters (see setCharacterProfile). */
 export type ProfileMode = "normal" | "unlit" | "unskinned" | "blended" | "perpixel" | "nolabels";
@@ -27,52 +32,17 @@ interface Lane {
   row: number;
 }
 
-/** What the participant's screen actually played during the current set (sent with the ranking). */
-export interface Playback {
-  /** Frames drawn per second while the animation played in a visible tab. */
-  fps: number;
-  /** Whether the tab was hidden at some point during the set. */
-  hidden: boolean;
-  /** Frames drawn while playing. */
-  frames: number;
-}
-
-/** A gap between frames longer than this is a hidden or frozen tab, not a slow frame. */
-const MAX_FRAME_GAP_S = 1;
-
 export interface StageEvents {
   /** Called once per finished loop, never per frame. */
   onLoop?: (loops: number) => void;
 }
 
-const PATH_SAMPLES = 97;
+const EMPTY_RECT: ScreenRect = { x0: Infinity, y0: Infinity, x1: -Infinity, y1: -Infinity };
 /**
  * A long lens: the camera stands far back, so every character is seen at nearly the same scale and
  * neighbours in a row never look as if they overlap (the layout measures this over the whole loop).
  */
 const FOV_DEG = 5;
-
-let software: boolean | null = null;
-
-/** True when WebGL runs on the CPU (SwiftShader, llvmpipe): judged once from a throwaway context. */
-export function softwareRenderer(): boolean {
-  if (software !== null) return software;
-  const gl = document.createElement("canvas").getContext("webgl");
-  const ext = gl?.getExtension("WEBGL_debug_renderer_info");
-  const name = gl && ext ? String(gl.getParameter(ext.UNMASKED_RENDERER_WEBGL)) : "";
-  gl?.getExtension("WEBGL_lose_context")?.loseContext();
-  software = /swiftshader|llvmpipe|software/i.test(name);
-  return software;
-}
-
-export interface FrameStats {
-  frames: number;
-  calls: number;
-  triangles: number;
-  tickMs: number;
-  firstAt: number;
-  lastAt: number;
-}
 
 export class Stage {
   readonly renderer: THREE.WebGLRenderer;
@@ -88,11 +58,9 @@ export class Stage {
   speedMultiplier = 1;
   private userSpeed = 1;
   private charactersVisible = true;
-  private playedFrames = 0;
-  private playedSeconds = 0;
-  private hiddenDuringSet = false;
   private playing = true;
-  private readonly stats = { frames: 0, calls: 0, triangles: 0, tickMs: 0, firstAt: 0, lastAt: 0 };
+  private readonly played = new PlaybackMeter();
+  private readonly stats = new FrameCounter();
 
   private readonly env: Environment;
   /** The scene's lights for the characters' per-vertex shading (the sun's direction never changes). */
@@ -160,9 +128,7 @@ export class Stage {
     this.playing = true;
     this.applyClockSettings();
     this.firstSyncedFrameAt = null;
-    this.playedFrames = 0;
-    this.playedSeconds = 0;
-    this.hiddenDuringSet = document.visibilityState === "hidden";
+    this.played.reset(document.visibilityState === "hidden");
     this.layOut();
     this.dirty = true;
   }
@@ -217,9 +183,7 @@ export class Stage {
    * frame loop, and when the first and last of those frames were drawn (performance.now()).
    */
   takeFrameStats(): FrameStats {
-    const out = { ...this.stats };
-    Object.assign(this.stats, { frames: 0, calls: 0, triangles: 0, tickMs: 0, firstAt: 0, lastAt: 0 });
-    return out;
+    return this.stats.take();
   }
 
   /**
@@ -277,12 +241,11 @@ export class Stage {
 
   /** Frame rate and visibility of the current set so far. */
   playback(): Playback {
-    const fps = this.playedSeconds > 0 ? this.playedFrames / this.playedSeconds : 0;
-    return { fps: Math.round(Math.min(fps, 1000) * 100) / 100, hidden: this.hiddenDuringSet, frames: this.playedFrames };
+    return this.played.read();
   }
 
   private readonly onVisibility = (): void => {
-    if (document.visibilityState === "hidden") this.hiddenDuringSet = true;
+    if (document.visibilityState === "hidden") this.played.markHidden();
   };
 
   dispose(): void {
@@ -322,15 +285,8 @@ export class Stage {
     this.dirty = false;
     this.draw();
     this.frames += 1;
-    const done = performance.now();
-    this.stats.frames += 1;
-    this.stats.tickMs += done - started;
-    if (!this.stats.firstAt) this.stats.firstAt = done;
-    this.stats.lastAt = done;
-    if (clock?.playing && this.lanes.length && gap > 0 && gap < MAX_FRAME_GAP_S && document.visibilityState === "visible") {
-      this.playedFrames += 1;
-      this.playedSeconds += gap;
-    }
+    this.stats.addFrame(started, performance.now());
+    this.played.count(gap, (clock?.playing ?? false) && this.lanes.length > 0, document.visibilityState === "visible");
     if (clock && this.firstSyncedFrameAt === null && this.lanes.length) this.firstSyncedFrameAt = now;
   };
 
@@ -368,26 +324,9 @@ export class Stage {
     const rows = this.layout?.rows ?? 1;
     const w = this.canvas.clientWidth;
     const h = this.canvas.clientHeight / rows;
-    const v = new THREE.Vector3();
     return this.lanes.map((lane) => {
-      let [x0, y0, x1, y1] = [Infinity, Infinity, -Infinity, -Infinity];
-      lane.characters[0]?.root.traverse((o) => {
-        const mesh = o as THREE.SkinnedMesh;
-        if (!mesh.isSkinnedMesh) return;
-        mesh.skeleton.update();
-        const n = mesh.geometry.getAttribute("position").count;
-        for (let i = 0; i < n; i++) {
-          mesh.getVertexPosition(i, v);
-          v.applyMatrix4(mesh.matrixWorld).project(this.camera);
-          const x = ((v.x + 1) / 2) * w;
-          const y = ((1 - v.y) / 2) * h + lane.row * h;
-          x0 = Math.min(x0, x);
-          x1 = Math.max(x1, x);
-          y0 = Math.min(y0, y);
-          y1 = Math.max(y1, y);
-        }
-      });
-      return { label: lane.name, row: lane.row, x0, y0, x1, y1 };
+      const rect = lane.characters[0] ? screenRect(lane.characters[0].root, this.camera, w, h, lane.row * h) : EMPTY_RECT;
+      return { label: lane.name, row: lane.row, ...rect };
     });
   }
 
@@ -418,8 +357,7 @@ export class Stage {
   private render(): void {
     this.renderer.render(this.scene, this.camera);
     const info = this.renderer.info.render; // reset by each render(): shadow pass and scene pass of this one
-    this.stats.calls += info.calls;
-    this.stats.triangles += info.triangles;
+    this.stats.addRender(info.calls, info.triangles);
   }
 
   private fitCanvas(): void {
@@ -438,22 +376,7 @@ export class Stage {
     const clock = this.clock;
     const head = this.lanes[0]?.characters[0];
     if (!clock || !head) return;
-    const path = { t: [] as number[], x: [] as number[], z: [] as number[] };
-    const lane0 = this.lanes[0].group;
-    const saved = { p: lane0.position.clone(), r: lane0.rotation.y };
-    lane0.position.set(0, 0, 0);
-    lane0.rotation.y = 0;
-    for (let i = 0; i < PATH_SAMPLES; i++) {
-      const t = (clock.duration * i) / (PATH_SAMPLES - 1);
-      head.setTime(t);
-      lane0.updateMatrixWorld(true);
-      head.rootPosition(this.tmp);
-      path.t.push(t);
-      path.x.push(this.tmp.x);
-      path.z.push(this.tmp.z);
-    }
-    lane0.position.copy(saved.p);
-    lane0.rotation.y = saved.r;
+    const path = rootPath(head, this.lanes[0].group, clock.duration);
     const w = this.canvas.clientWidth || 1;
     const h = this.canvas.clientHeight || 1;
     const rowsBefore = this.layout?.rows;
