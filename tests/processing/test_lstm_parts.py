@@ -11,7 +11,7 @@ from processing import rotations as rot
 from processing.smoothing.lstm.augment import mirror, resample, turn
 from processing.smoothing.lstm.config import ModelConfig, TrainConfig
 from processing.smoothing.lstm.features import decode_matrices, encode, forward_kinematics
-from processing.smoothing.lstm.presets import preset
+from processing.smoothing.lstm.presets import PRESETS, preset
 from processing.smoothing.lstm.windows import cut, stitch
 
 
@@ -101,10 +101,17 @@ def test_configs_reject_bad_values_by_name():
 
 
 def test_configs_round_trip_through_plain_dicts():
-    for name in ("default", "thesis"):
+    for name in PRESETS:
         model, train, _ = preset(name)
         assert ModelConfig.from_dict(model.to_dict()) == model
         assert TrainConfig.from_dict(train.to_dict()) == train
+
+
+def test_train_lstm_offers_exactly_the_presets():
+    # The command keeps its own copy of the names so that `jitterlab --help` does not import the smoothers.
+    from jitterlab.commands import train_lstm
+
+    assert train_lstm._PRESETS == PRESETS
 
 
 def test_blend_output_is_a_convex_mix_of_its_input_blocks():
