@@ -20,9 +20,9 @@ import time
 import torch
 
 import processing
-from processing.smoothing.lstm.infer import denoise, kept_joints, predict
-from processing.smoothing.lstm.model import build_model
-from processing.smoothing.lstm.presets import default_model, scale_model, thesis_model
+from processing.training.infer import denoise, kept_joints, predict
+from processing.training.model import build_model
+from processing.training.presets import default_model, scale_model, thesis_model
 
 
 def _timed(fn, seconds: float) -> float:
@@ -84,8 +84,8 @@ def main() -> None:
 
 def smoothers(clip: processing.Motion, seconds: float) -> None:
     """Frames per second of whole smoothers on ``clip``, one thread each, measured one after the other."""
-    from processing.smoothing.lstm.checkpoint import load
     from processing.smoothing.lstm.method import resolve_model
+    from processing.training.checkpoint import load
 
     torch.set_num_threads(1)
     ckpt = load(resolve_model("auto", clip.skeleton.name).with_suffix(".pt"))

@@ -8,7 +8,7 @@ from typing import Any
 
 HELP = "train an LSTM smoother (thesis model or jitterlab's default) and write a .pt checkpoint"
 
-_PRESETS = ("default", "smpl", "conv", "perjoint", "thesis")  # processing.smoothing.lstm.presets.PRESETS
+_PRESETS = ("default", "smpl", "conv", "perjoint", "thesis")  # processing.training.presets.PRESETS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -69,8 +69,9 @@ def _load_yaml(path: Path) -> dict[str, Any]:
 
 def resolve_configs(args: argparse.Namespace) -> tuple[Any, Any, dict[str, Any] | None]:
     """(ModelConfig, TrainConfig, post_filter) from the preset, then the YAML file, then the options."""
-    from processing.smoothing.lstm.config import ModelConfig, TrainConfig
-    from processing.smoothing.lstm.presets import preset
+    from processing.smoothing.lstm.config import ModelConfig
+    from processing.training.config import TrainConfig
+    from processing.training.presets import preset
 
     file = _load_yaml(args.config) if args.config else {}
     if args.default and (args.preset not in (None, "default") or args.config):
@@ -115,7 +116,7 @@ def _bar(args: argparse.Namespace, total: int, desc: str) -> Any:
 
 
 def _summary(path: Path, result: Any) -> str:
-    from processing.smoothing.lstm.train import describe
+    from processing.training.train import describe
 
     info = describe(result)
     line = (f"wrote {path}: {info['epochs']} epochs (best {info['best_epoch']}) in {info['seconds']} s; validation "
@@ -127,7 +128,7 @@ def _summary(path: Path, result: Any) -> str:
 
 
 def _run_grid(args: argparse.Namespace, model: Any, train_cfg: Any, post: Any) -> int:
-    from processing.smoothing.lstm import checkpoint, grid
+    from processing.training import checkpoint, grid
 
     seq_lens = args.seq_lens or grid.DEFAULT_SEQ_LENS
     acc_weights = args.acc_weights or grid.DEFAULT_ACC_WEIGHTS
@@ -160,8 +161,9 @@ def _run_grid(args: argparse.Namespace, model: Any, train_cfg: Any, post: Any) -
 
 
 def run(args: argparse.Namespace) -> int:
-    from processing.smoothing.lstm import checkpoint
-    from processing.smoothing.lstm.train import resolve_split, train
+    from processing.training import checkpoint
+    from processing.training.epochs import resolve_split
+    from processing.training.train import train
 
     if args.out.suffix != ".pt":
         raise ValueError(f"--out must end in .pt, got {str(args.out)!r}")

@@ -10,7 +10,7 @@ from typing import Any
 
 from processing.smoothing import get, names
 from processing.smoothing.plugins import is_import_path
-from processing.tuning.run import tuned_params, weight_key
+from processing.tuning.results import tuned_params, weight_key
 from processing.tuning.thesis import THESIS_PARAMS
 
 __all__ = ["PRIORITY_WEIGHTS", "Variant", "checkpoints", "from_tune", "parse_variant", "suite"]

@@ -18,8 +18,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from processing.stimuli.bounds import add_bounds
-from processing.stimuli.config import SetPlan, SurveyPlan, VariantPlan
 from processing.stimuli.gltf import stamp
+from processing.stimuli.plan import SetPlan, SurveyPlan, VariantPlan
 from processing.stimuli.record import write_record
 
 if TYPE_CHECKING:

@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, cast
 
 from processing.motion import Motion
+from processing.stimuli.plan import SetPlan, SurveyPlan, VariantPlan
 from processing.stimuli.schema import SetSpec, SurveyConfig
-from processing.stimuli.variant_plan import VariantChecks, VariantPlan
+from processing.stimuli.variant_plan import VariantResolver, check_unique
 from processing.stimuli.yamlfile import ConfigError, ConfigErrors, read_yaml, unique, validate
 
 __all__ = ["ConfigError", "ConfigErrors", "MAX_VARIANTS", "MIN_VARIANTS", "SetPlan", "SurveyPlan", "VariantPlan",
@@ -23,43 +23,6 @@ __all__ = ["ConfigError", "ConfigErrors", "MAX_VARIANTS", "MIN_VARIANTS", "SetPl
 
 # Characters on one page: the viewer lays out 2 to 8.
 MIN_VARIANTS, MAX_VARIANTS = 2, 8
-
-
-@dataclass(frozen=True)
-class SetPlan:
-    """One set, resolved: where its clip is, which frames, which noise, which variants with which parameters."""
-
-    set_id: str
-    section_id: str | None  # None for the training set
-    clip: str | None  # as written in the config; None: real noise without a clip
-    source: str  # embedded name or absolute path
-    cut: tuple[str, int, int]  # ("slice", start, stop) or ("tile", n_frames, 0)
-    n_frames: int
-    fps: float
-    noise_model: str
-    noise_seed: int
-    noise_params: dict[str, Any]
-    priority: str | None  # None: priority_rule none and no priority given (no by_priority or per-priority tune)
-    variants: tuple[VariantPlan, ...]
-    attention_check: bool = False
-    # Real noisy input: {"file": as written, "source": absolute path, "offset", "fps": the file's}; None: noise model
-    noisy: dict[str, Any] | None = None
-    has_truth: bool = True  # False: real noise without a clip, so no ground truth and no metrics
-    load_options: dict[str, Any] = field(default_factory=dict)  # processing.load(source, **these): a BVH's units, up
-
-
-@dataclass(frozen=True)
-class SurveyPlan:
-    config: SurveyConfig
-    file: str
-    config_sha256: str
-    sections: tuple[tuple[str, tuple[SetPlan, ...]], ...]  # (section_id, sets) in config order
-    training: SetPlan | None
-
-    def all_sets(self) -> list[SetPlan]:
-        """Every set to build, the training set first."""
-        out = [self.training] if self.training else []
-        return out + [s for _, sets in self.sections for s in sets]
 
 
 def load_config(path: str | Path, *, all_errors: bool = False) -> SurveyPlan:
@@ -88,13 +51,13 @@ def parse_config(raw: bytes, *, file: str = "config.yaml", base_dir: Path | None
     return plan
 
 
-class _Resolver(VariantChecks):
+class _Resolver:
     """Checks that need the data, in config order, and builds the plan."""
 
     def __init__(self, config: SurveyConfig, file: str, base_dir: Path, collect: bool = False) -> None:
         self.config, self.file, self.base_dir = config, file, base_dir
         self._clips: dict[str, tuple[str, Motion]] = {}
-        self._tune_results: dict[str, dict] = {}
+        self.variants = VariantResolver(self.fail, base_dir, self._clip)
         # collect: a mistake is noted and the next check runs (each set on its own), for build --check
         self.collect = collect
         self.errors: list[ConfigError] = []
@@ -117,7 +80,7 @@ class _Resolver(VariantChecks):
         self.attempt(self._unique, [q.id for q in cfg.feedback], "feedback", "question id")
         section_ids = [s.id for s in cfg.sections]
         self.attempt(self._unique, section_ids, "sections", "section id")
-        self.attempt(self._check_variant_list, cfg.variants, "variants")
+        self.attempt(self.variants.check_list, cfg.variants, "variants")
         # (section id, [(path, spec, set id)], the section copied by sets_from or None)
         specs: list[tuple[str, list[tuple[str, SetSpec, str]], str | None]] = []
         for i, section in enumerate(cfg.sections):
@@ -181,9 +144,7 @@ class _Resolver(VariantChecks):
         raise self.fail(path, problem)
 
     def _unique(self, values: list[str], path: str, what: str) -> None:
-        for i, v in enumerate(values):
-            if v in values[:i]:
-                raise self.fail(f"{path}[{i}]", f"{what} {v!r} is used twice (also {path}[{values.index(v)}])")
+        check_unique(values, path, what, self.fail)
 
     def _claim(self, seen: dict[str, str], set_id: str, path: str) -> None:
         if set_id in seen:
@@ -262,9 +223,10 @@ class _Resolver(VariantChecks):
         variant_path = f"{path}.variants" if spec.variants is not None else "variants"
         specs = spec.variants if spec.variants is not None else self.config.variants
         if spec.variants is not None:
-            self._check_variant_list(spec.variants, variant_path)
-        variants = [self.attempt(self._variant, v, f"{variant_path}[{i}]", priority, n_frames, motion.fps)
-                    if v.source is None else self.attempt(self._source, v, f"{variant_path}[{i}]", spec.clip_key,
+            self.variants.check_list(spec.variants, variant_path)
+        resolver = self.variants
+        variants = [self.attempt(resolver.variant, v, f"{variant_path}[{i}]", priority, n_frames, motion.fps)
+                    if v.source is None else self.attempt(resolver.source, v, f"{variant_path}[{i}]", spec.clip_key,
                                                           motion, cut, n_frames)
                     for i, v in enumerate(specs)]
         if len(self.errors) > noted:
@@ -276,7 +238,7 @@ class _Resolver(VariantChecks):
                                     "truth to show: give the set its own variants without ground_truth")
             if getattr(spec, "broken", None) is not None:
                 raise self.fail(path, "an attention check shakes the ground truth: it needs a clip")
-        self._no_duplicates(variants, variant_path)
+        self.variants.no_duplicates(variants, variant_path)
         check = getattr(spec, "broken", None)
         if check is not None:
             names = [v.name for v in variants]

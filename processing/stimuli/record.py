@@ -12,7 +12,7 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
-from processing.stimuli.config import SetPlan, SurveyPlan
+from processing.stimuli.plan import SetPlan, SurveyPlan
 
 __all__ = ["RECORD_FORMAT", "PLANNED_TESTS", "study_record", "write_record"]
 

@@ -16,7 +16,7 @@ from processing import rotations as rot
 from processing.motion import Motion
 
 if TYPE_CHECKING:
-    from processing.stimuli.config import SetPlan
+    from processing.stimuli.plan import SetPlan
 
 __all__ = ["align_noisy", "check_skeleton", "cut_frames", "resample", "source_frames"]
 

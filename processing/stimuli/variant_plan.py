@@ -1,51 +1,43 @@
 """The variants of a set, resolved: methods with their concrete parameters, files checked against the clip.
 
-:class:`VariantChecks` is the part of the config resolver (:mod:`processing.stimuli.config`) that handles the
-``variants`` lists; it uses the resolver's ``fail``, ``base_dir``, ``_clip`` and ``_tune_results``.
+:class:`VariantResolver` handles the ``variants`` lists for the config resolver (:mod:`processing.stimuli.config`),
+which hands it how to report a mistake (``fail``), the config's folder and how to load a clip.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from processing.motion import Motion
+from processing.stimuli.plan import VariantPlan
 from processing.stimuli.schema import SPECIAL_METHODS, VariantSpec
 from processing.stimuli.yamlfile import ConfigError
 
-__all__ = ["VariantChecks", "VariantPlan"]
+__all__ = ["VariantResolver", "check_unique"]
+
+Fail = Callable[[str, str], ConfigError]
+LoadClip = Callable[[str, str], tuple[str, Motion]]
 
 
-@dataclass(frozen=True)
-class VariantPlan:
-    """A variant with its concrete parameters. ``kind``: ground_truth, noisy, method, source (a file) or broken."""
-
-    name: str
-    method: str
-    params: dict[str, Any]
-    kind: str
-    source: str | None = None  # kind source: the file's absolute path
+def check_unique(values: list[str], path: str, what: str, fail: Fail) -> None:
+    """A ConfigError (from ``fail``) at the second of two equal ``values``."""
+    for i, v in enumerate(values):
+        if v in values[:i]:
+            raise fail(f"{path}[{i}]", f"{what} {v!r} is used twice (also {path}[{values.index(v)}])")
 
 
+class VariantResolver:
+    """Checks and resolves variant lists; ``fail(path, problem)`` makes the ConfigError to raise, ``clip(name,
+    path)`` loads a clip (``(source, motion)``) as the config resolver does, relative paths from ``base_dir``."""
 
-class VariantChecks:
-    """Variant-list checks of the config resolver (a mixin: the resolver provides ``fail`` and the rest)."""
+    def __init__(self, fail: Fail, base_dir: Path, clip: LoadClip) -> None:
+        self.fail, self.base_dir, self._clip = fail, base_dir, clip
+        self._tune_results: dict[str, dict] = {}
 
-    base_dir: Path
-    _tune_results: dict[str, dict]
-
-    def fail(self, path: str, problem: str) -> ConfigError:
-        raise NotImplementedError  # the resolver's
-
-    def _clip(self, clip: str, path: str) -> tuple[str, Motion]:
-        raise NotImplementedError  # the resolver's
-
-    def _unique(self, values: list[str], path: str, what: str) -> None:
-        raise NotImplementedError  # the resolver's
-
-    def _source(self, v: VariantSpec, path: str, clip: str, motion: Motion, cut: tuple[str, int, int],
-                n_frames: int) -> VariantPlan:
+    def source(self, v: VariantSpec, path: str, clip: str, motion: Motion, cut: tuple[str, int, int],
+               n_frames: int) -> VariantPlan:
         from processing.stimuli.sources import source_frames
 
         assert v.source is not None  # the caller checks
@@ -56,12 +48,12 @@ class VariantChecks:
             raise self.fail(f"{path}.source", str(exc)) from None
         return VariantPlan(v.name, "precomputed", {"file": v.source, "frames": [start, stop]}, "source", source=file)
 
-    def _check_variant_list(self, variants: list[VariantSpec], path: str) -> None:
+    def check_list(self, variants: list[VariantSpec], path: str) -> None:
         from processing.smoothing import get, names
 
         if not variants:
             raise self.fail(path, "at least one variant is needed")
-        self._unique([v.name for v in variants], path, "variant name")
+        check_unique([v.name for v in variants], path, "variant name", self.fail)
         known = set(names()) | set(SPECIAL_METHODS)
         for i, v in enumerate(variants):
             if v.name == "broken" or v.method_name == "broken":
@@ -79,7 +71,7 @@ class VariantChecks:
             if v.method_name in SPECIAL_METHODS and (v.params or v.by_priority or v.tune):
                 raise self.fail(f"{path}[{i}]", f"{v.method_name} takes no params, by_priority or tune")
 
-    def _variant(self, v: VariantSpec, path: str, priority: str | None, n_frames: int, fps: float) -> VariantPlan:
+    def variant(self, v: VariantSpec, path: str, priority: str | None, n_frames: int, fps: float) -> VariantPlan:
         from processing.smoothing import get, resolve
 
         if v.method_name in SPECIAL_METHODS:
@@ -94,9 +86,7 @@ class VariantChecks:
             weight = v.tune.weight if isinstance(v.tune.weight, float) else by_priority.get(priority or "")
             if weight is None:
                 raise self.fail(f"{path}.tune.weight", f"no weight for priority {priority!r}")
-            # processing.evaluation first: importing processing.tuning alone hits a circular import there
-            import processing.evaluation  # noqa: F401
-            from processing.tuning.run import load_result, tuned_params
+            from processing.tuning.results import load_result, tuned_params
 
             try:
                 result = self._tune_results.get(v.tune.file) or load_result(self.base_dir / v.tune.file)
@@ -132,7 +122,7 @@ class VariantChecks:
         near = self.base_dir / p
         return portable(near) if not p.is_absolute() and near.is_file() else None
 
-    def _no_duplicates(self, variants: list[VariantPlan], path: str) -> None:
+    def no_duplicates(self, variants: list[VariantPlan], path: str) -> None:
         seen: list[tuple[str, str]] = []
         for i, v in enumerate(variants):
             key = (v.method, repr(sorted(v.params.items())))

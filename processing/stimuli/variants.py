@@ -10,7 +10,7 @@ import numpy as np
 
 from processing.motion import Motion
 from processing.stimuli.character import CharacterMesh
-from processing.stimuli.config import SetPlan, VariantPlan
+from processing.stimuli.plan import SetPlan, VariantPlan
 
 __all__ = ["broken", "from_file", "ground_truth", "lowest_point", "noisy", "real_noisy", "set_frames",
            "variant_motion"]

@@ -11,14 +11,12 @@ The result is one JSON document (format ``jitterlab-tune/1``)::
 ``ENTRY`` holds ``params`` (pass them to ``processing.smooth``), ``train`` and ``validation`` (SUMMARY:
 pooled ``mpjpe_mm``, ``aae_mm_per_frame2``, their ``%`` of the noise, and the normalised ``objective``) and
 the search's trace. ``standard_grid`` and ``adaptive_grid`` exist for the thesis's methods only. Read it with
-:func:`tuned_params`.
+:func:`processing.tuning.results.tuned_params`.
 """
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable, Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -27,6 +25,7 @@ from processing.evaluation.cases import Case, Score, pooled
 from processing.evaluation.engine import Engine, Progress
 from processing.evaluation.stream import CaseSet
 from processing.tuning.objective import Evaluator
+from processing.tuning.results import FORMAT, WEIGHTS, weight_key
 from processing.tuning.search import mean_error_search, space
 from processing.tuning.thesis import (
     THESIS_GRID,
@@ -36,20 +35,12 @@ from processing.tuning.thesis import (
     standard_grid_search,
 )
 
-__all__ = ["FORMAT", "STRATEGIES", "WEIGHTS", "load_result", "summarise", "tune", "tuned_params", "weight_key"]
+__all__ = ["summarise", "tune"]
 
-FORMAT = "jitterlab-tune/1"
-WEIGHTS = (0.75, 0.5, 0.25)
-STRATEGIES = ("mean_error", "standard_grid", "adaptive_grid")
 OBJECTIVE = ("mean over training cases of w MPJPE/MPJPE_noise + (1 - w) AAE/AAE_noise, each error divided by "
              "the noisy input's own error on that case so that mm and mm/frame^2 are commensurable")
 THESIS_OBJECTIVE = ("per case: w MPJPE + (1 - w) AAE in mm and mm/frame^2 as they are; the result is the mean "
                     "of the per-case best grid points (thesis 3.3.1)")
-
-
-def weight_key(weight: float) -> str:
-    """The JSON key of a weight: ``0.75 -> "0.75"``."""
-    return f"{float(weight):g}"
 
 
 def summarise(ev: Evaluator, method: str, params: Mapping[str, Any], weight: float) -> dict[str, Any] | None:
@@ -146,37 +137,3 @@ def tune(
         "thesis": {"grid": THESIS_GRID, "params": THESIS_PARAMS, "reported": THESIS_REPORTED},
         "results": results,
     }
-
-
-def load_result(path: str | Path) -> dict[str, Any]:
-    """Read a tune result; a missing file or another format is a ValueError naming the file."""
-    path = Path(path)
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such tune result (run `jitterlab tune --out {path}`)") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{path}: not a readable tune result ({exc})") from None
-    if not isinstance(doc, dict) or doc.get("format") != FORMAT or not isinstance(doc.get("results"), dict):
-        raise ValueError(f"{path}: not a tune result (expected format {FORMAT!r})")
-    return doc
-
-
-def tuned_params(result: Mapping[str, Any], method: str, weight: float,
-                 strategy: str = "mean_error") -> dict[str, Any]:
-    """The parameters a tune result chose for ``method`` at weight ``weight`` by ``strategy``.
-
-    Raises ValueError naming what is missing (method, weight or strategy) and what the result holds.
-    """
-    if strategy not in STRATEGIES:
-        raise ValueError(f"strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
-    methods = result["results"]
-    if method not in methods:
-        raise ValueError(f"the tune result has no method {method!r} (it has {', '.join(methods)})")
-    key = weight_key(weight)
-    if key not in methods[method]:
-        raise ValueError(f"the tune result has no weight {key} for {method} (it has {', '.join(methods[method])})")
-    entry = methods[method][key]
-    if strategy not in entry:
-        raise ValueError(f"the tune result has no {strategy} search for {method} (it has {', '.join(entry)})")
-    return dict(entry[strategy]["params"])

@@ -8,10 +8,11 @@ import torch
 
 import processing
 from jitterlab.cli import main as cli
-from processing.smoothing.lstm import checkpoint
-from processing.smoothing.lstm.config import ModelConfig, TrainConfig
-from processing.smoothing.lstm.infer import denoise
-from processing.smoothing.lstm.train import train
+from processing.smoothing.lstm.config import ModelConfig
+from processing.training import checkpoint
+from processing.training.config import TrainConfig
+from processing.training.infer import denoise
+from processing.training.train import train
 
 TINY_CENTRED = ModelConfig(representation="rot6d", hidden_size=16, num_layers=1, bidirectional=True,
                            residual=True, window="centred", seq_len=16)

@@ -1,4 +1,4 @@
-"""The AAE taken apart (processing/smoothing/lstm/bound.py): its jitter-only noise is the final noise without
+"""The AAE taken apart (research/bound.py): its jitter-only noise is the final noise without
 the runs, and its rows measure what they say."""
 
 import numpy as np
@@ -6,7 +6,7 @@ import numpy as np
 import processing
 from processing import noise
 from processing import rotations as rot
-from processing.smoothing.lstm.bound import bound_rows, jitter_only
+from research.bound import bound_rows, jitter_only
 
 
 def test_jitter_only_is_the_final_noise_with_every_run_factor_one():

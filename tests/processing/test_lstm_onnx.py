@@ -15,13 +15,15 @@ import torch
 
 import processing
 from processing import rotations as rot
-from processing.smoothing.lstm import checkpoint, runtime
-from processing.smoothing.lstm.config import ModelConfig, TrainConfig
-from processing.smoothing.lstm.data import turned_root
+from processing.smoothing.lstm import runtime
+from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.features import encode
-from processing.smoothing.lstm.infer import denoise
-from processing.smoothing.lstm.presets import default_model
-from processing.smoothing.lstm.train import train
+from processing.training import checkpoint
+from processing.training.config import TrainConfig
+from processing.training.data import turned_root
+from processing.training.infer import denoise
+from processing.training.presets import default_model
+from processing.training.train import train
 
 # float32 networks evaluated by two libraries in different operation orders: quaternions agree to this.
 TOLERANCE = 1e-5

@@ -8,11 +8,13 @@ import torch
 
 import processing
 from processing import rotations as rot
-from processing.smoothing.lstm.augment import mirror, resample, turn
-from processing.smoothing.lstm.config import ModelConfig, TrainConfig
-from processing.smoothing.lstm.features import decode_matrices, encode, forward_kinematics
-from processing.smoothing.lstm.presets import PRESETS, preset
+from processing.smoothing.lstm.config import ModelConfig
+from processing.smoothing.lstm.features import encode
 from processing.smoothing.lstm.windows import cut, stitch
+from processing.training.augment import mirror, resample, turn
+from processing.training.config import TrainConfig
+from processing.training.kinematics import decode_matrices, forward_kinematics
+from processing.training.presets import PRESETS, preset
 
 
 @pytest.fixture(scope="module")
@@ -115,7 +117,7 @@ def test_train_lstm_offers_exactly_the_presets():
 
 
 def test_blend_output_is_a_convex_mix_of_its_input_blocks():
-    from processing.smoothing.lstm.model import build_model
+    from processing.training.model import build_model
 
     config = ModelConfig(representation="rot6d", hidden_size=8, num_layers=1, bidirectional=True,
                          window="centred", seq_len=8, blend=True,
@@ -134,7 +136,7 @@ def test_blend_output_is_a_convex_mix_of_its_input_blocks():
 
 
 def test_loss_terms_measure_what_they_say(walk):
-    from processing.smoothing.lstm.loss import LossSpec, window_loss
+    from processing.training.loss import LossSpec, window_loss
 
     feats = torch.from_numpy(encode(walk.rotations[:16], "rot6d"))[None]
     spec = dict(causal=False, representation="rot6d", parents=[int(p) for p in walk.skeleton.parents],

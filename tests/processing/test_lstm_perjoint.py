@@ -1,4 +1,4 @@
-"""The per-joint network (processing/smoothing/lstm/perjoint.py): shared weights, filter at start, checkpoints."""
+"""The per-joint network (processing/training/perjoint.py): shared weights, filter at start, checkpoints."""
 
 from __future__ import annotations
 
@@ -8,12 +8,12 @@ import torch
 
 import processing
 from processing import noise
-from processing.smoothing.lstm import checkpoint
 from processing.smoothing.lstm.config import ModelConfig
-from processing.smoothing.lstm.data import network_input
-from processing.smoothing.lstm.model import build_model
-from processing.smoothing.lstm.perjoint import PerJointNet
-from processing.smoothing.lstm.train import TrainResult
+from processing.training import checkpoint
+from processing.training.data import network_input
+from processing.training.epochs import TrainResult
+from processing.training.model import build_model
+from processing.training.perjoint import PerJointNet
 
 GAUSS = [{"method": "gaussian", "params": {"sigma": 2.0}}]
 
@@ -64,7 +64,7 @@ def test_per_joint_checkpoint_round_trip_smooths_like_the_trained_net(tmp_path):
     net = build_model(config, walk.n_joints)
     torch.nn.init.normal_(net.head.weight, std=0.01)
     net.eval()
-    from processing.smoothing.lstm.config import TrainConfig
+    from processing.training.config import TrainConfig
 
     result = TrainResult(net, config, TrainConfig(), walk.skeleton, {"train": [], "validation": [], "test": []})
     path = checkpoint.save(tmp_path / "pj.pt", result)

@@ -10,7 +10,7 @@ from processing import rotations as rot
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.descale import ROOT_FADE_FRAMES, fade_root, scale_input
 from processing.smoothing.lstm.pipeline import denoise_with
-from processing.smoothing.lstm.presets import scale_model
+from processing.training.presets import scale_model
 
 
 def test_fade_is_the_network_below_low_the_hand_made_above_high_and_linear_between():

@@ -7,7 +7,7 @@ import torch
 import processing
 from processing import noise
 from processing import rotations as rot
-from processing.smoothing.lstm import checkpoint, runtime
+from processing.smoothing.lstm import runtime
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.descale import (
     INPUTS,
@@ -15,13 +15,14 @@ from processing.smoothing.lstm.descale import (
     apply_logscale,
     bound_logscale,
     scale_input,
-    true_logscale,
 )
 from processing.smoothing.lstm.destep import destep
-from processing.smoothing.lstm.infer import denoise
-from processing.smoothing.lstm.model import build_model
-from processing.smoothing.lstm.presets import scale_model, scale_train
-from processing.smoothing.lstm.train import train
+from processing.training import checkpoint
+from processing.training.infer import denoise
+from processing.training.model import build_model
+from processing.training.presets import scale_model, scale_train
+from processing.training.scale_targets import true_logscale
+from processing.training.train import train
 
 POST = {"method": "butterworth", "params": {"cutoff": 6.0}}
 
@@ -98,7 +99,7 @@ def test_scale_onnx_equals_torch_and_the_method_runs_it(trained):
 
 
 def test_scale_network_drops_small_corrections_at_inference_only():
-    from processing.smoothing.lstm.scalenet import ScaleNet
+    from processing.training.scalenet import ScaleNet
 
     net = ScaleNet(4, 8, 2, min_correction=0.2)
     x = torch.randn(2, 16, 4 * INPUTS)

@@ -9,12 +9,13 @@ import pytest
 
 import processing
 from jitterlab.cli import main as cli
-from processing.smoothing.lstm import checkpoint
-from processing.smoothing.lstm.config import ModelConfig, TrainConfig
-from processing.smoothing.lstm.data import load_clips, noisy_pairs
-from processing.smoothing.lstm.shards import TrainingClips
-from processing.smoothing.lstm.train import train
+from processing.smoothing.lstm.config import ModelConfig
 from processing.splits import dataset_split
+from processing.training import checkpoint
+from processing.training.config import TrainConfig
+from processing.training.data import load_clips, noisy_pairs
+from processing.training.shards import TrainingClips
+from processing.training.train import train
 
 CLIPS = ["deepmimic/walk", "deepmimic/run", "deepmimic/jump", "deepmimic/punch", "deepmimic/kick"]
 TINY = ("model: {representation: rot6d, hidden_size: 8, num_layers: 1, bidirectional: true, residual: true,\n"

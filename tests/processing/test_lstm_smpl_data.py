@@ -1,4 +1,4 @@
-"""SMPL training motions retargeted from the embedded DeepMimic clips (processing/smoothing/lstm/smpl_data.py)."""
+"""SMPL training motions retargeted from the embedded DeepMimic clips (processing/training/smpl_data.py)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import processing
-from processing.smoothing.lstm.smpl_data import load_smpl, retarget, smpl_split
+from processing.training.smpl_data import load_smpl, retarget, smpl_split
 
 
 @pytest.fixture(scope="module")

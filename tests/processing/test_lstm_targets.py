@@ -1,9 +1,9 @@
-"""The targets script's paired figures (processing/smoothing/lstm/targets.py)."""
+"""The targets script's paired figures (research/targets.py)."""
 
 import numpy as np
 import pytest
 
-from processing.smoothing.lstm.targets import _pct, main, paired_difference
+from research.targets import _pct, main, paired_difference
 
 
 def _table(rng: np.random.Generator, n: int = 40) -> np.ndarray:

@@ -7,15 +7,11 @@ checkpoint that has no ``.onnx`` beside it::
     processing.smooth(motion, "lstm")                      # the default model of the motion's skeleton
     processing.smooth(motion, "lstm", checkpoint="models/deepmimic_lstm.onnx")
 
-Modules, in the order the data flows: :mod:`config` (what a model is) and :mod:`presets` (the named designs),
-:mod:`features` (rotation representations, forward kinematics in torch), :mod:`augment` and :mod:`data`
-(training windows), :mod:`smpl_data` (SMPL training motions retargeted from the embedded clips),
-:mod:`windows` (cutting and stitching, padding), :mod:`model` and :mod:`perjoint` (the default network),
-:mod:`loss`, :mod:`train`, :mod:`checkpoint` and :mod:`export` (the .pt and the .onnx), :mod:`pipeline` (a
-network on a clip), :mod:`infer` (torch) and :mod:`runtime` (onnxruntime), :mod:`method` (the registered
-method), :mod:`evaluation` (% of noise left), :mod:`grid` (the thesis's hyperparameter search), :mod:`compare`
-(the results table) and :mod:`ablation` (what each design choice is worth). models/README.md gives the
-results.
+Modules (numpy, scipy and onnxruntime; no torch): :mod:`config` (what a model is), :mod:`features` (rotation
+representations), :mod:`inputs` (what a network reads), :mod:`windows` (cutting and stitching, padding),
+:mod:`destep` and :mod:`descale` (run removal), :mod:`pipeline` (a network on a clip), :mod:`runtime`
+(onnxruntime), :mod:`method` (the registered method). Training is :mod:`processing.training`; the scripts that
+measure the models are in ``research/``, their results in models/README.md.
 """
 
 from __future__ import annotations

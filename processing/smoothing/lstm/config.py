@@ -1,10 +1,10 @@
-"""What a model is and how it is trained, as pydantic models that a checkpoint stores as plain dicts.
+"""What a model is, as a pydantic model that a checkpoint stores as plain dicts.
 
 Checkpoints are read with ``torch.load(weights_only=True)``, which accepts tensors, numbers, strings, lists and
 dicts only; so every config here round-trips through :meth:`to_dict` / ``from_dict`` and holds nothing else.
 The models are frozen, forbid unknown keys and take values strictly (no "5" for 5, no true for 1), like the
 survey schema; ``from_dict`` turns a validation error into one line naming the key. The named designs built
-from them are in :mod:`processing.smoothing.lstm.presets`.
+from them are in :mod:`processing.training.presets`.
 """
 
 from __future__ import annotations
@@ -16,13 +16,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from processing.smoothing.lstm.features import width
 
-__all__ = ["ModelConfig", "TrainConfig", "WINDOWS"]
+__all__ = ["ModelConfig", "StrictConfig", "WINDOWS", "check_float", "check_int"]
 
 # "causal": the window ends at the predicted frame and only its last frame is used (the thesis, 3.4.2).
 # "centred": every frame of the window is predicted; inference keeps the middle half of overlapping windows.
 WINDOWS = ("causal", "centred")
 
-class _Config(BaseModel):
+class StrictConfig(BaseModel):
     """Frozen, strict, no unknown keys; plain-dict round trip."""
 
     model_config = ConfigDict(frozen=True, extra="forbid", strict=True)
@@ -46,19 +46,19 @@ class _Config(BaseModel):
             raise ValueError(f"{where}: {loc + ': ' if loc else ''}{message}") from None
 
 
-def _check_int(name: str, value: Any, low: int) -> None:
+def check_int(name: str, value: Any, low: int) -> None:
     if isinstance(value, bool) or not isinstance(value, int) or value < low:
         raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
 
 
-def _check_float(name: str, value: Any, low: float, high: float | None = None) -> None:
+def check_float(name: str, value: Any, low: float, high: float | None = None) -> None:
     ok = isinstance(value, int | float) and not isinstance(value, bool) and value >= low
     if not ok or (high is not None and value > high):
         bound = f"in [{low}, {high}]" if high is not None else f">= {low}"
         raise ValueError(f"{name} must be a number {bound}, got {value!r}")
 
 
-class ModelConfig(_Config):
+class ModelConfig(StrictConfig):
     """The network and its input/output.
 
     Attributes
@@ -84,7 +84,7 @@ class ModelConfig(_Config):
         an untrained blending one mostly the first, and training learns what the filters get wrong.
     per_joint : one bidirectional LSTM with weights shared by all joints, reading each joint's own axis-angle
         channels and correcting the last filter's output by a scale and an offset
-        (:mod:`processing.smoothing.lstm.perjoint`). Needs a 3-number representation ("axis_angle", "rotvec" or
+        (:mod:`processing.training.perjoint`). Needs a 3-number representation ("axis_angle", "rotvec" or
         "rotvec_aligned"), a filter, a centred window and ``bidirectional``; ``residual``, ``blend`` and
         ``detail_only`` do not apply.
     heading_frame : the network sees (and corrects) the root's rotation relative to the noisy clip's mean heading
@@ -96,7 +96,7 @@ class ModelConfig(_Config):
     destep : None, or the parameters of :func:`processing.smoothing.lstm.destep.destep` (``{}`` for its
         defaults): the filters then run on the noisy pose with its detected distortion runs divided out, so an
         untrained network is run removal followed by its filter. Used only with ``filters``.
-    target : "pose" (the network outputs rotation features) or "scale" (:mod:`processing.smoothing.lstm.scalenet`:
+    target : "pose" (the network outputs rotation features) or "scale" (:mod:`processing.training.scalenet`:
         it outputs each joint's distortion log-factor, which is divided out before ``filters`` smooth the pose;
         needs ``destep``, a centred window and ``per_joint=False``; ``hidden_size`` channels, ``num_layers``
         blocks; the root keeps the hand-made factor unless ``correct_root``).
@@ -133,7 +133,7 @@ class ModelConfig(_Config):
         width(self.representation)
         if self.target not in ("pose", "scale"):
             raise ValueError(f"target must be 'pose' or 'scale', got {self.target!r}")
-        _check_float("min_correction", self.min_correction, 0.0, 1.0)
+        check_float("min_correction", self.min_correction, 0.0, 1.0)
         if self.root_fade is not None and not (len(self.root_fade) == 2
                                                and 0.0 <= self.root_fade[0] < self.root_fade[1] <= math.pi):
             raise ValueError("root_fade must be (low, high) radians with 0 <= low < high <= pi (3.1416), "
@@ -163,10 +163,10 @@ class ModelConfig(_Config):
             raise ValueError("detail_only=True needs at least one filter (the detail is noisy minus filtered)")
         if self.blend and (self.residual or not self.filters):
             raise ValueError("blend=True needs at least one filter and excludes residual=True")
-        _check_int("hidden_size", self.hidden_size, 1)
-        _check_int("num_layers", self.num_layers, 1)
-        _check_int("seq_len", self.seq_len, 1)
-        _check_float("dropout", self.dropout, 0.0, 0.9)
+        check_int("hidden_size", self.hidden_size, 1)
+        check_int("num_layers", self.num_layers, 1)
+        check_int("seq_len", self.seq_len, 1)
+        check_float("dropout", self.dropout, 0.0, 0.9)
         if self.window not in WINDOWS:
             raise ValueError(f"window must be one of {list(WINDOWS)}, got {self.window!r}")
         if self.bidirectional and self.window == "causal":
@@ -195,102 +195,3 @@ class ModelConfig(_Config):
     @classmethod
     def from_dict(cls, data: Any, where: str = "model config") -> ModelConfig:
         return cls._parse(data, where)
-
-
-class TrainConfig(_Config):
-    """Data, loss and optimiser.
-
-    Attributes
-    ----------
-    train_clips, validation_clips : clip names or paths for ``processing.load``; empty means the embedded
-        clips' default split.
-    noise : {"model": name, "params": {...}} for ``processing.noise.apply``; the validation noise, and the
-        training noise unless ``noise_mix`` is given.
-    noise_mix : [{"model": name, "params": {...}}, ...]: each training pair draws one of these, uniformly, from
-        the training stream (repeat an entry to weight it); empty means ``noise`` alone.
-    fresh_noise : draw new noise every epoch (else one fixed draw per clip).
-    noise_copies : noisy versions of each clip per epoch.
-    validation_copies : noisy versions of each validation clip (fixed for the whole run): more make the
-        validation criterion less dependent on one noise draw.
-    mirror, yaw : augmentations (left-right mirroring; random rotation about the vertical axis).
-    speed : (low, high) time-resampling factor range, or None for no resampling.
-    tile_seconds : looping clips are tiled to this duration before windowing (0: no tiling).
-    acc_weight : weight of the acceleration term (thesis: rotational acceleration over the last 3 frames).
-    position_weight : weight of the joint-position MSE through forward kinematics, in metres^2 (0 in the thesis).
-    rotation_weight : weight of the MSE of the rotation features (1 in the thesis).
-    position_loss : "squared" (MSE, m^2) or "euclidean" (mean joint distance and acceleration-error length,
-        in m: the quantities MPJPE and AAE average).
-    epochs : the most epochs; patience : stop after this many epochs without a better validation criterion.
-    select : the validation criterion for early stopping and for the epoch kept: "loss" (the thesis) or
-        "metrics", the sum of the MPJPE and AAE % of noise left through forward kinematics (the loss is
-        mostly squared error and can fall while MPJPE rises).
-    stride : frames between the starts of training windows (centred windows; a causal model uses every frame).
-    threads : torch CPU threads. 1 by default: on a shared 2-core machine two threads that each wait for the
-        other run several times slower than one (measured by bench/bench_lstm.py).
-    """
-
-    train_clips: list[str] = Field(default_factory=list)
-    validation_clips: list[str] = Field(default_factory=list)
-    noise: dict[str, Any] = Field(default_factory=lambda: {"model": "final", "params": {}})
-    noise_mix: list[dict[str, Any]] = Field(default_factory=list)
-    fresh_noise: bool = False
-    noise_copies: int = 1
-    validation_copies: int = 1
-    mirror: bool = False
-    yaw: bool = False
-    speed: list[float] | None = None
-    tile_seconds: float = 0.0
-    acc_weight: float = 0.25
-    position_weight: float = 0.0
-    rotation_weight: float = 1.0
-    position_loss: str = "squared"
-    epochs: int = 100
-    patience: int = 3
-    select: str = "loss"
-    batch_size: int = 64
-    lr: float = 1e-3
-    stride: int = 8
-    seed: int = 0
-    threads: int = 1
-
-    @model_validator(mode="after")
-    def _check(self) -> TrainConfig:
-        for name in ("train_clips", "validation_clips"):
-            clips = getattr(self, name)
-            if not isinstance(clips, list) or not all(isinstance(c, str) for c in clips):
-                raise ValueError(f"{name} must be a list of clip names or paths, got {clips!r}")
-        if not isinstance(self.noise_mix, list):
-            raise ValueError(f"noise_mix must be a list of noise mappings, got {self.noise_mix!r}")
-        for name, spec in [("noise", self.noise)] + [(f"noise_mix[{i}]", n) for i, n in enumerate(self.noise_mix)]:
-            if not isinstance(spec, dict) or not isinstance(spec.get("model"), str):
-                raise ValueError(f"{name} must be a mapping with a 'model' name, got {spec!r}")
-            if not isinstance(spec.get("params", {}), dict):
-                raise ValueError(f"{name}.params must be a mapping, got {spec.get('params')!r}")
-        if self.speed is not None:
-            if not (isinstance(self.speed, list | tuple) and len(self.speed) == 2):
-                raise ValueError(f"speed must be [low, high] or null, got {self.speed!r}")
-            _check_float("speed[0]", self.speed[0], 0.1)
-            _check_float("speed[1]", self.speed[1], self.speed[0])
-        _check_float("tile_seconds", self.tile_seconds, 0.0)
-        for name in ("acc_weight", "position_weight", "rotation_weight"):
-            _check_float(name, getattr(self, name), 0.0)
-        if self.position_weight == 0 and self.rotation_weight == 0:
-            raise ValueError("position_weight and rotation_weight are both 0: the loss would not see the pose")
-        _check_float("lr", self.lr, 1e-7, 1.0)
-        if self.position_loss not in ("squared", "euclidean"):
-            raise ValueError(f"position_loss must be 'squared' or 'euclidean', got {self.position_loss!r}")
-        if self.select not in ("loss", "metrics"):
-            raise ValueError(f"select must be 'loss' or 'metrics', got {self.select!r}")
-        for name, low in (("noise_copies", 1), ("validation_copies", 1), ("epochs", 1), ("patience", 1),
-                          ("batch_size", 1),
-                          ("stride", 1), ("seed", 0), ("threads", 1)):
-            _check_int(name, getattr(self, name), low)
-        return self
-
-    @classmethod
-    def from_dict(cls, data: Any, where: str = "train config") -> TrainConfig:
-        return cls._parse(data, where)
-
-    def replace(self, **changes: Any) -> TrainConfig:
-        """A copy with ``changes``, validated again."""
-        return TrainConfig.from_dict({**self.to_dict(), **changes}, where="train config")

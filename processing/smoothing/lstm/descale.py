@@ -3,16 +3,17 @@
 The ``final`` noise multiplies a joint's rotation vector by one factor beta for a run of frames
 (:mod:`processing.smoothing.lstm.destep`); the hand-made run removal finds a run only where both of its edges
 are clear steps, which on the test split is about a quarter of the distorted frames (models/README.md). The
-scale network (:mod:`processing.smoothing.lstm.scalenet`) instead predicts, per joint and frame, the log-factor
+scale network (:mod:`processing.training.scalenet`) instead predicts, per joint and frame, the log-factor
 ``log beta`` (0 outside runs) as a correction of the hand-made estimate, and is trained on the true factor,
 which the noise gives exactly: the same seed with the jitter switched off is the clean rotation vectors scaled
 by beta (every random draw is made either way, so the runs and factors are the same).
 
-Per joint and frame the network reads five numbers that do not depend on the pose itself (so a network trained
-on a few clips cannot learn their poses by heart): the frame-to-frame step of the rotation vector along the
-vector (radial) and across it (tangential), the log-length ``log(|r| + 0.05)`` and its step, and the hand-made
-run removal's log-factor. Everything is in the noise's own coordinates: canonical rotation vectors (angle in
-[0, pi]), the root relative to the clip's mean heading, the ``initial`` model's corrupted frames interpolated
+Per joint and frame the network reads five numbers that do not depend on the pose itself (so a network trained on a
+few clips cannot learn their poses by heart): the frame-to-frame step of the rotation vector along the vector
+(radial) and across it (tangential), the log-length ``log(|r| + 0.05)`` and its step, and the hand-made run
+removal's log-factor (its training target is in :mod:`processing.training.scale_targets`). Everything is in the
+noise's own coordinates: canonical rotation vectors (angle in [0, pi]), the root relative to the clip's mean
+heading, the ``initial`` model's corrupted frames interpolated
 (:func:`processing.smoothing.lstm.destep.replace_outliers`) first.
 """
 
@@ -26,11 +27,10 @@ import numpy as np
 from processing import rotations as rot
 from processing.motion import Motion
 from processing.noise import clip_heading
-from processing.skeletons import Skeleton
 from processing.smoothing.lstm.destep import DestepParams, replace_outliers, run_levels
 
 __all__ = ["INPUTS", "LEVEL_CHANNEL", "LEVEL_GAIN", "TARGET_RANGE", "ROOT_FADE_FRAMES", "ScaleInput", "scale_input",
-           "bound_logscale", "fade_root", "apply_logscale", "true_logscale", "lever"]
+           "bound_logscale", "fade_root", "apply_logscale", "canonical_local", "FACTOR_RANGE"]
 
 # Numbers per joint and frame; the channel holding the hand-made log-factor (times LEVEL_GAIN), which the
 # network's output corrects.
@@ -70,7 +70,7 @@ class ScaleInput:
     levels: np.ndarray
 
 
-def _local(motion: Motion, heading: np.ndarray) -> np.ndarray:
+def canonical_local(motion: Motion, heading: np.ndarray) -> np.ndarray:
     q = motion.rotations.copy()
     q[:, 0] = rot.quat_multiply(rot.quat_conjugate(heading), q[:, 0])
     return q
@@ -80,7 +80,7 @@ def scale_input(motion: Motion, params: dict[str, float] | None = None) -> Scale
     """The scale network's input for ``motion`` (rotations (T, J, 4)); ``params`` as for ``destep``."""
     p = DestepParams.from_dict(params)
     heading = clip_heading(motion.rotations[:, 0])
-    q = _local(motion, heading)
+    q = canonical_local(motion, heading)
     r = replace_outliers(q, rot.quat_to_rotvec(q), p.outlier)
     moving = ~np.asarray(motion.skeleton.fixed)
     levels = np.zeros(r.shape[:2])
@@ -169,49 +169,3 @@ def apply_logscale(motion: Motion, inp: ScaleInput, logscale: np.ndarray) -> Mot
     fixed = np.asarray(motion.skeleton.fixed)
     out[:, fixed] = motion.rotations[:, fixed]
     return motion.replace(rotations=rot.normalise(rot.unroll(out, axis=0)))
-
-
-def lever(skeleton: Skeleton) -> np.ndarray:
-    """(J,) the mean distance (m, rest pose) from each joint to the joints below it, over all J joints: a
-    rotation error of ``d`` rad at joint ``j`` moves the joints on average by about ``lever[j] * d``, what MPJPE
-    averages (a joint with nothing below it, such as an ankle or the neck, moves no joint)."""
-    # imported here: only training calls this, and inference should not load the stimuli package
-    from processing.stimuli.character import rest_positions
-
-    rest = rest_positions(skeleton)
-    below = np.eye(skeleton.n_joints, dtype=bool)  # below[j, k]: k is j or under j
-    for d in range(1, int(skeleton.depth.max()) + 1):  # over tree depth, not joints
-        js = np.flatnonzero(skeleton.depth == d)
-        below[:, js] |= below[:, skeleton.parents[js]]
-    dist = np.linalg.norm(rest[None] - rest[:, None], axis=-1)
-    return (below * dist).sum(axis=1) / skeleton.n_joints
-
-
-def true_logscale(clean: Motion, scaled: Motion, lost: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The training target: the log-factor of each joint and frame, and its weight.
-
-    Parameters
-    ----------
-    clean : Motion, rotations (T, J, 4)
-    scaled : the same noise (model, seed, parameters) drawn with ``jitter_mean=jitter_sd=0``
-    lost : (T,) bool frames the ``dropout`` model held, or None
-
-    Returns
-    -------
-    (ndarray (T, J) float32, ndarray (T, J) float32)
-        ``log beta`` and the weight ``min(|r|, 2)``: the rotation error a wrong log-factor makes is about ``|r|``
-        times its size. Weight 0 where the noise-free vector is not the clean one scaled by a
-        factor in :data:`FACTOR_RANGE` (scaled past pi, corrupted, held) and on fixed joints.
-    """
-    heading = clip_heading(clean.rotations[:, 0])  # the frame the noise acted in
-    rc = rot.quat_to_rotvec(_local(clean, heading))
-    rs = rot.quat_to_rotvec(_local(scaled, heading))
-    norm2 = np.sum(rc * rc, axis=-1)
-    factor = np.where(norm2 > 1e-8, np.sum(rs * rc, axis=-1) / np.maximum(norm2, 1e-12), 1.0)
-    exact = np.linalg.norm(rs - factor[..., None] * rc, axis=-1) < 1e-6
-    ok = exact & (factor > FACTOR_RANGE[0]) & (factor < FACTOR_RANGE[1])
-    ok[:, np.asarray(clean.skeleton.fixed)] = False
-    if lost is not None:
-        ok[lost] = False
-    target = np.log(np.clip(factor, *FACTOR_RANGE))
-    return target.astype(np.float32), np.where(ok, np.minimum(np.sqrt(norm2), 2.0), 0.0).astype(np.float32)

@@ -21,24 +21,19 @@ Two representations of a joint's local rotation:
     by Gram-Schmidt, so any 6 numbers give a valid rotation.
 
 Numpy functions encode quaternions for the network and decode its output (:func:`decode_quats`, for torch-free
-inference); torch functions (which import torch when called) decode it to rotation matrices, so that losses can
-be taken on rotations or, through forward kinematics, on joint positions.
+inference); :mod:`processing.training.kinematics` decodes it to rotation matrices in torch, so that losses can be
+taken on rotations or, through forward kinematics, on joint positions.
 """
 
 from __future__ import annotations
-
-from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from processing import rotations
 
-if TYPE_CHECKING:
-    import torch
-
-__all__ = ["REPRESENTATIONS", "NEAR_PI", "width", "encode", "align_hemispheres", "aligned_rotvec", "decode_matrices",
-           "decode_quats", "matrices_to_quat", "forward_kinematics"]
+__all__ = ["REPRESENTATIONS", "NEAR_PI", "width", "encode", "align_hemispheres", "aligned_rotvec", "decode_quats",
+           "matrices_to_quat"]
 
 REPRESENTATIONS = {"axis_angle": 3, "rotvec": 3, "rotvec_aligned": 3, "rot6d": 6}
 # Rotation angle (rad) above which a frame's hemisphere follows its predecessor instead of w >= 0: far enough
@@ -122,45 +117,10 @@ def _unwrapped_rotvec(q: np.ndarray) -> np.ndarray:
     return v * gain
 
 
-def _rodrigues(r: torch.Tensor) -> torch.Tensor:
-    """Rotation vectors (..., 3) to matrices (..., 3, 3), smooth at zero angle."""
-    import torch
-
-    theta2 = (r * r).sum(-1, keepdim=True)[..., None]
-    theta = torch.sqrt(theta2 + 1e-12)
-    # Series expansions near zero keep the gradient finite where sin(t)/t is 0/0.
-    small = theta2 < 1e-6
-    a = torch.where(small, 1 - theta2 / 6, torch.sin(theta) / theta)
-    b = torch.where(small, 0.5 - theta2 / 24, (1 - torch.cos(theta)) / (theta2 + 1e-12))
-    x, y, z = r.unbind(-1)
-    zero = torch.zeros_like(x)
-    k = torch.stack([zero, -z, y, z, zero, -x, -y, x, zero], dim=-1).reshape(*r.shape[:-1], 3, 3)
-    eye = torch.eye(3, dtype=r.dtype, device=r.device).expand_as(k)
-    return eye + a * k + b * (k @ k)
-
-
-def _gram_schmidt(six: torch.Tensor) -> torch.Tensor:
-    """6-D vectors (..., 6) to rotation matrices (..., 3, 3) whose first two columns span the same plane."""
-    import torch
-
-    a1, a2 = six[..., :3], six[..., 3:]
-    b1 = torch.nn.functional.normalize(a1, dim=-1, eps=1e-8)
-    b2 = torch.nn.functional.normalize(a2 - (b1 * a2).sum(-1, keepdim=True) * b1, dim=-1, eps=1e-8)
-    b3 = torch.linalg.cross(b1, b2, dim=-1)
-    return torch.stack([b1, b2, b3], dim=-1)
-
-
-def decode_matrices(feats: torch.Tensor, representation: str) -> torch.Tensor:
-    """Network features (..., J * D) to local rotation matrices (..., J, 3, 3)."""
-    d = width(representation)
-    per_joint = feats.reshape(*feats.shape[:-1], feats.shape[-1] // d, d)
-    return _gram_schmidt(per_joint) if representation == "rot6d" else _rodrigues(per_joint)
-
-
 def decode_quats(feats: np.ndarray, representation: str) -> np.ndarray:
     """Network features (..., J * D) to unit quaternions (..., J, 4), in numpy (no torch).
 
-    Rotation vectors through scipy (any angle; the same rotation as :func:`decode_matrices`' Rodrigues formula),
+    Rotation vectors through scipy (any angle; the same rotation as the torch decoder's Rodrigues formula),
     6-D features through the same Gram-Schmidt step as the torch decoder.
     """
     d = width(representation)
@@ -179,34 +139,3 @@ def matrices_to_quat(m: np.ndarray) -> np.ndarray:
     """Rotation matrices (..., 3, 3) to unit quaternions (..., 4), scalar-last."""
     m = np.asarray(m, dtype=np.float64)
     return Rotation.from_matrix(m.reshape(-1, 3, 3)).as_quat().reshape(*m.shape[:-2], 4)
-
-
-def forward_kinematics(local: torch.Tensor, parents: list[int], offsets: torch.Tensor) -> torch.Tensor:
-    """Joint positions relative to the root from local rotation matrices.
-
-    Parameters
-    ----------
-    local : Tensor, shape (..., J, 3, 3)
-        Local rotations; joint 0 is the root and its rotation is global.
-    parents : list of int, length J
-        Parent index of each joint, -1 for the root; every parent precedes its children.
-    offsets : Tensor, shape (J, 3)
-        Each joint's offset from its parent in the parent's frame, metres.
-
-    Returns
-    -------
-    Tensor, shape (..., J, 3): positions with the root at the origin.
-    """
-    import torch
-
-    # One step per joint (J is 15-22), each vectorised over every window and frame.
-    glob: list[torch.Tensor] = []
-    pos: list[torch.Tensor] = []
-    for j, p in enumerate(parents):
-        if p < 0:
-            glob.append(local[..., j, :, :])
-            pos.append(torch.zeros_like(local[..., j, :, 0]))
-        else:
-            glob.append(glob[p] @ local[..., j, :, :])
-            pos.append(pos[p] + glob[p] @ offsets[j])
-    return torch.stack(pos, dim=-2)

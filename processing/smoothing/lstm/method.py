@@ -72,8 +72,8 @@ def smooth_with_checkpoint(motion: Motion, checkpoint: str | Path = AUTO) -> Mot
         post = model.post_filter
     else:
         try:
-            from processing.smoothing.lstm.checkpoint import load_cached
-            from processing.smoothing.lstm.infer import denoise
+            from processing.training.checkpoint import load_cached
+            from processing.training.infer import denoise
         except ImportError:
             raise ImportError(f"{path}: a .pt checkpoint without its .onnx needs torch "
                               "(pip install 'jitterlab[train]'), or export it by training again") from None

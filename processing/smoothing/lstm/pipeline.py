@@ -1,7 +1,7 @@
 """A trained network on a whole clip, with the network itself left out: the torch and ONNX paths share this.
 
 ``denoise_with(run, config, motion)`` cuts the clip's features into windows, calls ``run`` on batches of them
-(the network: torch in :mod:`processing.smoothing.lstm.infer`, onnxruntime in
+(the network: torch in :mod:`processing.training.infer`, onnxruntime in
 :mod:`processing.smoothing.lstm.runtime`), puts the predictions back together and decodes them to rotations.
 Nothing here imports torch.
 """
@@ -19,8 +19,8 @@ from processing import rotations as rot
 from processing.motion import Motion
 from processing.skeletons import Skeleton
 from processing.smoothing.lstm.config import ModelConfig
-from processing.smoothing.lstm.data import heading_of, network_input, turned_root
 from processing.smoothing.lstm.features import decode_quats
+from processing.smoothing.lstm.inputs import heading_of, network_input, turned_root
 from processing.smoothing.lstm.windows import cut, stitch
 
 __all__ = ["BATCH_WINDOWS", "kept_mask", "denoise_with", "check_skeleton", "cached_loader"]

@@ -1,7 +1,7 @@
 """Torch-free inference: a network exported to ONNX at training time, run with onnxruntime.
 
-:func:`processing.smoothing.lstm.checkpoint.save` writes, next to every ``.pt`` checkpoint, an ``.onnx`` file
-with the same network (:mod:`processing.smoothing.lstm.export`) and, in its metadata under the key
+:func:`processing.training.checkpoint.save` writes, next to every ``.pt`` checkpoint, an ``.onnx`` file
+with the same network (:mod:`processing.training.export`) and, in its metadata under the key
 ``"jitterlab"``, the JSON of the model config, skeleton, post filter, split and validation metrics. Building
 stimuli needs only this file, numpy, scipy and onnxruntime. Its output equals the torch network's within 1e-5
 (float32 arithmetic in a different order; ``tests/processing/test_lstm_onnx.py``).

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from processing.smoothing.lstm.config import ModelConfig, TrainConfig
+from processing.smoothing.lstm.config import ModelConfig
+from processing.training.config import TrainConfig
 
 __all__ = [
     "DEFAULT_POST_FILTER", "PERJOINT_POST_FILTER", "NOISE_MIX", "PRESETS", "thesis_model", "default_model",
@@ -33,7 +34,7 @@ def residual_model() -> ModelConfig:
 
     The LSTM reads the detail the Gaussian filter (sigma 2 frames) removed, noisy minus filtered, and outputs a
     correction added to the filtered pose (the root excepted). Centred 32-frame windows, 2 x 64 hidden units
-    each way (about 200 000 weights, under 1 MB). Kept for :mod:`processing.smoothing.lstm.ablation`.
+    each way (about 200 000 weights, under 1 MB). Kept for :mod:`research.ablation`.
     """
     return ModelConfig(representation="rot6d", hidden_size=64, num_layers=2, bidirectional=True,
                        residual=True, window="centred", seq_len=32, correct_root=False, detail_only=True,
@@ -54,7 +55,7 @@ def residual_train(seed: int = 0) -> TrainConfig:
 
 
 def perjoint_model() -> ModelConfig:
-    """The previous default: the per-joint network (:mod:`processing.smoothing.lstm.perjoint`).
+    """The previous default: the per-joint network (:mod:`processing.training.perjoint`).
 
     One bidirectional 2 x 32 LSTM, shared by all joints, reads each joint's unwrapped rotation vector (the
     ``"rotvec"`` representation) and the detail a Gaussian filter (sigma 2 frames) removed, over centred
@@ -124,7 +125,7 @@ def default_train(seed: int = 0, clips: tuple[list[str], list[str]] | None = Non
 
 def scale_model() -> ModelConfig:
     """jitterlab's DeepMimic default (preset ``"default"``), the learned run removal: a scale network
-    (:mod:`processing.smoothing.lstm.scalenet`, 5 blocks of 32 channels, centred 128-frame windows, about 21 000
+    (:mod:`processing.training.scalenet`, 5 blocks of 32 channels, centred 128-frame windows, about 21 000
     weights) corrects the hand-made run removal's log-factor of every joint, where the correction is at least
     0.2, the root's fading out between 2.0 and 2.5 rad from the clip's mean heading; the pose, runs divided out,
     is then filtered by a Gaussian (sigma 2 frames)."""
@@ -157,7 +158,7 @@ def preset(name: str) -> tuple[ModelConfig, TrainConfig, dict[str, Any] | None]:
 
     ``"default"``: the DeepMimic default, the learned run removal (:func:`scale_model`); ``"smpl"``: the SMPL
     default, :func:`default_model` on the embedded clips retargeted to SMPL
-    (:mod:`processing.smoothing.lstm.smpl_data`; the learned run removal trained so failed on the BEDLAM clip,
+    (:mod:`processing.training.smpl_data`; the learned run removal trained so failed on the BEDLAM clip,
     models/README.md); ``"conv"``: the previous DeepMimic default (:func:`default_model`, a per-joint network
     correcting the pose, which never beat its untrained state); ``"perjoint"``: the one before; ``"thesis"``:
     the thesis's network (3.4).
@@ -165,7 +166,7 @@ def preset(name: str) -> tuple[ModelConfig, TrainConfig, dict[str, Any] | None]:
     if name == "default":
         return scale_model(), scale_train(), DEFAULT_POST_FILTER
     if name == "smpl":
-        from processing.smoothing.lstm.smpl_data import smpl_split
+        from processing.training.smpl_data import smpl_split
 
         split = smpl_split()
         return default_model(), default_train(clips=(split["train"], split["validation"])), DEFAULT_POST_FILTER

@@ -10,8 +10,10 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from processing.smoothing.lstm.config import ModelConfig, TrainConfig
-from processing.smoothing.lstm.train import EpochReport, TrainResult, train
+from processing.smoothing.lstm.config import ModelConfig
+from processing.training.config import TrainConfig
+from processing.training.epochs import EpochReport, TrainResult
+from processing.training.train import train
 
 __all__ = ["GridResult", "DEFAULT_SEQ_LENS", "DEFAULT_ACC_WEIGHTS", "search"]
 

@@ -28,9 +28,10 @@ from typing import Any
 import torch
 
 from processing.skeletons import Skeleton
-from processing.smoothing.lstm.config import ModelConfig, TrainConfig
-from processing.smoothing.lstm.model import Net, build_model
+from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.pipeline import cached_loader, check_skeleton
+from processing.training.config import TrainConfig
+from processing.training.model import Net, build_model
 
 __all__ = ["FORMAT", "Checkpoint", "save", "load", "load_cached"]
 
@@ -58,7 +59,7 @@ class Checkpoint:
 
 
 def save(path: str | Path, result: Any, post_filter: dict[str, Any] | None = None, onnx: bool = True) -> Path:
-    """Write ``result`` (a :class:`processing.smoothing.lstm.train.TrainResult`) to ``path``.
+    """Write ``result`` (a :class:`processing.training.train.TrainResult`) to ``path``.
 
     Written to a temporary file and renamed, so an interrupted save never leaves a half-written checkpoint.
     With ``onnx`` the same network goes to ``path`` with ``.onnx`` for its suffix, with the metadata that
@@ -93,7 +94,7 @@ def save(path: str | Path, result: Any, post_filter: dict[str, Any] | None = Non
         if os.path.exists(tmp):
             os.unlink(tmp)
     if onnx:
-        from processing.smoothing.lstm.export import export_onnx
+        from processing.training.export import export_onnx
 
         n_inputs = result.model.input_width(result.skeleton.n_joints)
         meta = {k: payload[k] for k in ("model", "train", "skeleton", "split", "metrics", "post_filter")}

@@ -21,8 +21,8 @@ import torch
 from torch import nn
 
 from processing.smoothing.lstm.config import ModelConfig
-from processing.smoothing.lstm.perjoint import PerJointConvNet, PerJointNet
-from processing.smoothing.lstm.scalenet import ScaleNet
+from processing.training.perjoint import PerJointConvNet, PerJointNet
+from processing.training.scalenet import ScaleNet
 
 __all__ = ["SmootherNet", "Net", "build_model"]
 

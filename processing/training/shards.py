@@ -16,8 +16,8 @@ import numpy as np
 
 from processing.motion import Motion
 from processing.skeletons import Skeleton
-from processing.smoothing.lstm.config import TrainConfig
-from processing.smoothing.lstm.data import load_clips, noisy_pairs
+from processing.training.config import TrainConfig
+from processing.training.data import load_clips, noisy_pairs
 
 __all__ = ["SHARD_CLIPS", "TrainingClips"]
 

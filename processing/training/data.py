@@ -13,13 +13,14 @@ import numpy as np
 
 from processing import rotations as rot
 from processing.motion import Motion
-from processing.smoothing.lstm.augment import augment
-from processing.smoothing.lstm.config import ModelConfig, TrainConfig
+from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.features import encode
+from processing.smoothing.lstm.inputs import heading_of, network_input, turned_root
 from processing.smoothing.lstm.windows import cut
+from processing.training.augment import augment
+from processing.training.config import TrainConfig
 
-__all__ = ["Windows", "noisy_pairs", "draw_copy", "make_windows", "load_clips", "network_input", "heading_of",
-           "turned_root"]
+__all__ = ["Windows", "noisy_pairs", "draw_copy", "make_windows", "load_clips"]
 
 
 @dataclass(frozen=True)
@@ -42,7 +43,7 @@ class Windows:
 def load_clips(names: list[str]) -> list[Motion]:
     """The clips named (embedded names or paths), all on one skeleton; a ValueError names the odd one out."""
     import processing
-    from processing.smoothing.lstm.smpl_data import PREFIX, load_smpl
+    from processing.training.smpl_data import PREFIX, load_smpl
 
     clips = [load_smpl(name) if name.startswith(PREFIX) else processing.load(name) for name in names]
     if not clips:
@@ -86,39 +87,6 @@ def draw_copy(clip: Motion, train: TrainConfig, rng: np.random.Generator,
     spec = train.noise_mix[int(rng.integers(len(train.noise_mix)))] if augmented and train.noise_mix \
         else train.noise
     return clean, spec, seed
-
-
-def heading_of(motion: Motion, model: ModelConfig) -> np.ndarray:
-    """The rotation (4,) the network's root is taken relative to: the clip's mean heading, or the identity."""
-    from processing.noise import clip_heading
-
-    return clip_heading(motion.rotations[:, 0]) if model.heading_frame else rot.IDENTITY.copy()
-
-
-def turned_root(motion: Motion, turn: np.ndarray) -> Motion:
-    """``motion`` with its root rotation left-multiplied by the unit quaternion ``turn`` (4,)."""
-    q = motion.rotations.copy()
-    q[:, 0] = rot.quat_multiply(turn, q[:, 0])
-    return motion.replace(rotations=rot.normalise(q))
-
-
-def network_input(motion: Motion, model: ModelConfig) -> np.ndarray:
-    """The network's input for a (noisy) motion, shape (T, C * F) float32.
-
-    Features of the time-unrolled rotations, then those of each of ``model.filters``' outputs, one block each;
-    with ``model.destep`` the filters see the motion with its detected distortion runs divided out.
-    """
-    blocks = [motion]
-    if model.filters:
-        from processing.smoothing import smooth
-
-        source = motion
-        if model.destep is not None:
-            from processing.smoothing.lstm.destep import destep
-
-            source = destep(motion, model.destep)
-        blocks += [smooth(source, f["method"], **f.get("params", {})) for f in model.filters]
-    return np.concatenate([encode(rot.unroll(m.rotations, axis=0), model.representation) for m in blocks], axis=1)
 
 
 def make_windows(pairs: list[tuple[Motion, Motion]], model: ModelConfig, stride: int) -> Windows:

@@ -9,7 +9,7 @@ clips samples and cannot learn the training clips' whole poses by heart (the ful
 training clips, models/README.md).
 
 Input and output. The input holds, per frame, ``C`` blocks of ``J * 3`` axis-angle features (the noisy pose,
-then each filter's output, :func:`processing.smoothing.lstm.data.network_input`). For joint ``j`` the LSTM reads
+then each filter's output, :func:`processing.training.data.network_input`). For joint ``j`` the LSTM reads
 its noisy rotation vector, the detail the last filter removed (noisy minus filtered) and a learned embedding of
 ``j``; the head gives a log-scale ``s`` and an additive correction ``d`` per frame, and the output is
 ``filtered * exp(s) + d``. The head starts at zero, so an untrained network is its filter.

@@ -1,7 +1,7 @@
 """What each change to the thesis's design is worth: the residual model (the previous default), one change undone
 at a time.
 
-    python -m processing.smoothing.lstm.ablation [--epochs 12]
+    python -m research.ablation [--epochs 12]
 
 Every variant trains for the same number of epochs (early stopping on), on the default split's training clips,
 and is scored on the validation clips (the default's 5 noise draws); the table is Markdown for
@@ -16,8 +16,9 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from processing.smoothing.lstm.config import ModelConfig, TrainConfig
-from processing.smoothing.lstm.presets import residual_model, residual_train
+from processing.smoothing.lstm.config import ModelConfig
+from processing.training.config import TrainConfig
+from processing.training.presets import residual_model, residual_train
 
 __all__ = ["VARIANTS", "variants", "main"]
 
@@ -54,7 +55,7 @@ def variants(names: Sequence[str], epochs: int) -> list[tuple[str, ModelConfig, 
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from processing.smoothing.lstm.train import train
+    from processing.training.train import train
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--epochs", type=int, default=12)

@@ -8,9 +8,9 @@ import torch
 from processing.motion import Motion
 from processing.skeletons import Skeleton
 from processing.smoothing.lstm.config import ModelConfig
-from processing.smoothing.lstm.model import Net
 from processing.smoothing.lstm.pipeline import BATCH_WINDOWS, denoise_with, kept_mask
-from processing.smoothing.lstm.scalenet import ScaleNet
+from processing.training.model import Net
+from processing.training.scalenet import ScaleNet
 
 __all__ = ["denoise", "predict", "kept_joints", "BATCH_WINDOWS"]
 

@@ -1,6 +1,6 @@
 """The comparison table: % of noise left (MPJPE and AAE) by checkpoints and filters on one clip split.
 
-    python -m processing.smoothing.lstm.compare --split test --noise final --seeds 0 1 2 3 4 \\
+    python -m research.compare --split test --noise final --seeds 0 1 2 3 4 \\
         --checkpoints models/thesis_lstm_mpjpe.pt models/deepmimic_lstm.pt --filters gaussian savgol butterworth
 
 Every method sees the same noisy clips (one per clip and seed). A checkpoint runs as the ``"lstm"`` method does
@@ -16,7 +16,7 @@ import sys
 from collections.abc import Callable, Sequence
 
 from processing.motion import Motion
-from processing.smoothing.lstm.evaluation import percent_left
+from processing.training.evaluation import percent_left
 
 __all__ = ["noisy_test_pairs", "compare", "format_table", "main"]
 
@@ -54,8 +54,8 @@ def _methods(checkpoints: Sequence[str], filters: Sequence[str], hybrid: str | N
     for path in checkpoints:
         methods[f"lstm {path}"] = functools.partial(smooth, method="lstm", checkpoint=path)
         if hybrid:
-            from processing.smoothing.lstm.checkpoint import load_cached
-            from processing.smoothing.lstm.infer import denoise
+            from processing.training.checkpoint import load_cached
+            from processing.training.infer import denoise
 
             def net_then_filter(m: Motion, p: str = path) -> Motion:
                 ckpt = load_cached(p)
@@ -69,7 +69,7 @@ def _methods(checkpoints: Sequence[str], filters: Sequence[str], hybrid: str | N
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m processing.smoothing.lstm.compare", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m research.compare", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--split", default="test", help="train, validation, test, all, or clip names (comma-separated)")
     parser.add_argument("--noise", default="final")

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import torch
 
-from processing.smoothing.lstm.features import decode_matrices, forward_kinematics
+from processing.training.kinematics import decode_matrices, forward_kinematics
 
 __all__ = ["LossSpec", "window_loss"]
 
@@ -20,7 +20,7 @@ class LossSpec:
     causal : only the last frame is scored, and the acceleration over the last three (the thesis); otherwise
         every frame of the window and every acceleration in it.
     representation : feature representation, for decoding to rotations.
-    rotation_weight, position_weight, acc_weight : see :class:`processing.smoothing.lstm.config.TrainConfig`.
+    rotation_weight, position_weight, acc_weight : see :class:`processing.training.config.TrainConfig`.
     parents : (J,) parent indices, offsets : (J, 3) tensor; used when ``position_weight > 0``.
     euclidean : position terms as mean joint distance (metres) and mean acceleration-error length, the
         quantities MPJPE and AAE report, instead of squared errors.

@@ -1,6 +1,6 @@
 """The default learned smoother against its targets: % of the noise's error left, with 95 % CIs, per condition.
 
-    python -m processing.smoothing.lstm.targets [--skeleton deepmimic_humanoid] [--seeds 20] [--out FILE.md]
+    python -m research.targets [--skeleton deepmimic_humanoid] [--seeds 20] [--out FILE.md]
 
 For each clip set (the test split; clips no model, tuning or selection saw: pybullet's five walker clips for
 the DeepMimic humanoid, the BEDLAM fixture when given with ``--bedlam``) and each noise condition (the final
@@ -120,12 +120,12 @@ def summarise(table: dict[str, np.ndarray], learned: str) -> dict[str, dict[str,
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m processing.smoothing.lstm.targets", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m research.targets", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--skeleton", default="deepmimic_humanoid", choices=["deepmimic_humanoid", "smpl22"])
     parser.add_argument("--seeds", type=int, default=20, help="noise seeds 0 .. N-1 per clip")
     parser.add_argument("--checkpoint", default="auto", help="the learned smoother (default: the skeleton's)")
-    parser.add_argument("--tune", type=Path, default=Path(__file__).resolve().parents[3] / "models" / "tune.json")
+    parser.add_argument("--tune", type=Path, default=Path(__file__).resolve().parents[1] / "models" / "tune.json")
     parser.add_argument("--bedlam", type=Path, help="a BEDLAM SMPL-X .npz to evaluate the SMPL model on")
     parser.add_argument("--conditions", nargs="+", default=list(CONDITIONS), choices=list(CONDITIONS))
     parser.add_argument("--sets", nargs="+", default=["test", "unseen"], choices=["test", "unseen"],
@@ -187,7 +187,7 @@ def _smpl_files(names: list[str]) -> list[str]:
     """Retargeted clips saved as native files (make_cases loads clips by name or path), in a temporary folder."""
     import tempfile
 
-    from processing.smoothing.lstm.smpl_data import load_smpl
+    from processing.training.smpl_data import load_smpl
 
     folder = Path(tempfile.mkdtemp(prefix="jitterlab-smpl-"))
     return [str(load_smpl(n).save(folder / (n.split("/")[-1] + ".npz"))) for n in names]

@@ -14,7 +14,7 @@ import torch
 from torch import nn
 
 from processing.smoothing.lstm.descale import INPUTS, LEVEL_CHANNEL, LEVEL_GAIN
-from processing.smoothing.lstm.perjoint import EMBEDDING, dilated_stack, run_blocks
+from processing.training.perjoint import EMBEDDING, dilated_stack, run_blocks
 
 __all__ = ["ScaleNet"]
 

@@ -1,6 +1,6 @@
 """How far a filter after run removal can take the acceleration error: the learned smoother's AAE taken apart.
 
-    python -m processing.smoothing.lstm.bound [--seeds 20] [--sets test unseen]
+    python -m research.bound [--seeds 20] [--sets test unseen]
 
 The default DeepMimic smoother is run removal (the network's distortion factors divided out) followed by linear
 filters (``models/README.md``). On the final noise model each row below gives the AAE that is left, as % of the
@@ -118,7 +118,7 @@ def bound_rows(clips: Sequence[str], seeds: Sequence[int], params: dict[str, Any
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m processing.smoothing.lstm.bound", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m research.bound", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", type=int, default=20, help="noise seeds 0 .. N-1 per clip")
     parser.add_argument("--checkpoint", default="auto", help="a run-removal smoother (default: the DeepMimic one)")
@@ -126,7 +126,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.seeds < 1:
         parser.error("--seeds must be at least 1")
-    from processing.smoothing.lstm.targets import _ci, _pct, deepmimic_sets
+    from research.targets import _ci, _pct, deepmimic_sets
 
     sets = {k: v for k, v in deepmimic_sets().items() if k.split()[0] in args.sets}
     print("| clips | final noise, AAE left as % of the noise's [95 % CI] | MPJPE % |\n|---|---|---:|")

@@ -1,10 +1,10 @@
-"""Training the scale network (:mod:`processing.smoothing.lstm.scalenet`) on the true distortion factors.
+"""Training the scale network (:mod:`processing.training.scalenet`) on the true distortion factors.
 
-The target is supervised and exact (:func:`processing.smoothing.lstm.descale.true_logscale`): every noisy copy
+The target is supervised and exact (:func:`processing.training.scale_targets.true_logscale`): every noisy copy
 is drawn twice from the same seed, once as it is and once with the jitter off, whose rotation vectors are the
 clean ones times each run's beta. The loss is the squared error of the predicted log-factor weighted by ``|r|``
 (the rotation error a wrong factor makes) times the joint's lever (the mean distance of the joints it moves,
-:func:`processing.smoothing.lstm.descale.lever`), so that joints count as they move the body. (The absolute error,
+:func:`processing.training.scale_targets.lever`), so that joints count as they move the body. (The absolute error,
 closer to MPJPE, left the network at its start: the median correction is none.) Each epoch draws fresh noisy
 copies (``noise_copies`` per clip, augmented, one entry of ``noise_mix`` each) from the seeded training stream; Adam's
 learning rate follows a cosine from ``lr`` to 0 over ``epochs``. The epoch kept is the one with the lowest
@@ -22,15 +22,25 @@ import torch
 
 from processing import noise
 from processing.motion import Motion
-from processing.smoothing.lstm.config import ModelConfig, TrainConfig
-from processing.smoothing.lstm.data import draw_copy, load_clips
-from processing.smoothing.lstm.descale import lever, scale_input, true_logscale
-from processing.smoothing.lstm.model import build_model
+from processing.smoothing.lstm.config import ModelConfig
+from processing.smoothing.lstm.descale import scale_input
 from processing.smoothing.lstm.windows import cut
+from processing.training.config import TrainConfig
+from processing.training.data import draw_copy, load_clips
+from processing.training.epochs import (
+    STREAM_TRAIN,
+    STREAM_VALIDATION,
+    Keeper,
+    TrainResult,
+    deterministic,
+    resolve_split,
+    score,
+)
+from processing.training.model import build_model
+from processing.training.scale_targets import lever, true_logscale
 
 __all__ = ["scale_windows", "train_scale"]
 
-_STREAM_TRAIN, _STREAM_VALIDATION = 0, 1
 
 
 def scale_windows(clips: list[Motion], model: ModelConfig, train: TrainConfig, rng: np.random.Generator,
@@ -68,11 +78,9 @@ def _loss(net: torch.nn.Module, x: torch.Tensor, y: torch.Tensor, w: torch.Tenso
 
 
 def train_scale(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[Any], None] | None = None,
-                post_filter: dict[str, Any] | None = None) -> Any:
-    """Train a scale network as the module docstring says; returns a ``train.TrainResult``."""
-    from processing.smoothing.lstm.train import Keeper, TrainResult, _deterministic, resolve_split, score
-
-    _deterministic(train_cfg.seed, train_cfg.threads)
+                post_filter: dict[str, Any] | None = None) -> TrainResult:
+    """Train a scale network as the module docstring says."""
+    deterministic(train_cfg.seed, train_cfg.threads)
     split = resolve_split(train_cfg)
     train_clips = load_clips(split["train"])
     skeleton = train_clips[0].skeleton
@@ -80,9 +88,9 @@ def train_scale(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[
     if not validation_clips[0].skeleton.same_as(skeleton):
         raise ValueError(f"validation clips use skeleton {validation_clips[0].skeleton.name!r}, "
                          f"training clips {skeleton.name!r}")
-    rng = np.random.default_rng([train_cfg.seed, _STREAM_TRAIN])
+    rng = np.random.default_rng([train_cfg.seed, STREAM_TRAIN])
     validation_pairs, (vx, vy, vw) = scale_windows(
-        validation_clips, model, train_cfg, np.random.default_rng([train_cfg.seed, _STREAM_VALIDATION]), False)
+        validation_clips, model, train_cfg, np.random.default_rng([train_cfg.seed, STREAM_VALIDATION]), False)
     net = build_model(model, skeleton.n_joints)
     optimiser = torch.optim.Adam(net.parameters(), lr=train_cfg.lr)
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, train_cfg.epochs)
