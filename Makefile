@@ -33,7 +33,7 @@ web: node-deps
 
 # The default LSTM checkpoints are committed; this retrains one only when it is missing.
 models: python-deps
-	test -f models/deepmimic_lstm.pt || $(BIN)/jitterlab train-lstm --default --out models/deepmimic_lstm.pt
+	test -f processing/models/deepmimic_lstm.pt || $(BIN)/jitterlab train-lstm --default --out processing/models/deepmimic_lstm.pt
 
 bundle: python-deps models
 	$(BIN)/jitterlab build $(DEMO_CONFIG) --out $(DEMO_BUNDLE)
@@ -53,6 +53,7 @@ test: install web bundle lint test-python test-web test-e2e test-install
 lint: python-deps node-deps
 	$(BIN)/ruff check .
 	$(BIN)/mypy
+	$(BIN)/lint-imports
 	npm run lint --workspace web
 
 test-python: python-deps

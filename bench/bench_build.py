@@ -2,7 +2,7 @@
 
 Prints wall times, stimuli per second and the cache's speed-up; and, for the two vectorised hot spots of the
 builder, the same work done frame by frame in Python, as a ratio. Run: .venv/bin/python bench/bench_build.py
-(the LSTM variant is swapped for the Gaussian filter with --without-lstm or when models/deepmimic_lstm.pt is
+(the LSTM variant is swapped for the Gaussian filter with --without-lstm or when processing/models/deepmimic_lstm.pt is
 not trained yet).
 """
 
@@ -27,9 +27,9 @@ from processing.stimuli.variants import lowest_point  # noqa: E402
 
 def _demo_plan(without_lstm: bool):
     text = (REPO / "survey_configs" / "demo.yaml").read_text()
-    lstm = (REPO / "models" / "deepmimic_lstm.pt").is_file() and not without_lstm
+    lstm = (REPO / "processing" / "models" / "deepmimic_lstm.pt").is_file() and not without_lstm
     if not lstm:
-        text = text.replace("  - name: lstm\n    params: {checkpoint: models/deepmimic_lstm.pt}\n", "  - gaussian\n")
+        text = text.replace("  - name: lstm\n    params: {checkpoint: deepmimic_lstm.pt}\n", "  - gaussian\n")
     return parse_config(text.encode(), file="demo.yaml", base_dir=REPO / "survey_configs"), lstm
 
 

@@ -19,9 +19,11 @@ from typing import Any
 
 import numpy as np
 
+from processing import resources
+
 __all__ = ["PRESETS", "PRESETS_FILE", "Target", "fit", "fit_all", "measure", "preset_names", "preset_params"]
 
-PRESETS_FILE = Path(__file__).resolve().parents[1] / "models" / "noise_presets.json"
+PRESETS_FILE = resources.packaged("noise_presets.json")
 FORMAT = "jitterlab-noise-presets/1"
 SOURCE = ("SmoothNet (Zeng et al., ECCV 2022), README of https://github.com/cure-lab/SmoothNet (commit 065387e), "
           "table '3D Keypoint Results', column 'MPJPE (Input/Output)' and 'Accel (Input/Output)', input values")

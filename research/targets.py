@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from processing import resources
 from processing.evaluation.conditions import CONDITIONS
 from processing.motion import Motion
 
@@ -125,7 +126,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--skeleton", default="deepmimic_humanoid", choices=["deepmimic_humanoid", "smpl22"])
     parser.add_argument("--seeds", type=int, default=20, help="noise seeds 0 .. N-1 per clip")
     parser.add_argument("--checkpoint", default="auto", help="the learned smoother (default: the skeleton's)")
-    parser.add_argument("--tune", type=Path, default=Path(__file__).resolve().parents[1] / "models" / "tune.json")
+    parser.add_argument("--tune", type=Path, default=resources.packaged("tune.json"))
     parser.add_argument("--bedlam", type=Path, help="a BEDLAM SMPL-X .npz to evaluate the SMPL model on")
     parser.add_argument("--conditions", nargs="+", default=list(CONDITIONS), choices=list(CONDITIONS))
     parser.add_argument("--sets", nargs="+", default=["test", "unseen"], choices=["test", "unseen"],

@@ -53,20 +53,21 @@ counterbalance:
 priority_rule: swap
 
 # The thesis's six versions. Filter parameters come from the tune result that `jitterlab tune` wrote
-# (models/tune.json, its mean-error search on the training clips): weight w = 0.75 on MPJPE for the MPJPE-priority
+# (tune.json, shipped with jitterlab: its mean-error search on the training clips): weight w = 0.75 on MPJPE for the MPJPE-priority
 # sets, w = 0.25 for the AAE-priority ones (the error tuned is w MPJPE + (1 - w) AAE, each relative to the noise).
 # survey_configs/thesis.yaml shows the thesis's own parameters written out instead.
 variants:
   - ground_truth
   - noisy
   - name: bspline
-    tune: {file: ../models/tune.json, weight: {mpjpe: 0.75, aae: 0.25}}
+    tune: {file: tune.json, weight: {mpjpe: 0.75, aae: 0.25}}
   - name: savgol
-    tune: {file: ../models/tune.json, weight: {mpjpe: 0.75, aae: 0.25}}
+    tune: {file: tune.json, weight: {mpjpe: 0.75, aae: 0.25}}
   - name: des
-    tune: {file: ../models/tune.json, weight: {mpjpe: 0.75, aae: 0.25}}
+    tune: {file: tune.json, weight: {mpjpe: 0.75, aae: 0.25}}
+  # the learned smoother jitterlab ships (it runs the model's .onnx export)
   - name: lstm
-    params: {checkpoint: models/deepmimic_lstm.pt}
+    params: {checkpoint: deepmimic_lstm.pt}
 
 sections:
   - id: jitter

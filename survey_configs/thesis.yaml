@@ -15,7 +15,8 @@
 # The LSTM checkpoints: the thesis kept its best model per metric (4.2.1: sequence length 5, acceleration weight
 # 0.25 for MPJPE, 0.75 for AAE). Train them on BEDLAM/AMASS files (SMPL skeleton) with
 #   jitterlab train-lstm --train-clips data/bedlam/train/*.npz --validation-clips data/bedlam/val/*.npz \
-#       --seq-len 5 --acc-weight 0.25 --out models/bedlam_lstm_mpjpe.pt      (and 0.75 -> _aae.pt)
+#       --seq-len 5 --acc-weight 0.25 --out survey_configs/bedlam_lstm_mpjpe.pt   (and 0.75 -> _aae.pt)
+# (a checkpoint's path in this file is taken relative to this file's folder)
 survey_id: thesis
 title: "Smoothing noisy 3D pose data: which motion looks best?"
 # A large seed: stimulus ids are derived from it, so it must not be guessable.
@@ -62,8 +63,8 @@ variants:
       aae: {alpha: 0.51, beta: 0.09}
   - name: lstm
     by_priority:
-      mpjpe: {checkpoint: models/bedlam_lstm_mpjpe.pt}
-      aae: {checkpoint: models/bedlam_lstm_aae.pt}
+      mpjpe: {checkpoint: ./bedlam_lstm_mpjpe.pt}
+      aae: {checkpoint: ./bedlam_lstm_aae.pt}
 
 sections:
   - id: jitter

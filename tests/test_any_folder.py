@@ -22,26 +22,27 @@ def test_commands_run_from_an_empty_folder(tmp_path):
     assert datasets.returncode == 0, datasets.stderr
     assert len(json.loads(datasets.stdout)["clips"]) == 15
 
-    # The tuned parameters come from the project's models/tune.json, not from ./models.
+    # The tuned parameters come from the shipped tune.json, not from a file of that name in the current folder.
+    (tmp_path / "tune.json").write_text("not a tune result")
     out = tmp_path / "evaluate"
     evaluate = _jitterlab(tmp_path, "evaluate", "--clips", "deepmimic/walk", "--seeds", "0", "--no-progress",
                           "--methods", "savgol:tune=0.75", "--out", str(out))
     assert evaluate.returncode == 0, evaluate.stderr
     doc = json.loads((out / "evaluate.json").read_text())
-    assert doc["config"]["tune"] == "models/tune.json"
+    assert doc["config"]["tune"] == "tune.json"
     assert doc["tables"]["methods"][1]["label"].startswith("savgol:tune=0.75 (window_length=")
 
     # A config's relative paths are taken from the config's folder: here its tune result, beside it.
     study = tmp_path / "study"
     study.mkdir()
-    (study / "tune.json").write_bytes((REPO / "models" / "tune.json").read_bytes())
+    (study / "tune.json").write_bytes((REPO / "processing" / "models" / "tune.json").read_bytes())
     config = (REPO / "tests" / "stimuli" / "small.yaml").read_text()
     tuned = "  - name: des\n    tune: {file: tune.json, weight: {mpjpe: 0.75, aae: 0.25}}\n"
     assert config.count("  - name: des\n    params: {alpha: 0.6, beta: 0.07}\n") == 1
     (study / "small.yaml").write_text(config.replace("  - name: des\n    params: {alpha: 0.6, beta: 0.07}\n", tuned))
     check = _jitterlab(tmp_path, "build", "study/small.yaml", "--check")
     assert check.returncode == 0, check.stderr
-    # The demo names its tune result relative to itself and its model as a project file.
+    # The demo names its tune result and its model as the files jitterlab ships.
     demo = _jitterlab(tmp_path, "build", str(REPO / "survey_configs" / "demo.yaml"), "--check")
     assert demo.returncode == 0, demo.stderr
 
@@ -49,4 +50,4 @@ def test_commands_run_from_an_empty_folder(tmp_path):
     publish = _jitterlab(tmp_path, "admin", "create", "--username", "r", "--password", "a long passphrase 42 x")
     assert publish.returncode == 0, publish.stderr
     assert (tmp_path / "state" / "jitterlab.sqlite3").is_file()
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["evaluate", "state", "study"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["evaluate", "state", "study", "tune.json"]

@@ -9,16 +9,15 @@ import sys
 from pathlib import Path
 
 from jitterlab.commands._smoothing_args import add_case_arguments, case_config, noise_params, resolve_cases
-from jitterlab.project import project_file
 
 HELP = ("Evaluate smoothing methods on noisy clips: MPJPE and AAE per frame and as % of the noise, printed and "
         "written as CSV, JSON and Markdown; --results-md writes docs/results.md.")
-DEFAULT_TUNE = "models/tune.json"
+DEFAULT_TUNE = "tune.json"  # the shipped tune result (processing/models/tune.json)
 DEFAULT_SEEDS = [0, 1, 2, 3, 4]
 RESULTS_SEEDS = 20  # --results-md with the default seeds uses 0 .. 19
 DEFAULT_BENCH = "bench/bench_smoothing.json"
 DEFAULT_SCALE = "bench/bench_scale.json"
-# Project files, found from the project folder wherever the command runs (recorded by these relative names).
+# The benchmark figures the results document quotes: files of the checkout `make results` runs in.
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -32,24 +31,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--tune", default=None, metavar="FILE",
                         help=f"tune result for the tuned rows (default: {DEFAULT_TUNE} if it exists)")
     parser.add_argument("--no-tune", action="store_true", help="no tuned rows")
-    parser.add_argument("--models-dir", default=str(project_file("models")),
-                        help="where LSTM checkpoints (*.pt) are (models/ of the project)")
+    parser.add_argument("--models-dir", default=None, metavar="DIR",
+                        help="where LSTM checkpoints (*.pt) are (default: the models jitterlab ships)")
     parser.add_argument("--no-lstm", action="store_true", help="no LSTM rows")
-    parser.add_argument("--out", default=str(project_file("build/evaluate")), metavar="DIR",
-                        help="folder for evaluate.csv, evaluate.json and evaluate.md (build/evaluate of the project)")
+    parser.add_argument("--out", default="build/evaluate", metavar="DIR",
+                        help="folder for evaluate.csv, evaluate.json and evaluate.md (default: build/evaluate)")
     parser.add_argument("--results-md", default=None, metavar="FILE",
                         help="also write the results document (docs/results.md): this evaluation with seeds "
                              f"0..{RESULTS_SEEDS - 1} (unless --seeds says otherwise) and every noise condition of "
                              "processing/evaluation/conditions.py")
-    parser.add_argument("--bench-json", default=str(project_file(DEFAULT_BENCH)), metavar="FILE",
+    parser.add_argument("--bench-json", default=DEFAULT_BENCH, metavar="FILE",
                         help=f"benchmark figures for the results document's closing note ({DEFAULT_BENCH})")
-    parser.add_argument("--scale-json", default=str(project_file(DEFAULT_SCALE)), metavar="FILE",
+    parser.add_argument("--scale-json", default=DEFAULT_SCALE, metavar="FILE",
                         help=f"bench/bench_scale.py's figures for the results document's speed section "
                              f"({DEFAULT_SCALE}, if it exists)")
 
 
 def run(args: argparse.Namespace) -> int:
     from processing import evaluation as ev
+    from processing import resources
     from processing.evaluation.engine import Engine, Progress
     from processing.evaluation.report import results_markdown
     from processing.evaluation.stream import CaseSet, NoiseSpec
@@ -62,15 +62,13 @@ def run(args: argparse.Namespace) -> int:
     clips, dataset = resolve_cases(args, args.clips, args.part)
     tune = None
     if not args.no_tune:
-        if args.tune is not None:
-            tune = load_result(args.tune)
-        elif project_file(DEFAULT_TUNE).is_file():
-            tune = load_result(project_file(DEFAULT_TUNE))
+        tune = load_result(args.tune if args.tune is not None else resources.packaged(DEFAULT_TUNE))
     if args.methods:
         variants = [ev.from_tune(ev.parse_variant(s), tune) for s in args.methods]
         tables_spec = {"methods": variants}
     else:
-        ckpts = [] if args.no_lstm else ev.checkpoints(args.models_dir)
+        shipped = [resources.packaged(n) for n in resources.packaged_names() if n.endswith(".pt")]
+        ckpts = [] if args.no_lstm else ev.checkpoints(args.models_dir) if args.models_dir else shipped
         tables_spec = ev.suite(tune, ckpts)
 
     params = noise_params(args.noise_param)

@@ -7,11 +7,10 @@ import json
 from pathlib import Path
 
 from jitterlab.commands._smoothing_args import add_case_arguments, case_config, noise_params, resolve_cases
-from jitterlab.project import project_file
 
 HELP = ("Tune smoothing parameters on the training clips (thesis grid searches and a mean-error optimiser) "
         "and write the result JSON that `jitterlab evaluate` and `jitterlab build` read.")
-DEFAULT_OUT = "models/tune.json"
+DEFAULT_OUT = "tune.json"  # in a checkout, --out processing/models/tune.json updates the shipped one
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -24,7 +23,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="weights w of MPJPE in w MPJPE + (1 - w) AAE (default: 0.75 0.5 0.25)")
     parser.add_argument("--no-thesis-strategies", action="store_true",
                         help="skip the thesis's standard and adaptive grid searches")
-    parser.add_argument("--out", default=str(project_file(DEFAULT_OUT)), help=f"result file (default: {DEFAULT_OUT})")
+    parser.add_argument("--out", default=DEFAULT_OUT,
+                        help=f"result file (default: {DEFAULT_OUT} in the current folder)")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -58,11 +58,11 @@ def prepare_clip(source: str, tile_seconds: float = DEFAULT_TILE_SECONDS) -> Mot
 
     ``tile_seconds=0`` leaves every clip as it is. Non-looping clips are never changed.
     """
-    import processing
+    from processing.datasets import load
 
     if not (isinstance(tile_seconds, int | float) and np.isfinite(tile_seconds) and tile_seconds >= 0):
         raise ValueError(f"tile_seconds must be a number >= 0, got {tile_seconds!r}")
-    motion = processing.load(source)
+    motion = load(source)
     if tile_seconds > 0 and motion.loop and motion.duration < tile_seconds:
         motion = motion.tile(tile_seconds)
     return motion

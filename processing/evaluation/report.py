@@ -191,22 +191,9 @@ def _scale(s: Mapping[str, Any]) -> list[str]:
     ]
 
 
-def results_markdown(
-    tables: Mapping[str, Sequence[Row]],
-    config: Mapping[str, Any],
-    tune: Mapping[str, Any] | None,
-    bench: Mapping[str, Any] | None,
-    clip_info: Sequence[Mapping[str, Any]],
-    undistorted: tuple[float, float] | None = None,
-    conditions: Mapping[str, Mapping[str, Any]] | None = None,
-    scale: Mapping[str, Any] | None = None,
-) -> str:
-    """The whole document as a string (ends with a newline).
-
-    ``undistorted``: the noise's pooled (MPJPE, AAE) on the same cases without limb distortion, if known.
-    ``conditions``: per further noise condition, ``{"model", "params", "rows"}``. ``scale``: the figures
-    ``bench/bench_scale.py`` wrote, for the speed section.
-    """
+def _setup(tables: Mapping[str, Sequence[Row]], config: Mapping[str, Any], tune: Mapping[str, Any] | None,
+           clip_info: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The document's title and its setup section: clips, noise, measures, intervals, tuning, what is left out."""
     noise = config["noise"]
     seeds = " ".join(map(str, config["seeds"]))
     lines = [
@@ -254,13 +241,33 @@ def results_markdown(
         lines.append(f"- Not applicable: {', '.join(config['other_skeleton'])} (trained for another skeleton than "
                      "these clips').")
     if not any(r.method == "lstm" for rows in tables.values() for r in rows) and not config.get("left_out"):
-        lines.append("- LSTM: no checkpoint (`models/*.pt`) was present, so there are no LSTM rows; `make models` "
-                     "then `make results` adds them.")
+        lines.append("- LSTM: no checkpoint (`processing/models/*.pt`) was present, so there are no LSTM rows; "
+                     "`make models` then `make results` adds them.")
     lines += [
-        "- Reproduce: `jitterlab tune` (writes `models/tune.json`, a few minutes), `python bench/bench_smoothing.py` "
-        "(writes `bench/bench_smoothing.json`), then `make results`. The same inputs (tune result, "
-        "benchmark file) give the same bytes.",
+        "- Reproduce: `jitterlab tune --out processing/models/tune.json` (a few minutes), "
+        "`python bench/bench_smoothing.py` (writes `bench/bench_smoothing.json`), then `make results`. The same "
+        "inputs (tune result, benchmark file) give the same bytes.",
     ]
+    return lines
+
+
+def results_markdown(
+    tables: Mapping[str, Sequence[Row]],
+    config: Mapping[str, Any],
+    tune: Mapping[str, Any] | None,
+    bench: Mapping[str, Any] | None,
+    clip_info: Sequence[Mapping[str, Any]],
+    undistorted: tuple[float, float] | None = None,
+    conditions: Mapping[str, Mapping[str, Any]] | None = None,
+    scale: Mapping[str, Any] | None = None,
+) -> str:
+    """The whole document as a string (ends with a newline).
+
+    ``undistorted``: the noise's pooled (MPJPE, AAE) on the same cases without limb distortion, if known.
+    ``conditions``: per further noise condition, ``{"model", "params", "rows"}``. ``scale``: the figures
+    ``bench/bench_scale.py`` wrote, for the speed section.
+    """
+    lines = _setup(tables, config, tune, clip_info)
     for priority in ("mpjpe", "aae"):
         title, thesis_tables, w = _TITLES[priority]
         lines += ["", f"## {title} (thesis tables {thesis_tables} form; tuned at w = {w})", "",

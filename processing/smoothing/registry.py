@@ -50,7 +50,7 @@ That module must call ``register(Method(name="lstm", params=(...), apply=...))``
     register(Method(
         name="lstm",
         summary="LSTM denoiser (thesis 3.4)",
-        params=(Param("checkpoint", str, default="models/deepmimic_lstm.pt", unit="path"),),
+        params=(Param("checkpoint", str, default="auto", unit="path"),),
         apply=_smooth_with_lstm,          # (motion, checkpoint=...) -> Motion
         causal=True,
     ))

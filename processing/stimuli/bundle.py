@@ -13,11 +13,11 @@ import hashlib
 import json
 import sys
 from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from processing.stimuli.bounds import add_bounds
+from processing.stimuli.digests import code_version, file_digest, write_json
 from processing.stimuli.gltf import stamp
 from processing.stimuli.plan import SetPlan, SurveyPlan, VariantPlan
 from processing.stimuli.record import write_record
@@ -90,7 +90,7 @@ def build_bundle(plan: SurveyPlan, out: str | Path, *, progress: bool = False, c
                 entries.append({"stimulus_id": sid, "file": f"stimuli/{sid}.glb", "bytes": len(data),
                                 "sha256": hashlib.sha256(data).hexdigest()})
                 key_stimuli[sid] = {
-                    "set_id": s.set_id, "variant": v.name, "method": v.method, "params": v.params,
+                    "set_id": s.set_id, "variant": v.name, "method": v.method, "params": v.shown_params,
                     "is_ground_truth": v.kind == "ground_truth", "is_noisy": v.kind == "noisy",
                     "is_attention_check": v.kind == "broken", "metrics": metrics,
                 }
@@ -98,7 +98,7 @@ def build_bundle(plan: SurveyPlan, out: str | Path, *, progress: bool = False, c
                 if plugin is not None:  # a method from another package: which one, which version
                     key_stimuli[sid]["plugin"] = plugin
                 if v.source is not None:  # a method's output computed elsewhere: which file exactly
-                    key_stimuli[sid]["source_sha256"] = _file_digest(v.source)
+                    key_stimuli[sid]["source_sha256"] = file_digest(v.source)
                 bar.update(1)
             listed[s.set_id] = sorted(entries, key=lambda e: e["stimulus_id"])
     wanted = {f"{sid}.glb" for sid in key_stimuli}
@@ -115,8 +115,8 @@ def build_bundle(plan: SurveyPlan, out: str | Path, *, progress: bool = False, c
     key = {"format": KEY_FORMAT, "survey_id": cfg.survey_id, "config_sha256": plan.config_sha256,
            "seed": cfg.seed, "sets": key_sets, "stimuli": key_stimuli}
     key["record"] = write_record(plan, out)  # record.json; in the key too, which the server keeps at publish
-    _write_json(out / "key.json", key)
-    _write_json(out / "manifest.json", manifest)
+    write_json(out / "key.json", key)
+    write_json(out / "manifest.json", manifest)
     total = sum(e["bytes"] for es in listed.values() for e in es)
     return BuildResult(out, len(key_stimuli), n_cached, total)
 
@@ -166,7 +166,7 @@ class _SetBuilder:
         data, metrics = self._make(v)
         if cache_dir is not None:
             glb.write_bytes(data)
-            _write_json(meta, {"sha256": hashlib.sha256(data).hexdigest(), "metrics": metrics})
+            write_json(meta, {"sha256": hashlib.sha256(data).hexdigest(), "metrics": metrics})
         return data, metrics, False
 
     def _make(self, v: VariantPlan) -> tuple[bytes, dict[str, float] | None]:
@@ -201,7 +201,7 @@ def _set_key(s: SetPlan) -> dict[str, Any]:
            "frames": s.n_frames, "fps": s.fps, "attention_check": s.attention_check}
     if s.noisy is not None:  # a real estimator's output instead of a noise model
         info = s.noisy
-        key["noise"] = {"source": info["file"], "sha256": _file_digest(info["source"]), "offset": info["offset"],
+        key["noise"] = {"source": info["file"], "sha256": file_digest(info["source"]), "offset": info["offset"],
                         "fps": info["fps"], "resampled": info["resampled"]}
     if s.load_options:
         key["bvh"] = s.load_options  # how the clip was read
@@ -244,30 +244,23 @@ def _manifest(plan: SurveyPlan, listed: dict[str, list[dict[str, Any]]]) -> dict
     }
 
 
-def _write_json(path: Path, data: Any) -> None:
-    text = json.dumps(data, sort_keys=True, indent=2, ensure_ascii=False, allow_nan=False) + "\n"
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(path)
-
-
 def _cache_key(s: SetPlan, v: VariantPlan) -> str:
     parts: dict[str, Any] = {
-        "code": code_version(), "clip": _file_digest(s.source), "cut": list(s.cut), "kind": v.kind,
-        "method": v.method, "params": v.params,
+        "code": code_version(), "clip": file_digest(s.source), "cut": list(s.cut), "kind": v.kind,
+        "method": v.method, "params": v.shown_params,
     }
     if v.kind != "ground_truth":
         parts["noise"] = [s.noise_model, s.noise_seed, s.noise_params]
     if s.noisy is not None:
-        parts["noisy"] = [s.noisy["file"], _file_digest(s.noisy["source"]), s.noisy["offset"], s.has_truth]
+        parts["noisy"] = [s.noisy["file"], file_digest(s.noisy["source"]), s.noisy["offset"], s.has_truth]
     if v.source is not None:
-        parts["source"] = _file_digest(v.source)
+        parts["source"] = file_digest(v.source)
     if s.load_options:
         parts["load"] = s.load_options
-    if isinstance(v.params.get("checkpoint"), str):
-        from jitterlab.project import locate
+    if isinstance(v.params.get("checkpoint"), str) and v.params["checkpoint"] != "auto":
+        from processing.resources import resolve
 
-        parts["checkpoint"] = _file_digest(str(locate(v.params["checkpoint"])))  # the file the method opens
+        parts["checkpoint"] = file_digest(str(resolve(v.params["checkpoint"])))  # the file the method opens
     plugin = _plugin(v)
     if plugin is not None:  # the plugin's code is not in code_version(): its version and file hash are
         parts["plugin"] = plugin
@@ -282,26 +275,3 @@ def _plugin(v: VariantPlan) -> dict[str, Any] | None:
 
     # Loading the config resolved every method's parameters, so a plugin it names is loaded by now.
     return provenance(v.method)
-
-
-@lru_cache(maxsize=64)
-def _file_digest(source: str) -> str:
-    from processing.datasets.embedded import EMBEDDED_PREFIX, embedded_path
-
-    path = embedded_path(source) if source.startswith(EMBEDDED_PREFIX) and not Path(source).exists() else Path(source)
-    try:
-        return hashlib.sha256(path.read_bytes()).hexdigest()
-    except OSError:
-        return f"missing:{source}"
-
-
-@lru_cache(maxsize=1)
-def code_version() -> str:
-    """Hash of every Python file of the ``processing`` package: any code change invalidates the cache."""
-    root = Path(__file__).resolve().parents[1]
-    h = hashlib.sha256()
-    for path in sorted(root.rglob("*.py")):
-        h.update(path.relative_to(root).as_posix().encode())
-        h.update(b"\0")
-        h.update(path.read_bytes())
-    return h.hexdigest()

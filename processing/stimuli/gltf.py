@@ -31,6 +31,7 @@ import numpy as np
 import pygltflib as gl
 
 from processing.motion import Motion
+from processing.skeletons import Skeleton
 from processing.stimuli.character import CharacterMesh, rest_positions
 
 __all__ = ["motion_to_glb", "position_grid", "quantised_rotations", "stamp", "stored", "GENERATOR", "QUANTIZATION"]
@@ -70,9 +71,20 @@ def motion_to_glb(motion: Motion, mesh: CharacterMesh) -> bytes:
         raise ValueError(f"mesh refers to joint {int(mesh.joints.max())}, the skeleton has {n_joints} joints")
     if n_joints > 255:
         raise ValueError(f"skeleton has {n_joints} joints; at most 255 fit the unsigned-byte JOINTS_0")
-    n_frames = motion.n_frames
-
     blob = _Blob()
+    accessors = _mesh_accessors(blob, mesh, skeleton) + _animation_accessors(blob, motion)
+    doc = _document(skeleton, accessors, blob)
+    return _pack(doc, bytes(blob.data))
+
+
+# Accessor indices: the mesh's (in _mesh_accessors' order), then the animation's (times, root translation, then
+# one rotation accessor per joint).
+(_POSITION, _NORMAL, _COLOR, _JOINTS, _WEIGHTS, _INDICES, _INVERSE_BIND,
+ _TIMES, _TRANSLATION, _FIRST_ROTATION) = range(10)
+
+
+def _mesh_accessors(blob: _Blob, mesh: CharacterMesh, skeleton: Skeleton) -> list[gl.Accessor]:
+    """The mesh's vertex attributes, indices and inverse bind matrices, added to ``blob``."""
     step, centre = position_grid(mesh.positions)
     # Vertex attributes start on 4-byte boundaries (KHR_mesh_quantization): a fourth, zero component pads them.
     grid = np.zeros((len(mesh.positions), 4), np.int16)
@@ -91,17 +103,12 @@ def motion_to_glb(motion: Motion, mesh: CharacterMesh) -> bytes:
     idx = blob.add(mesh.indices, gl.ELEMENT_ARRAY_BUFFER)
     # Rest rotations are identity, so each inverse bind matrix only undoes the joint's rest position; it first
     # turns the stored grid coordinates back into metres (step exact in float32: a power of two).
-    ibm = np.tile(np.eye(4), (n_joints, 1, 1))
+    ibm = np.tile(np.eye(4), (skeleton.n_joints, 1, 1))
     ibm[:, :3, 3] = centre - rest_positions(skeleton)
     ibm[:, :3, :3] *= step
     ibm_view = blob.add(np.ascontiguousarray(ibm.transpose(0, 2, 1)).astype(np.float32), None)  # column-major
-    times = (np.arange(n_frames) / motion.fps).astype(np.float32)
-    time_view = blob.add(times, None)
-    rot_view = blob.add(quantised_rotations(motion.rotations.transpose(1, 0, 2)), None)
-    trans_view = blob.add(motion.translation.astype(np.float32), None)
-
     n_vertices = len(mesh.positions)
-    accessors = [
+    return [
         _accessor(pos, _SHORT, n_vertices, "VEC3", grid[:, :3]),
         _accessor(nrm, _BYTE, n_vertices, "VEC3", normalized=True),
         _accessor(col, _UBYTE, n_vertices, "VEC4", normalized=True),
@@ -109,64 +116,66 @@ def motion_to_glb(motion: Motion, mesh: CharacterMesh) -> bytes:
         _accessor(wgt, _UBYTE, n_vertices, "VEC4", normalized=True),
         _accessor(idx, gl.UNSIGNED_SHORT if mesh.indices.dtype == np.uint16 else gl.UNSIGNED_INT,
                   len(mesh.indices), "SCALAR"),
-        _accessor(ibm_view, _FLOAT, n_joints, "MAT4"),
-        _accessor(time_view, _FLOAT, n_frames, "SCALAR", times[:, None]),
-        _accessor(trans_view, _FLOAT, n_frames, "VEC3"),
-    ]
-    first_rot = len(accessors)
-    accessors += [
-        _accessor(rot_view, _SHORT, n_frames, "VEC4", normalized=True, byte_offset=j * n_frames * 8)
-        for j in range(n_joints)
+        _accessor(ibm_view, _FLOAT, skeleton.n_joints, "MAT4"),
     ]
 
+
+def _animation_accessors(blob: _Blob, motion: Motion) -> list[gl.Accessor]:
+    """Key times, the root's translation and each joint's rotations, added to ``blob``."""
+    n_frames = motion.n_frames
+    times = (np.arange(n_frames) / motion.fps).astype(np.float32)
+    time_view = blob.add(times, None)
+    rot_view = blob.add(quantised_rotations(motion.rotations.transpose(1, 0, 2)), None)
+    trans_view = blob.add(motion.translation.astype(np.float32), None)
+    return [
+        _accessor(time_view, _FLOAT, n_frames, "SCALAR", times[:, None]),
+        _accessor(trans_view, _FLOAT, n_frames, "VEC3"),
+    ] + [
+        _accessor(rot_view, _SHORT, n_frames, "VEC4", normalized=True, byte_offset=j * n_frames * 8)
+        for j in range(motion.skeleton.n_joints)
+    ]
+
+
+def _document(skeleton: Skeleton, accessors: list[gl.Accessor], blob: _Blob) -> gl.GLTF2:
+    """The glTF document: the joints as nodes, one skinned mesh, one animation of every joint."""
+    n_joints = skeleton.n_joints
     children = [np.flatnonzero(skeleton.parents == j).tolist() for j in range(n_joints)]
     nodes = [
         gl.Node(name=name, translation=_floats(skeleton.offsets[j]), children=children[j] or [])
         for j, name in enumerate(skeleton.joint_names)
     ]
     nodes.append(gl.Node(mesh=0, skin=0))
-    samplers = [gl.AnimationSampler(input=7, output=first_rot + j, interpolation="LINEAR") for j in range(n_joints)]
-    samplers.append(gl.AnimationSampler(input=7, output=8, interpolation="LINEAR"))
+    samplers = [gl.AnimationSampler(input=_TIMES, output=_FIRST_ROTATION + j, interpolation="LINEAR")
+                for j in range(n_joints)]
+    samplers.append(gl.AnimationSampler(input=_TIMES, output=_TRANSLATION, interpolation="LINEAR"))
     channels = [
         gl.AnimationChannel(sampler=j, target=gl.AnimationChannelTarget(node=j, path="rotation"))
         for j in range(n_joints)
     ]
     channels.append(gl.AnimationChannel(sampler=n_joints, target=gl.AnimationChannelTarget(node=0, path="translation")))
-
-    doc = gl.GLTF2(
+    attributes = gl.Attributes(POSITION=_POSITION, NORMAL=_NORMAL, COLOR_0=_COLOR, JOINTS_0=_JOINTS,
+                               WEIGHTS_0=_WEIGHTS)
+    material = gl.Material(
+        pbrMetallicRoughness=gl.PbrMetallicRoughness(baseColorFactor=[1.0, 1.0, 1.0, 1.0], metallicFactor=0.0,
+                                                     roughnessFactor=0.65),
+        doubleSided=False,
+    )
+    return gl.GLTF2(
         asset=gl.Asset(version="2.0", generator=GENERATOR, extras={"stimulus": "0" * 16}),
         extensionsUsed=[QUANTIZATION],
         extensionsRequired=[QUANTIZATION],
         scene=0,
         scenes=[gl.Scene(nodes=[0, n_joints])],
         nodes=nodes,
-        meshes=[
-            gl.Mesh(
-                primitives=[
-                    gl.Primitive(
-                        attributes=gl.Attributes(POSITION=0, NORMAL=1, COLOR_0=2, JOINTS_0=3, WEIGHTS_0=4),
-                        indices=5,
-                        material=0,
-                        mode=gl.TRIANGLES,
-                    )
-                ]
-            )
-        ],
-        materials=[
-            gl.Material(
-                pbrMetallicRoughness=gl.PbrMetallicRoughness(
-                    baseColorFactor=[1.0, 1.0, 1.0, 1.0], metallicFactor=0.0, roughnessFactor=0.65
-                ),
-                doubleSided=False,
-            )
-        ],
-        skins=[gl.Skin(joints=list(range(n_joints)), inverseBindMatrices=6, skeleton=0)],
+        meshes=[gl.Mesh(primitives=[gl.Primitive(attributes=attributes, indices=_INDICES, material=0,
+                                                 mode=gl.TRIANGLES)])],
+        materials=[material],
+        skins=[gl.Skin(joints=list(range(n_joints)), inverseBindMatrices=_INVERSE_BIND, skeleton=0)],
         animations=[gl.Animation(samplers=samplers, channels=channels)],
         accessors=accessors,
         bufferViews=blob.views,
         buffers=[gl.Buffer(byteLength=len(blob.data))],
     )
-    return _pack(doc, bytes(blob.data))
 
 
 def position_grid(positions: np.ndarray) -> tuple[float, np.ndarray]:

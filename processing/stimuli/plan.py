@@ -16,9 +16,17 @@ class VariantPlan:
 
     name: str
     method: str
-    params: dict[str, Any]
+    params: dict[str, Any]  # as the method is called: a file parameter as the file's absolute path
     kind: str
     source: str | None = None  # kind source: the file's absolute path
+    # File parameters as the config writes them (relative to its folder, or a shipped model's name): what the key
+    # and the record show, so that neither depends on where the study folder is.
+    written: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def shown_params(self) -> dict[str, Any]:
+        """The parameters as the key and the record show them (file parameters as written)."""
+        return {**self.params, **self.written}
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,7 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
+from processing.stimuli.digests import code_version, file_digest, write_json
 from processing.stimuli.plan import SetPlan, SurveyPlan
 
 __all__ = ["RECORD_FORMAT", "PLANNED_TESTS", "study_record", "write_record"]
@@ -55,7 +56,7 @@ def study_record(plan: SurveyPlan, code_sha256: str, clip_sha256: dict[str, str]
         variants with their resolved parameters) and ``analysis`` (the config's ``analysis`` block, the
         criteria of its sections and the tests the report runs).
     """
-    import jitterlab
+    from processing.resources import version
 
     cfg = plan.config
     presets = _presets(plan)
@@ -66,7 +67,7 @@ def study_record(plan: SurveyPlan, code_sha256: str, clip_sha256: dict[str, str]
         seeds["noise"][s.set_id] = s.noise_seed
         variants = []
         for v in s.variants:
-            variants.append({"name": v.name, "method": v.method, "kind": v.kind, "params": v.params})
+            variants.append({"name": v.name, "method": v.method, "kind": v.kind, "params": v.shown_params})
             if v.kind == "broken":
                 seeds["attention_check"][s.set_id] = v.params["seed"]
             elif "seed" in v.params:
@@ -81,7 +82,7 @@ def study_record(plan: SurveyPlan, code_sha256: str, clip_sha256: dict[str, str]
         "format": RECORD_FORMAT,
         "survey_id": cfg.survey_id,
         "config": {"file": Path(plan.file).name, "sha256": plan.config_sha256},
-        "jitterlab": {"version": jitterlab.__version__, "code_sha256": code_sha256},
+        "jitterlab": {"version": version(), "code_sha256": code_sha256},
         "seeds": seeds,
         "counterbalance": cfg.counterbalance.model_dump(),
         "priority_rule": cfg.priority_rule,
@@ -110,9 +111,7 @@ def _presets(plan: SurveyPlan) -> dict[str, str | None]:
 
 def write_record(plan: SurveyPlan, out: Path) -> dict[str, Any]:
     """Write ``out/record.json`` for ``plan`` and return the record (the builder puts it into the key too)."""
-    from processing.stimuli.bundle import _file_digest, _write_json, code_version
-
-    clips = {s.source: _file_digest(s.source) for s in plan.all_sets()}
+    clips = {s.source: file_digest(s.source) for s in plan.all_sets()}
     record = study_record(plan, code_version(), clips)
-    _write_json(Path(out) / "record.json", record)
+    write_json(Path(out) / "record.json", record)
     return record

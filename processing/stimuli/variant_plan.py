@@ -10,6 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from processing import resources
 from processing.motion import Motion
 from processing.stimuli.plan import VariantPlan
 from processing.stimuli.schema import SPECIAL_METHODS, VariantSpec
@@ -89,7 +90,8 @@ class VariantResolver:
             from processing.tuning.results import load_result, tuned_params
 
             try:
-                result = self._tune_results.get(v.tune.file) or load_result(self.base_dir / v.tune.file)
+                file = resources.resolve(v.tune.file, self.base_dir)
+                result = self._tune_results.get(v.tune.file) or load_result(file)
                 self._tune_results[v.tune.file] = result
                 params.update(tuned_params(result, v.method_name, weight, v.tune.strategy))
             except ValueError as exc:
@@ -100,27 +102,19 @@ class VariantResolver:
             resolved = resolve(v.method_name, params, n_frames=n_frames, fps=fps)
         except ValueError as exc:
             raise self.fail(path, str(exc)) from None
+        written: dict[str, str] = {}
         for spec in get(v.method_name).params:
             # Checked now, not halfway through a build.
-            if spec.unit == "path" and resolved[spec.name] != "auto":
-                found = self._path_param(resolved[spec.name])
-                if found is None:
-                    raise self.fail(path, f"{v.method_name}: {spec.name} {resolved[spec.name]!r} is not a file "
-                                    f"(relative paths are looked up in the folder jitterlab runs in, {Path.cwd()}, "
-                                    f"the jitterlab project, then the config's folder, {self.base_dir})")
-                resolved[spec.name] = found
-        return VariantPlan(v.name, v.method_name, resolved, "method")
-
-    def _path_param(self, value: str) -> str | None:
-        """A file parameter as the method will open it: as written when it is found from the working folder or
-        the project (so the key does not depend on where either is), else the config-relative file's path."""
-        from jitterlab.project import PROJECT_ROOT, portable
-
-        p = Path(value).expanduser()
-        if p.is_file() or (not p.is_absolute() and (PROJECT_ROOT / p).is_file()):
-            return value
-        near = self.base_dir / p
-        return portable(near) if not p.is_absolute() and near.is_file() else None
+            value = resolved[spec.name]
+            if spec.unit == "path" and value != "auto":
+                found = resources.resolve(value, self.base_dir)
+                if not found.is_file():
+                    raise self.fail(path, f"{v.method_name}: {spec.name} {value!r} is not a file (a path is taken "
+                                    f"relative to the config's folder, {self.base_dir}; shipped models: "
+                                    f"{', '.join(n for n in resources.packaged_names() if n.endswith('.onnx'))})")
+                written[spec.name] = str(value)
+                resolved[spec.name] = str(value) if resources.is_packaged(value) else str(found.resolve())
+        return VariantPlan(v.name, v.method_name, resolved, "method", written=written)
 
     def no_duplicates(self, variants: list[VariantPlan], path: str) -> None:
         seen: list[tuple[str, str]] = []

@@ -7,7 +7,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import yaml
+
+from processing.stimuli.config import ConfigError
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -88,26 +91,34 @@ def test_check_reports_every_shape_problem_at_once(tmp_path):
     assert single.returncode == 2 and single.stderr.count("\n") == 1
 
 
-def test_a_checkpoint_is_found_from_the_project_or_the_configs_folder_whatever_folder_we_run_in(tmp_path,
+def test_a_checkpoint_is_a_shipped_model_or_a_file_beside_the_config_whatever_folder_we_run_in(tmp_path,
                                                                                               monkeypatch):
+    from processing.resources import packaged
     from processing.stimuli import load_config
 
     study = tmp_path / "study"
     study.mkdir()
-    (study / "ckpt.pt").write_bytes((REPO / "models" / "deepmimic_lstm.pt").read_bytes())
+    (study / "ckpt.pt").write_bytes(packaged("deepmimic_lstm.pt").read_bytes())
     text = (REPO / "tests" / "stimuli" / "three_sections.yaml").read_text().replace("../data/bvh/walk.bvh",
                                                                                      "deepmimic/run")
-    for value in ("models/deepmimic_lstm.pt", "ckpt.pt"):
+    elsewhere = tmp_path / "elsewhere"
+    (elsewhere / "models").mkdir(parents=True)
+    (elsewhere / "models" / "x.pt").write_bytes(b"")  # a file in the current folder is never looked up
+    monkeypatch.chdir(elsewhere)
+    for value, used in (("deepmimic_lstm.pt", "deepmimic_lstm.pt"), ("ckpt.pt", str(study / "ckpt.pt"))):
         config = text.replace("  - name: butterworth\n    params: {cutoff: 4.0, order: 2}",
                               f"  - name: lstm\n    params: {{checkpoint: {value}}}")
         (study / "survey.yaml").write_text(config)
-        elsewhere = tmp_path / "elsewhere"
-        elsewhere.mkdir(exist_ok=True)
-        monkeypatch.chdir(elsewhere)
-        plan = load_config(study / "survey.yaml")
-        used = plan.all_sets()[0].variants[-1].params["checkpoint"]
-        # the project's file as written (the key does not depend on the checkout); the config's by its path
-        assert used == ("models/deepmimic_lstm.pt" if value.startswith("models") else str(study / "ckpt.pt"))
+        variant = load_config(study / "survey.yaml").all_sets()[0].variants[-1]
+        # the method opens the shipped model by its name, the config's file by its absolute path; the key and
+        # the record show both as written, so they do not depend on where the study folder is
+        assert variant.params["checkpoint"] == used
+        assert variant.shown_params["checkpoint"] == value
+    (study / "survey.yaml").write_text(text.replace("  - name: butterworth\n    params: {cutoff: 4.0, order: 2}",
+                                                    "  - name: lstm\n    params: {checkpoint: models/x.pt}"))
+    with pytest.raises(ConfigError, match=r"checkpoint 'models/x.pt' is not a file \(a path is taken relative to "
+                                          r"the config's folder"):
+        load_config(study / "survey.yaml")
 
 
 def test_a_starter_config_keeps_a_completion_code_of_digits_as_text():

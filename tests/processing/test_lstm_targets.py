@@ -32,7 +32,7 @@ def test_paired_difference_is_the_difference_of_the_pooled_percentages_with_its_
 
 def test_baseline_column_of_a_checkpoint_against_itself_is_zero(capsys):
     code = main(["--seeds", "1", "--sets", "test", "--conditions", "final",
-                 "--baseline", "models/deepmimic_lstm.onnx"])
+                 "--baseline", "deepmimic_lstm.onnx"])
     assert code == 0
     row = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| test split")][0]
     assert row.endswith("| +0.00 [+0.00, +0.00] | +0.00 [+0.00, +0.00] |")

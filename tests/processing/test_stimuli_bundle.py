@@ -239,12 +239,9 @@ def test_noise_is_reproducible_from_the_recorded_seed(bundle):
 def test_demo_survey_builds_and_every_file_validates(tmp_path):
     """The issue's done-when: the demo bundle builds and all its files validate (its speed: bench/bench_build.py).
 
-    `make bundle` trains models/deepmimic_lstm.pt first; until that checkpoint exists (a fresh checkout before
-    `make models`) the LSTM variant is swapped for another method so that the rest is still checked.
+    The LSTM variant runs the shipped model (processing/models/deepmimic_lstm.onnx).
     """
     text = (REPO / "survey_configs" / "demo.yaml").read_text()
-    if not (REPO / "models" / "deepmimic_lstm.pt").is_file():
-        text = text.replace("  - name: lstm\n    params: {checkpoint: models/deepmimic_lstm.pt}\n", "  - gaussian\n")
     plan = parse_config(text.encode(), file="demo.yaml", base_dir=REPO / "survey_configs")
     result = build_bundle(plan, tmp_path / "demo", cache=False)
     assert result.n_stimuli == 60

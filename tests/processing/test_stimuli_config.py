@@ -87,8 +87,8 @@ def test_demo_config_has_the_thesis_design(tmp_path):
     checkpoint = tmp_path / "lstm.pt"
     checkpoint.write_bytes(b"")
     text = (REPO / "survey_configs" / "demo.yaml").read_text()
-    assert "checkpoint: models/deepmimic_lstm.pt" in text
-    text = text.replace("checkpoint: models/deepmimic_lstm.pt", f"checkpoint: {checkpoint}")
+    assert "checkpoint: deepmimic_lstm.pt" in text
+    text = text.replace("checkpoint: deepmimic_lstm.pt", f"checkpoint: {checkpoint}")
     plan = parse_config(text.encode(), file="demo.yaml", base_dir=REPO / "survey_configs")
     cfg = plan.config
     assert [v.name for v in cfg.variants] == list(THESIS_VARIANTS)
@@ -182,7 +182,7 @@ def test_thesis_config_without_the_data_names_the_missing_file():
          "demo.yaml: sections[0].sets[0].clip: cannot load clip 'data/missing.npz': no such file"),
         ("    method: gaussian", "    method: lstm\n    params: {checkpoint: models/none.pt}",
          "demo.yaml: variants[5]: lstm: checkpoint 'models/none.pt' is not a file "
-         "(relative paths are looked up in the folder "),
+         "(a path is taken relative to the config's folder, "),
         ("redirect_url: \"https:", "redirect_url: \"ftp:", "demo.yaml: completion.redirect_url: String should match"),
         ("broken: {replaces: noisy,", "broken: {replaces: nosy,",
          "demo.yaml: attention_check.broken.replaces: no variant 'nosy' (variants: ground_truth, noisy, "),

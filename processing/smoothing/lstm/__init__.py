@@ -5,7 +5,7 @@ the ``.onnx`` file that training exports (:mod:`runtime`); torch is imported onl
 checkpoint that has no ``.onnx`` beside it::
 
     processing.smooth(motion, "lstm")                      # the default model of the motion's skeleton
-    processing.smooth(motion, "lstm", checkpoint="models/deepmimic_lstm.onnx")
+    processing.smooth(motion, "lstm", checkpoint="deepmimic_lstm.onnx")  # a shipped model, or any path
 
 Modules (numpy, scipy and onnxruntime; no torch): :mod:`config` (what a model is), :mod:`features` (rotation
 representations), :mod:`inputs` (what a network reads), :mod:`windows` (cutting and stitching, padding),
@@ -27,8 +27,9 @@ register(Method(
     name="lstm",
     summary="learned denoiser (thesis 3.4; by default jitterlab's per-joint model for the motion's skeleton)",
     params=(Param("checkpoint", str, default=DEFAULT_CHECKPOINT, unit="path",
-                  help="'auto' (the skeleton's default model), or an .onnx or .pt file written by "
-                       "`jitterlab train-lstm`; relative paths also looked up in the project"),),
+                  help="'auto' (the skeleton's default model), a shipped model's file name (deepmimic_lstm.onnx, "
+                       "smpl_lstm.onnx), or an .onnx or .pt file written by `jitterlab train-lstm` (in a survey "
+                       "config, relative to the config's folder)"),),
     apply=smooth_with_checkpoint,
     causal=False,
 ))

@@ -10,24 +10,19 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from processing import resources
 from processing.motion import Motion
 
 __all__ = ["AUTO", "DEFAULT_MODELS", "smooth_with_checkpoint", "find_checkpoint", "resolve_model"]
 
-# The repository root, where the committed models/ live: processing/smoothing/lstm/method.py -> 3 levels up.
-_PROJECT = Path(__file__).resolve().parents[3]
 AUTO = "auto"
-# The default learned smoother of each built-in skeleton (models/README.md).
-DEFAULT_MODELS = {"deepmimic_humanoid": "models/deepmimic_lstm.onnx", "smpl22": "models/smpl_lstm.onnx"}
+# The default learned smoother of each built-in skeleton, shipped as package data (processing/models/README.md).
+DEFAULT_MODELS = {"deepmimic_humanoid": "deepmimic_lstm.onnx", "smpl22": "smpl_lstm.onnx"}
 
 
 def find_checkpoint(checkpoint: str | Path) -> Path:
-    """``checkpoint`` as given if it exists, else a relative path looked up under the project root."""
-    p = Path(checkpoint)
-    if p.is_file() or p.is_absolute():
-        return p
-    candidate = _PROJECT / p
-    return candidate if candidate.is_file() else p
+    """The file ``checkpoint`` names: a packaged model's bare name (``"deepmimic_lstm.onnx"``), or a path."""
+    return resources.resolve(checkpoint)
 
 
 def resolve_model(checkpoint: str | Path, skeleton_name: str) -> Path:
