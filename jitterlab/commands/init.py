@@ -104,7 +104,7 @@ by side and rank them; the report says which version they prefer and how sure we
 ```sh
 jitterlab build survey.yaml --check                 # every problem at once, each with its key path
 jitterlab build survey.yaml --out build/bundle      # the characters, manifest.json (public), key.json (private)
-python -m processing.stimuli.preview build/bundle jitter-1 build/jitter-1.png   # a still of one set
+jitterlab preview build/bundle jitter-1 build/jitter-1.png   # a still of one set
 jitterlab publish build/bundle                      # into the survey database (DATABASE_URL)
 jitterlab serve                                     # participants: /s/{survey_id}; researchers: /admin
 jitterlab report {survey_id} --out build/report     # figures, tables and the tidy CSV, once answers are in

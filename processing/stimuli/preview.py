@@ -2,21 +2,19 @@
 
 For the researcher: each character is labelled with its variant from ``key.json``. Usage::
 
-    python -m processing.stimuli.preview build/demo jitter-1 docs/screenshots/set-characters.png --time 1.2
+    jitterlab preview build/demo jitter-1 docs/screenshots/set-characters.png --time 1.2
 """
 
 from __future__ import annotations
 
-import argparse
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 
 from processing.stimuli.readback import GlbCharacter, read_glb
 
-__all__ = ["render_set", "main"]
+__all__ = ["render_set"]
 
 _LIGHT = np.array([0.35, -0.55, 0.75])  # matplotlib axes (x, -z, y): from the front-left, above
 
@@ -108,22 +106,3 @@ def _view_of(character: GlbCharacter, frame: int) -> tuple[np.ndarray, np.ndarra
     angle = np.radians(25.0) - np.arctan2(forward[0], forward[2])
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]]), shift
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m processing.stimuli.preview", description=__doc__.split("\n")[0])
-    parser.add_argument("bundle")
-    parser.add_argument("set_id")
-    parser.add_argument("out")
-    parser.add_argument("--time", type=float, default=1.0, help="seconds into the animation")
-    args = parser.parse_args(argv)
-    try:
-        print(render_set(args.bundle, args.set_id, args.out, time_s=args.time))
-    except (ValueError, OSError) as exc:
-        print(f"preview: error: {exc}", file=sys.stderr)
-        return 2
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -311,3 +311,13 @@ def test_preview_draws_the_set_from_its_files(built, tmp_path):
     assert (image[..., :3].mean(axis=-1) < 0.3).mean() > 0.005
     with pytest.raises(ValueError, match="set_id: no set 'jitter-9'"):
         render_set(out, "jitter-9", tmp_path / "x.png")
+
+
+def test_the_preview_command_writes_the_still_and_names_a_wrong_set(built, tmp_path, capsys):
+    from jitterlab.cli import main as cli
+
+    _, out, _ = built
+    assert cli(["preview", str(out), "jitter-1", str(tmp_path / "cli.png"), "--time", "0.5"]) == 0
+    assert (tmp_path / "cli.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert cli(["preview", str(out), "jitter-9", str(tmp_path / "none.png")]) == 2
+    assert "set_id: no set 'jitter-9'" in capsys.readouterr().err

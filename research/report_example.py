@@ -1,6 +1,6 @@
 """Make the report's four box-plot panels for a seeded synthetic response set (docs/report-example.png).
 
-    python -m server.report.example --out docs/report-example.png [--participants 24] [--seed 0]
+    python -m research.report_example --out docs/report-example.png [--participants 24] [--seed 0]
 
 Everything goes through the real path: a synthetic bundle is published into a temporary SQLite database,
 simulated participants complete the survey through the participant API (Flask test client), and the report is
