@@ -5,7 +5,8 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -165,6 +166,9 @@ class Motion:
         Clip name for tables and plots.
     loop : bool
         The clip is a cycle: its last frame repeats the first pose one stride further on.
+    metadata : Mapping
+        What the reader decided while reading the source and why, e.g. a BVH file's
+        ``{"bvh": {"units": "cm", "units_reason": "...", "reference_root": [...]}}``; kept by :meth:`replace`.
     """
 
     rotations: np.ndarray
@@ -174,6 +178,7 @@ class Motion:
     source: str = ""
     clip: str = ""
     loop: bool = False
+    metadata: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         r = np.array(self.rotations, dtype=np.float64)
@@ -197,6 +202,9 @@ class Motion:
         object.__setattr__(self, "rotations", r)
         object.__setattr__(self, "translation", t)
         object.__setattr__(self, "fps", float(self.fps))
+        if not isinstance(self.metadata, Mapping):
+            raise ValueError(f"{where}: metadata must be a mapping, got {type(self.metadata).__name__}")
+        object.__setattr__(self, "metadata", dict(self.metadata))
 
     # -- shape -----------------------------------------------------------------------------------------------
     @property

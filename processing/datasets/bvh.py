@@ -6,10 +6,16 @@ MOTION block, a plain table of numbers, is read by numpy in one go and converted
 - every ``ROOT``/``JOINT`` as a joint, with its name as written; ``End Site`` offsets are not joints;
 - each joint's rotation order from its channel list: ``Zrotation Xrotation Yrotation`` is the intrinsic rotation
   ``R = Rz Rx Ry`` applied to column vectors, the BVH convention (scipy ``from_euler("ZXY", ..., degrees=True)``);
-- the root's position channels as the root translation; a non-root joint's position channels must be constant
-  (bone lengths are fixed here) and become its offset;
+- a reference root: a chain of nodes above the body that each have one child with position channels of its own
+  and either never move or hand the translation to that child (Bandai Namco's ``joint_Root`` above ``Hips``; the
+  ``Armature``/``Reference`` nodes of Unity, MotionBuilder and Mixamo exports) is no joint: its motion, moving or
+  not, is composed into the body's root rotation and translation, and ``metadata["bvh"]["reference_root"]``
+  names the nodes dropped;
+- the body root's position channels as the root translation; any other joint's position channels must be
+  constant (bone lengths are fixed here) and become its offset, whatever its OFFSET line says;
 - units: BVH does not state them. ``units="auto"`` picks metres, centimetres, millimetres or inches, whichever
-  makes the rest pose's height closest to a person's 1.7 m (ratio on a log scale); pass ``units=`` to say it;
+  makes the rest pose's extent, joints and End Sites, closest to a person's 1.7 m (ratio on a log scale); what it
+  picked and why is ``metadata["bvh"]["units"]`` and ``["units_reason"]``; pass ``units=`` to say it;
 - up axis: y, as BVH conventionally is; ``up="z"`` turns a z-up file to y-up (every offset, translation and local
   rotation is conjugated by -90 degrees about x, so the rest pose is y-up too).
 
@@ -63,22 +69,34 @@ def load_bvh(path: str | Path, units: str | float = "auto", up: str = "y") -> Mo
     lines = _lines(path)
     motion_at = _check_layout(path, lines)
     joints = _hierarchy(path)
-    names, parents, offsets, channels = _flatten(joints)
+    names, parents, offsets, channels, ends = _flatten(joints)
     fps, frames = _frames(path, lines, motion_at, sum(len(c) for c in channels))
-    rotations, translation, offsets = _convert(path, frames, names, channels, offsets)
-    scale = _scale(path, units, offsets, parents)
+    rotations, positions, static = _convert(path, frames, names, channels, offsets)
+    body = _reference_chain(parents, channels, static, positions)
+    dropped = names[:body]
+    offsets = _fixed_bones(path, names, channels, positions, body)
+    root_rotation, translation = _compose_root(rotations, positions, body)
+    rotations = rotations[:, body:].copy()
+    rotations[:, 0] = root_rotation
+    names, offsets, ends = names[body:], offsets[body:].copy(), ends[body:]
+    parents = [p - body if p >= body else -1 for p in parents[body:]]
+    offsets[0] = 0.0  # the root's place is its translation
+    scale, units_info = _scale(path, units, offsets, parents, ends)
     offsets, translation = offsets * scale, translation * scale
     if up == "z":
         turn = _Z_UP_TO_Y_UP.as_quat()
         offsets, translation = _Z_UP_TO_Y_UP.apply(offsets), _Z_UP_TO_Y_UP.apply(translation)
         rotations = rot.quat_multiply(rot.quat_multiply(turn, rotations), rot.quat_conjugate(turn))
-    fixed = tuple(not any(c.endswith("rotation") for c in cs) for cs in channels)
+    fixed = tuple(not any(c.endswith("rotation") for c in cs) for cs in channels[body:])
     forward, lateral = body_axes(names, _rest(offsets, parents))
     skeleton = Skeleton(name=f"bvh/{path.stem}", joint_names=tuple(names), parents=np.array(parents),
                         offsets=offsets, fixed=fixed, forward=forward, lateral=lateral, ground_clearance=0.02)
+    reference = {"reference_root": dropped,
+                 "reference_root_moves": bool(body and not static[:body].all())} if body else {}
     try:
         return Motion(rotations=rot.unroll(rot.normalise(rotations), axis=0), translation=translation, fps=fps,
-                      skeleton=skeleton, source=str(path), clip=path.stem, loop=False)
+                      skeleton=skeleton, source=str(path), clip=path.stem, loop=False,
+                      metadata={"bvh": {**units_info, **reference, "up": up}})
     except ValueError as exc:
         raise MotionError(path, str(exc)) from None
 
@@ -149,11 +167,13 @@ def _error_line(path: Path) -> int:
     return head.count(b"\n") + (0 if head.endswith(b"\n") else 1)
 
 
-def _flatten(container) -> tuple[list[str], list[int], np.ndarray, list[list[str]]]:
+def _flatten(container) -> tuple[list[str], list[int], np.ndarray, list[list[str]], list[np.ndarray | None]]:
+    """Names, parents, offsets (J, 3), channels and, for each joint without children, its End Site's offset."""
     names: list[str] = []
     parents: list[int] = []
     offsets: list[tuple[float, float, float]] = []
     channels: list[list[str]] = []
+    ends: list[np.ndarray | None] = []
     stack = [(container.Root, -1)]
     while stack:  # depth first, so every parent precedes its children as in the file
         joint, parent = stack.pop()
@@ -161,9 +181,11 @@ def _flatten(container) -> tuple[list[str], list[int], np.ndarray, list[list[str
         parents.append(parent)
         offsets.append((joint.Offset.x, joint.Offset.y, joint.Offset.z))
         channels.append(list(joint.Channels))
+        # bvhio keeps an End Site on every joint (a default one where the file has none): a leaf's is the file's
+        ends.append(None if joint.Children else np.array([joint.EndSite.x, joint.EndSite.y, joint.EndSite.z]))
         index = len(names) - 1
         stack.extend((child, index) for child in reversed(joint.Children))
-    return names, parents, np.array(offsets, dtype=np.float64), channels
+    return names, parents, np.array(offsets, dtype=np.float64), channels, ends
 
 
 def _frames(path: Path, lines: list[str], motion_at: int, width: int) -> tuple[float, np.ndarray]:
@@ -209,10 +231,12 @@ def _numbers(tokens: list[str]) -> bool:
 
 def _convert(path: Path, frames: np.ndarray, names: list[str], channels: list[list[str]],
              offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each joint's local rotation (T, J, 4) and local position (T, J, 3), its position channels where it has
+    them and its OFFSET where not, and which joints' channels stay constant over the clip (J,)."""
     n_frames, n_joints = frames.shape[0], len(names)
     rotations = np.tile(rot.IDENTITY, (n_frames, n_joints, 1))
-    translation = np.zeros((n_frames, 3))
-    offsets = offsets.copy()
+    positions = np.broadcast_to(offsets, (n_frames, n_joints, 3)).copy()
+    static = np.ones(n_joints, dtype=bool)
     start = 0
     by_order: dict[str, list[tuple[int, list[int]]]] = {}
     for j, cs in enumerate(channels):  # one pass over the joints, none over frames
@@ -221,18 +245,10 @@ def _convert(path: Path, frames: np.ndarray, names: list[str], channels: list[li
             raise MotionError(path, f"joint {names[j]!r}: unknown channel {unknown[0]!r}")
         cols = {c: start + k for k, c in enumerate(cs)}
         start += len(cs)
-        position = [cols.get(f"{a}position") for a in "XYZ"]
-        if any(c is not None for c in position):
-            values = np.stack([frames[:, c] if c is not None else np.full(n_frames, offsets[j, k])
-                               for k, c in enumerate(position)], axis=1)
-            if j == 0:
-                translation = values
-            else:
-                spread = float(np.abs(values - values[0]).max())
-                if spread > 1e-6 * max(1.0, float(np.abs(values).max())):
-                    raise MotionError(path, f"joint {names[j]!r}: position channels change over the clip (by up "
-                                      f"to {spread:g} file units); jitterlab keeps bone lengths fixed")
-                offsets[j] = values[0]
+        static[j] = all(_spread(frames[:, c]) == 0.0 for c in cols.values())
+        for k, axis in enumerate("XYZ"):
+            if f"{axis}position" in cols:
+                positions[:, j, k] = frames[:, cols[f"{axis}position"]]
         order = "".join(c[0] for c in cs if c.endswith("rotation"))
         if order:
             by_order.setdefault(order, []).append((j, [cols[f"{a}rotation"] for a in order]))
@@ -241,10 +257,58 @@ def _convert(path: Path, frames: np.ndarray, names: list[str], channels: list[li
         angles = frames[:, [c for _, cols in entries for c in cols]].reshape(n_frames * len(js), len(order))
         quats = Rotation.from_euler(order, angles, degrees=True).as_quat()
         rotations[:, js] = quats.reshape(n_frames, len(js), 4)
-    if channels and not any(c.endswith("position") for c in channels[0]):
-        translation = np.tile(offsets[0], (n_frames, 1))
-    offsets[0] = 0.0  # the root's place is its translation
-    return rotations, translation, offsets
+    return rotations, positions, static
+
+
+def _spread(values: np.ndarray) -> float:
+    """How far ``values`` (T, ...) stray from their first frame; 0.0 within float text's rounding."""
+    spread = float(np.abs(values - values[0]).max())
+    return 0.0 if spread <= 1e-6 * max(1.0, float(np.abs(values).max())) else spread
+
+
+def _reference_chain(parents: list[int], channels: list[list[str]], static: np.ndarray,
+                     positions: np.ndarray) -> int:
+    """Index of the body's root: the first joint below the chain of reference nodes that the file starts with.
+
+    A node is a reference node (Bandai Namco's ``joint_Root``, the ``Armature``/``Reference`` node of Unity,
+    MotionBuilder and Mixamo exports) when it has exactly one child joint, that child has position channels of its
+    own, and either the node never moves or the child's position channels change: either way the body's root
+    motion is the composition of the chain, and the node is no bone of the body's. A single-child root whose child
+    has no position channels is a body joint, and stays.
+    """
+    body = 0
+    while True:
+        children = [j for j, p in enumerate(parents) if p == body]
+        if len(children) != 1 or not any(c.endswith("position") for c in channels[children[0]]):
+            return body
+        child = children[0]
+        if not (static[body] or _spread(positions[:, child]) > 0):
+            return body
+        body = child
+
+
+def _compose_root(rotations: np.ndarray, positions: np.ndarray, body: int) -> tuple[np.ndarray, np.ndarray]:
+    """World rotation (T, 4) and position (T, 3) of joint ``body`` at the end of the chain 0 -> 1 -> ... -> body
+    (depth-first order puts a single-child chain at the first indices)."""
+    world = Rotation.from_quat(rotations[:, 0])
+    where = positions[:, 0].copy()
+    for j in range(1, body + 1):  # the chain's length: one or two nodes
+        where = where + world.apply(positions[:, j])
+        world = world * Rotation.from_quat(rotations[:, j])
+    return world.as_quat(), where
+
+
+def _fixed_bones(path: Path, names: list[str], channels: list[list[str]], positions: np.ndarray,
+                 body: int) -> np.ndarray:
+    """The (J, 3) offsets below the body's root: position channels must equal one value over the clip."""
+    offsets = positions[0].copy()
+    for j in range(body + 1, len(names)):  # once per joint, vectorised over frames
+        if any(c.endswith("position") for c in channels[j]):
+            spread = _spread(positions[:, j])
+            if spread > 0:
+                raise MotionError(path, f"joint {names[j]!r}: position channels change over the clip (by up "
+                                  f"to {spread:g} file units); jitterlab keeps bone lengths fixed")
+    return offsets
 
 
 def _rest(offsets: np.ndarray, parents: list[int]) -> np.ndarray:
@@ -254,15 +318,22 @@ def _rest(offsets: np.ndarray, parents: list[int]) -> np.ndarray:
     return pos
 
 
-def _scale(path: Path, units: str | float, offsets: np.ndarray, parents: list[int]) -> float:
+def _scale(path: Path, units: str | float, offsets: np.ndarray, parents: list[int],
+           ends: list[np.ndarray | None]) -> tuple[float, dict]:
+    """Metres per file unit, and what was chosen and why (for the motion's metadata)."""
     if isinstance(units, str) and units in UNITS:
-        return UNITS[units]
+        return UNITS[units], {"units": units, "units_reason": "given"}
     if isinstance(units, int | float) and not isinstance(units, bool) and math.isfinite(units) and units > 0:
-        return float(units)
+        return float(units), {"units": float(units), "units_reason": "given (metres per file unit)"}
     if units != "auto":
         raise ValueError(f"units must be 'auto', one of {', '.join(UNITS)} or metres per unit, got {units!r}")
     rest = _rest(offsets, parents)
-    height = float(np.ptp(rest, axis=0).max())
+    tips = [rest[j] + e for j, e in enumerate(ends) if e is not None]
+    points = np.concatenate([rest, np.array(tips).reshape(-1, 3)])
+    height = float(np.ptp(points, axis=0).max())
     if height <= 0:
         raise MotionError(path, "every offset is zero, so the skeleton's size (and units) cannot be told")
-    return min(UNITS.values(), key=lambda s: abs(math.log(height * s / _PERSON_M)))
+    name = min(UNITS, key=lambda u: abs(math.log(height * UNITS[u] / _PERSON_M)))
+    reason = (f"auto: the rest pose (joints and End Sites) spans {height:.4g} file units, {height * UNITS[name]:.3g}"
+              f" m in {name}, the unit nearest a person's {_PERSON_M} m")
+    return UNITS[name], {"units": name, "units_reason": reason}
