@@ -98,8 +98,10 @@ def run(args: argparse.Namespace) -> int:
     config["tune"] = None if tune is None else (args.tune or DEFAULT_TUNE)
     config["left_out"] = skipped
     config["other_skeleton"] = other_skeleton
+    protocol = _protocol(args, cases)
+    config["protocol"] = protocol
     for name, table in tables.items():
-        print(f"\n{_title(name)}\n{ev.table_text(table)}")
+        print(f"\n{_title(name)}: {protocol}\n{ev.table_text(table)}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     doc = {"format": "jitterlab-evaluate/1", "config": config,
@@ -109,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
                                     "rows": [r.to_dict() for r in c["rows"]]} for name, c in extra.items()}
     (out / "evaluate.json").write_text(json.dumps(doc, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
     (out / "evaluate.csv").write_text(ev.table_csv(tables), encoding="utf-8")
-    md = "\n\n".join(f"## {_title(name)}\n\n{ev.table_markdown(t)}" for name, t in tables.items())
+    md = "\n\n".join(f"## {_title(name)}\n\n{protocol}.\n\n{ev.table_markdown(t)}" for name, t in tables.items())
     (out / "evaluate.md").write_text(md + "\n", encoding="utf-8")
     print(f"\nwrote {out / 'evaluate.csv'}, {out / 'evaluate.json'}, {out / 'evaluate.md'}")
 
@@ -173,6 +175,15 @@ def _conditions(args, cases, variants, engine, progress) -> dict:
 def _relabelled(row, variant):
     # Two tables may show the same computed row under their own label (e.g. the thesis's AAE parameters).
     return dataclasses.replace(row, label=variant.label, group=variant.group)
+
+
+def _protocol(args, cases) -> str:
+    """The evaluation protocol in words, for every table's caption: noise, clips x seeds, raw or tiled."""
+    shape = f"{args.noise} noise, {len(cases.clips)} clips x {len(cases.seeds)} seeds, 95 % CI with noise seeds as draws and clips as strata"
+    if args.tile_seconds == 0:
+        return f"{shape}; protocol: raw (no clip tiled)"
+    return (f"{shape}; protocol: tiled (looping clips shorter than {args.tile_seconds:g} s repeated to it with "
+            "Motion.tile; clips that do not loop, such as every BVH and AMC file, raw)")
 
 
 def _title(name: str) -> str:

@@ -22,11 +22,13 @@ def load(source: str | Path, **options: Any) -> Motion:
     source : str or Path
         An embedded clip name such as ``"deepmimic/walk"``; a BEDLAM or AMASS ``.npz`` (SMPL-X poses (T, 165) or
         SMPL-H poses (T, 156), reduced to the 22 SMPL body joints); a native jitterlab ``.npz``; a BVH file
-        (``.bvh`` or starting with ``HIERARCHY``, on its own skeleton); or a DeepMimic motion file (JSON with 44
-        numbers a frame, whatever its name).
+        (``.bvh`` or starting with ``HIERARCHY``, on its own skeleton); an Acclaim ``.amc`` (the CMU Motion Capture
+        Database) on the ``.asf`` beside it; or a DeepMimic motion file (JSON with 44 numbers a frame, whatever
+        its name).
     **options
         Passed to the format's reader, e.g. ``up="z"`` for an SMPL file whose axes cannot be told from its keys,
-        ``units="cm"`` for a BVH file (see :func:`processing.datasets.bvh.load_bvh`).
+        ``units="cm"`` for a BVH file (see :func:`processing.datasets.bvh.load_bvh`), ``asf=``, ``fps=`` for an
+        AMC file (see :func:`processing.datasets.amc.load_amc`).
 
     Returns
     -------
@@ -59,6 +61,12 @@ def load(source: str | Path, **options: Any) -> Motion:
         from processing.datasets.bvh import load_bvh
 
         return load_bvh(path, **options)
+    if path.suffix.lower() == ".amc":
+        from processing.datasets.amc import load_amc
+
+        return load_amc(path, **options)
+    if path.suffix.lower() == ".asf":
+        raise MotionError(name, "an ASF file holds a skeleton, not motion: load an .amc file beside it")
     from processing.datasets.deepmimic import load_deepmimic
 
     return load_deepmimic(path, **options)
