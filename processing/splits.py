@@ -76,8 +76,10 @@ def resolve_clips(spec: list[str] | str, seed: int = 0) -> list[str]:
 
 
 # Files a dataset folder is searched for: the formats processing.load reads (BEDLAM/AMASS/native .npz,
-# DeepMimic JSON motions, BVH).
-MOTION_SUFFIXES = (".npz", ".json", ".txt", ".bvh")
+# DeepMimic JSON motions, BVH, Acclaim AMC). A .json beside a .bvh or .amc of the same name is that file's labels
+# (as in the Bandai Namco dataset), not a motion.
+MOTION_SUFFIXES = (".npz", ".json", ".txt", ".bvh", ".amc")
+_LABELLED = (".bvh", ".amc")
 
 
 def is_dataset(spec: str) -> bool:
@@ -86,7 +88,8 @@ def is_dataset(spec: str) -> bool:
 
 
 def dataset_files(spec: str) -> list[str]:
-    """The motion files of a folder (recursively, by :data:`MOTION_SUFFIXES`) or of a glob, sorted.
+    """The motion files of a folder (recursively, by :data:`MOTION_SUFFIXES`) or of a glob, sorted; a .json that
+    labels a .bvh or .amc of the same name is left out.
 
     Raises ValueError naming ``spec`` when nothing matches.
     """
@@ -96,9 +99,15 @@ def dataset_files(spec: str) -> list[str]:
     else:
         files = [Path(p) for p in glob.glob(spec, recursive=True) if Path(p).is_file()]
         what = "no file matches the pattern"
+    files = [p for p in files if not (p.suffix.lower() == ".json" and _labels(p))]
     if not files:
         raise ValueError(f"{spec}: {what}")
     return sorted(str(p) for p in files)
+
+
+def _labels(path: Path) -> bool:
+    """``path`` (a .json) labels a motion file of the same name beside it."""
+    return any(path.with_suffix(s).is_file() or path.with_suffix(s.upper()).is_file() for s in _LABELLED)
 
 
 def dataset_split(spec: str, split_file: str | None = None, seed: int = 0) -> Split:

@@ -179,7 +179,8 @@ def _relabelled(row, variant):
 
 def _protocol(args, cases) -> str:
     """The evaluation protocol in words, for every table's caption: noise, clips x seeds, raw or tiled."""
-    shape = f"{args.noise} noise, {len(cases.clips)} clips x {len(cases.seeds)} seeds, 95 % CI with noise seeds as draws and clips as strata"
+    shape = (f"{args.noise} noise, {len(cases.clips)} clips x {len(cases.seeds)} seeds, 95 % CI with noise seeds "
+             "as draws and clips as strata")
     if args.tile_seconds == 0:
         return f"{shape}; protocol: raw (no clip tiled)"
     return (f"{shape}; protocol: tiled (looping clips shorter than {args.tile_seconds:g} s repeated to it with "
