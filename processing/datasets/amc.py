@@ -80,7 +80,10 @@ def load_amc(path: str | Path, asf: str | Path | None = None, fps: float = CMU_F
     asf_path = Path(asf) if asf is not None else find_asf(path)
     if not asf_path.is_file():
         raise MotionError(path, f"skeleton file {asf_path} does not exist")
-    skel = read_asf(asf_path)
+    try:
+        skel = read_asf(asf_path)
+    except MotionError as exc:  # named from the motion the user loaded, then the skeleton file and its line
+        raise MotionError(path, f"skeleton file {exc}") from None
     scale = INCH / skel.length if scale is None else scale
     order = _joints(skel)
     values = _frames(path, skel, order)

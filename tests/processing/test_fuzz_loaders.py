@@ -344,3 +344,61 @@ def test_oversized_text_file_is_refused_without_parsing(workdir):
     with path.open("wb") as fh:  # sparse: 65 MB declared, nothing written
         fh.truncate(65 * 1024 * 1024)
     assert "too large" in str(must_fail(path))
+
+
+# -- Acclaim ASF/AMC ----------------------------------------------------------------------------------------
+
+_AMC_DIR = Path(__file__).resolve().parents[1] / "data" / "amc"
+
+
+@FUZZ
+@given(which=st.sampled_from(["07.asf", "07_01.amc"]), cut=st.floats(0.0, 0.999),
+       edits=st.lists(st.tuples(st.floats(0.0, 0.999), st.integers(0, 255)), max_size=8))
+def test_truncated_or_corrupted_asf_amc_load_or_give_a_clear_error(workdir, which, cut, edits):
+    folder = workdir / "acclaim"
+    folder.mkdir(exist_ok=True)
+    for name in ("07.asf", "07_01.amc"):
+        raw = bytearray((_AMC_DIR / name).read_bytes())
+        if name == which:
+            for where, value in edits:
+                raw[int(where * len(raw))] = value
+            raw = raw[: max(1, int(len(raw) * (1 - cut / 2)))]  # keep at least half: a cut in the frames too
+        (folder / name).write_bytes(bytes(raw))
+    outcome = load_outcome(folder / "07_01.amc")
+    if isinstance(outcome, Motion):
+        assert np.all(np.isfinite(outcome.positions())) and outcome.fps == 120.0
+
+
+_AMC_LINES = st.lists(st.one_of(
+    st.sampled_from(["1", "2", "-3", "99999999999999999999", ":DEGREES", ":RADIANS", "root", "lfemur 1 2",
+                     "lfemur 1 2 3", "root 0 1 2 3 4 5", "ltibia 1e308", "ltibia nan", "head 1 2 3", "x", ""]),
+    st.text(alphabet="0123456789 .-eE:abc", max_size=20)), max_size=40)
+
+
+@FUZZ
+@given(lines=_AMC_LINES)
+def test_any_amc_text_is_a_motion_or_a_clear_error(workdir, lines):
+    folder = workdir / "acclaim-lines"
+    folder.mkdir(exist_ok=True)
+    (folder / "07.asf").write_bytes((_AMC_DIR / "07.asf").read_bytes())
+    path = folder / "07_09.amc"
+    path.write_text("\n".join(lines) + "\n")
+    outcome = load_outcome(path)
+    if isinstance(outcome, Motion):
+        assert np.all(np.isfinite(outcome.positions()))
+
+
+@FUZZ
+@given(cut=st.floats(0.0, 0.999),
+       edits=st.lists(st.tuples(st.floats(0.0, 0.999), st.sampled_from(list(b"0123456789-.{} \nJOINTEnd"))),
+                      max_size=6))
+def test_a_corrupted_reference_root_bvh_loads_or_gives_a_clear_error(workdir, cut, edits):
+    from tests.processing.test_bvh_reference_root import bandai_layout
+
+    raw = bytearray(bandai_layout().encode())
+    for where, value in edits:
+        raw[int(where * len(raw))] = value
+    path = _write(workdir, "bandai.bvh", bytes(raw[: max(1, int(len(raw) * (1 - cut / 3)))]))
+    outcome = load_outcome(path)
+    if isinstance(outcome, Motion):
+        assert np.all(np.isfinite(outcome.positions()))
