@@ -9,7 +9,9 @@ The entry point's name (``median``) is the method's name in configs and on the c
 either a :class:`processing.smoothing.registry.Method` (parameter specs with ranges, seconds, a ``check``) or a
 plain channel filter ``f(x, fps, *, name=default, ...)`` whose keyword parameters become the specs (type from
 the default or the annotation, no range). A config can also name such an object directly by its import path,
-``method: "my_package.filters:median"``, without an entry point.
+``method: "my_package.filters:median"``, without an entry point; a module file beside the config
+(``mymethods.py`` for ``"mymethods:smooth"``, or a package folder ``mymethods/``) is found there first, without
+``PYTHONPATH`` (:func:`add_folder`, which the config loader calls with the config's folder).
 
 Either way the method goes through the same registry as the built-in ones (validation, seconds/frames, the
 unit-quaternion check); built-in names take precedence over an entry point of the same name. Where a method
@@ -24,6 +26,7 @@ import hashlib
 import importlib
 import inspect
 import re
+import sys
 from functools import lru_cache
 from importlib import metadata
 from pathlib import Path
@@ -31,12 +34,37 @@ from typing import Any
 
 from processing.smoothing.registry import Method, Param
 
-__all__ = ["ENTRY_POINT_GROUP", "entry_points", "is_import_path", "load", "provenance"]
+__all__ = ["ENTRY_POINT_GROUP", "add_folder", "entry_points", "is_import_path", "load", "provenance"]
 
 ENTRY_POINT_GROUP = "jitterlab.methods"
 _IMPORT_PATH = re.compile(r"^[A-Za-z_][\w]*(\.[A-Za-z_]\w*)*:[A-Za-z_]\w*(\.[A-Za-z_]\w*)*$")
 _TYPES = (bool, int, float, str)
 _PROVENANCE: dict[str, dict[str, Any]] = {}
+_FOLDERS: list[Path] = []
+
+
+def add_folder(folder: str | Path) -> None:
+    """Look for an import path's module in ``folder`` (a config's folder) before the installed packages."""
+    path = Path(folder).resolve()
+    if path not in _FOLDERS:
+        _FOLDERS.insert(0, path)
+
+
+def _import(module_name: str) -> Any:
+    """The module, from a folder of :func:`add_folder` when its top package is a file or folder there."""
+    top = module_name.split(".", 1)[0]
+    for folder in _FOLDERS:
+        if (folder / f"{top}.py").is_file() or (folder / top / "__init__.py").is_file():
+            loaded = sys.modules.get(top)
+            if loaded is not None and Path(getattr(loaded, "__file__", "") or "").resolve().parent not in (
+                    folder, folder / top):
+                del sys.modules[top]  # a module of that name from elsewhere: the config's own file wins
+            sys.path.insert(0, str(folder))
+            try:
+                return importlib.import_module(module_name)
+            finally:
+                sys.path.remove(str(folder))
+    return importlib.import_module(module_name)
 
 
 def is_import_path(name: str) -> bool:
@@ -59,9 +87,13 @@ def load(name: str) -> Method:
         module_name, _, attr = name.partition(":")
         where = f"method {name!r}"
         try:
-            module = importlib.import_module(module_name)
+            module = _import(module_name)
         except ImportError as exc:
-            raise ValueError(f"{where}: cannot import module {module_name!r} ({exc})") from None
+            looked = f"; looked beside the config in {', '.join(map(str, _FOLDERS))}" if _FOLDERS else ""
+            raise ValueError(f"{where}: cannot import module {module_name!r} ({exc}{looked})") from None
+        except Exception as exc:  # the plugin's own code failed on import: one line, no traceback
+            raise ValueError(f"{where}: importing module {module_name!r} failed ({type(exc).__name__}: {exc})") \
+                from None
         obj: Any = module
         for part in attr.split("."):
             if not hasattr(obj, part):

@@ -56,6 +56,9 @@ class _Resolver:
 
     def __init__(self, config: SurveyConfig, file: str, base_dir: Path, collect: bool = False) -> None:
         self.config, self.file, self.base_dir = config, file, base_dir
+        from processing.smoothing.plugins import add_folder
+
+        add_folder(base_dir)  # "mymethods:smooth" finds mymethods.py beside the config
         self._clips: dict[str, tuple[str, Motion]] = {}
         self.variants = VariantResolver(self.fail, base_dir, self._clip)
         # collect: a mistake is noted and the next check runs (each set on its own), for build --check
@@ -80,7 +83,7 @@ class _Resolver:
         self.attempt(self._unique, [q.id for q in cfg.feedback], "feedback", "question id")
         section_ids = [s.id for s in cfg.sections]
         self.attempt(self._unique, section_ids, "sections", "section id")
-        self.attempt(self.variants.check_list, cfg.variants, "variants")
+        self.attempt(self.variants.check_list, cfg.variants, "variants", self.errors.append if self.collect else None)
         # (section id, [(path, spec, set id)], the section copied by sets_from or None)
         specs: list[tuple[str, list[tuple[str, SetSpec, str]], str | None]] = []
         for i, section in enumerate(cfg.sections):
@@ -223,14 +226,18 @@ class _Resolver:
         variant_path = f"{path}.variants" if spec.variants is not None else "variants"
         specs = spec.variants if spec.variants is not None else self.config.variants
         if spec.variants is not None:
-            self.variants.check_list(spec.variants, variant_path)
+            self.variants.check_list(spec.variants, variant_path, self.errors.append if self.collect else None)
         resolver = self.variants
-        variants = [self.attempt(resolver.variant, v, f"{variant_path}[{i}]", priority, n_frames, motion.fps)
-                    if v.source is None else self.attempt(resolver.source, v, f"{variant_path}[{i}]", spec.clip_key,
-                                                          motion, cut, n_frames)
-                    for i, v in enumerate(specs)]
+        unloaded = [(variant_path, v.name) in resolver.failed for v in specs]  # said once, at the variant list
+        resolved: list[VariantPlan | None] = [
+            None if skip else self.attempt(resolver.variant, v, f"{variant_path}[{i}]", priority, n_frames, motion.fps)
+            if v.source is None else self.attempt(resolver.source, v, f"{variant_path}[{i}]", spec.clip_key, motion,
+                                                  cut, n_frames)
+            for i, (v, skip) in enumerate(zip(specs, unloaded, strict=True))]
         if len(self.errors) > noted:
             return None
+        where = [i for i, v in enumerate(resolved) if v is not None]  # each kept variant's index in the list
+        variants = [v for v in resolved if v is not None]
         if not has_truth:
             for i, v in enumerate(variants):
                 if v.kind == "ground_truth":
@@ -240,19 +247,25 @@ class _Resolver:
                 raise self.fail(path, "an attention check shakes the ground truth: it needs a clip")
         self.variants.no_duplicates(variants, variant_path)
         check = getattr(spec, "broken", None)
-        if check is not None:
+        if check is not None and not any(unloaded):
             names = [v.name for v in variants]
             target = check.replaces or names[-1]
             if target not in names:
                 raise self.fail(f"{path}.broken.replaces", f"no variant {target!r} (variants: {', '.join(names)})")
             params = {"sd_deg": check.sd_deg, "seed": check.seed}
             variants[names.index(target)] = VariantPlan("broken", "broken", params, "broken")
-        return SetPlan(
+        plan = SetPlan(
             set_id=set_id, section_id=section_id, clip=spec.clip, source=source, cut=cut, n_frames=n_frames,
             fps=motion.fps, noise_model=spec.noise.model, noise_seed=spec.noise.seed,
             noise_params=dict(spec.noise.params), priority=priority, variants=tuple(variants),
             attention_check=check is not None, noisy=noisy, has_truth=has_truth, load_options=options,
         )
+        if self.collect and has_truth:  # build --check: every method on this set's clip, as the build runs it
+            from processing.stimuli.variants import trial
+
+            for i, problem in trial(plan, motion):
+                self.errors.append(self.fail(f"{variant_path}[{where[i]}]", f"set {set_id}: {problem}"))
+        return None if any(unloaded) else plan
 
     def _noisy(self, spec: SetSpec, path: str, motion: Motion, cut: tuple[str, int, int]) -> dict[str, Any]:
         from processing.stimuli.sources import align_noisy, cut_frames

@@ -36,6 +36,8 @@ class VariantResolver:
     def __init__(self, fail: Fail, base_dir: Path, clip: LoadClip) -> None:
         self.fail, self.base_dir, self._clip = fail, base_dir, clip
         self._tune_results: dict[str, dict] = {}
+        # variants (by list path and name) whose method could not be loaded: said once, where the list is
+        self.failed: set[tuple[str, str]] = set()
 
     def source(self, v: VariantSpec, path: str, clip: str, motion: Motion, cut: tuple[str, int, int],
                n_frames: int) -> VariantPlan:
@@ -49,7 +51,10 @@ class VariantResolver:
             raise self.fail(f"{path}.source", str(exc)) from None
         return VariantPlan(v.name, "precomputed", {"file": v.source, "frames": [start, stop]}, "source", source=file)
 
-    def check_list(self, variants: list[VariantSpec], path: str) -> None:
+    def check_list(self, variants: list[VariantSpec], path: str,
+                   note: Callable[[ConfigError], None] | None = None) -> None:
+        """Names unique, methods known or loadable; with ``note`` (build --check), a variant whose method does
+        not load is noted and the next one checked."""
         from processing.smoothing import get, names
 
         if not variants:
@@ -68,7 +73,11 @@ class VariantResolver:
                 except ValueError as exc:
                     problem = str(exc) if ":" in v.method_name or v.method_name in known else (
                         f"unknown method {v.method_name!r} (known: {', '.join(sorted(known))})")
-                    raise self.fail(f"{path}[{i}].{key}", problem) from None
+                    self.failed.add((path, v.name))
+                    if note is None:
+                        raise self.fail(f"{path}[{i}].{key}", problem) from None
+                    note(self.fail(f"{path}[{i}].{key}", problem))
+                    continue
             if v.method_name in SPECIAL_METHODS and (v.params or v.by_priority or v.tune):
                 raise self.fail(f"{path}[{i}]", f"{v.method_name} takes no params, by_priority or tune")
 

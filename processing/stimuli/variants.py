@@ -12,7 +12,7 @@ from processing.motion import Motion
 from processing.stimuli.character import CharacterMesh
 from processing.stimuli.plan import SetPlan, VariantPlan
 
-__all__ = ["broken", "from_file", "ground_truth", "lowest_point", "noisy", "real_noisy", "set_frames",
+__all__ = ["broken", "from_file", "ground_truth", "lowest_point", "noisy", "real_noisy", "set_frames", "trial",
            "variant_motion"]
 
 
@@ -114,7 +114,31 @@ def variant_motion(variant: VariantPlan, truth: Motion, noisy_motion: Motion) ->
         return broken(truth, **variant.params)
     from processing import smooth
 
-    return smooth(noisy_motion, variant.method, **variant.params)
+    try:
+        return smooth(noisy_motion, variant.method, **variant.params)
+    except Exception as exc:  # a plugin's own failure: one line naming the variant, not a traceback mid-build
+        problem = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
+        raise ValueError(f"variant {variant.name!r} (method {variant.method!r}) fails on this set's clip: "
+                         f"{problem}") from None
+
+
+def trial(plan: SetPlan, clip: Motion) -> list[tuple[int, str]]:
+    """Each method variant run on the set's noisy frames as the build will run it (not grounded, which moves
+    every variant alike): ``(index, problem)`` of those that fail, for ``jitterlab build --check``.
+
+    A set with real noisy input is tried on its clip's frames with the set's noise model instead.
+    """
+    truth = set_frames(plan, clip)
+    noisy_motion = noisy(plan, truth)
+    failed = []
+    for i, v in enumerate(plan.variants):  # a handful of variants, each vectorised
+        if v.kind != "method":
+            continue
+        try:
+            variant_motion(v, truth, noisy_motion)
+        except ValueError as exc:
+            failed.append((i, str(exc)))
+    return failed
 
 
 def broken(truth: Motion, sd_deg: float, seed: int) -> Motion:
