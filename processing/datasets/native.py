@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +39,7 @@ def save_native(motion: Motion, path: str | Path) -> Path:
         source=np.array(motion.source),
         clip=np.array(motion.clip),
         loop=np.array(motion.loop),
+        metadata=np.array(json.dumps(dict(motion.metadata), sort_keys=True, default=str)),
     )
     return path
 
@@ -68,8 +70,22 @@ def motion_from_native(path: Path, data: dict) -> Motion:
             source=str(data["source"]) if data.get("source") is not None else str(path),
             clip=str(data["clip"]) if data.get("clip") is not None else path.stem,
             loop=bool(data["loop"]) if data.get("loop") is not None else False,
+            metadata=_metadata(data.get("metadata")),
         )
     except MotionError:
         raise
     except (ValueError, TypeError, IndexError) as exc:
         raise MotionError(path, f"invalid native motion: {exc}") from None
+
+
+def _metadata(stored: object) -> dict:
+    """What the original reader recorded (a JSON object), or {} for files written before it was kept."""
+    if stored is None:
+        return {}
+    try:
+        value = json.loads(str(stored))  # a JSONDecodeError is a ValueError: the caller names the file
+    except RecursionError:
+        raise ValueError("metadata is nested too deeply") from None
+    if not isinstance(value, dict):
+        raise ValueError("metadata must be a JSON object")
+    return value

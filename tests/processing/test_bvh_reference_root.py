@@ -79,6 +79,8 @@ def test_a_static_reference_root_is_dropped_and_hips_carries_the_motion(tmp_path
     bvh = m.metadata["bvh"]
     assert bvh["reference_root"] == ["joint_Root"] and bvh["reference_root_moves"] is False
     assert bvh["units"] == "cm" and "End Sites" in bvh["units_reason"]
+    again = processing.load(m.save(tmp_path / "native.npz"))  # the native file keeps what the reader said
+    assert again.metadata == m.metadata and np.array_equal(again.rotations, m.rotations)
 
 
 def test_a_moving_reference_root_is_composed_into_the_root_motion(tmp_path):
