@@ -1,57 +1,62 @@
-"""Noise presets: the final noise model with its strength fitted to a real pose estimator's published error.
+"""Noise presets: a real pose estimator's published error, met on every clip of every skeleton.
 
-Each preset's target is the *input* error (before any smoothing) that SmoothNet's README reports for one
-dataset and estimator, 3D keypoints, root-relative: MPJPE in mm and Accel in mm/frame². :func:`fit` finds the
-jitter level (``jitter_mean``, with ``jitter_sd`` kept at the thesis's ratio to it) and the limb-distortion
-spread ``distort_sd`` for which the final model's noisy input has those two errors, pooled frame by frame over
-the embedded clips (looping ones tiled to 5 s, as ``jitterlab evaluate`` does) and the fitting seeds; the
-corruption-run probabilities stay the thesis's. The result is ``models/noise_presets.json`` (``jitterlab
-fit-noise``), which :func:`preset_params` reads.
+A preset is a *target error*: the root-relative MPJPE (mm) and Accel (mm/frame²) of 3D keypoints that
+SmoothNet's README reports for one dataset and estimator before smoothing (``models/noise_presets.json`` holds
+each figure with its source row). Applying it to a clip (``noise.apply(m, "final", seed, preset="3dpw-spin")``)
+scales the final noise model so that the noise's *expected* error on that clip, measured in joint positions,
+is the target: :func:`preset_params` solves for the jitter level (``jitter_mean``, ``jitter_sd`` kept equal to
+it, the thesis's ratio) and the limb-distortion spread ``distort_sd``; the run probabilities stay the thesis's.
+
+Why per clip. The model acts on local joint rotations, so the same strengths move different skeletons' joints by
+different amounts: with the strengths fitted on the embedded DeepMimic clips, a Bandai Namco clip gets about
+155 mm instead of 87.58. Most of it is the distortion, which scales each joint's rotation away from the
+skeleton's *rest pose*: Bandai Namco's rest pose lies along x, so its hips carry a 90-degree rotation in every
+frame that DeepMimic's do not, and DeepMimic's own clips range from 27 mm (walk) to 129 mm (cartwheel) with one
+set of strengths. The rest pose alone (every rotation zero: no distortion at all) or a synthetic motion cannot
+predict this; the clip's own rotations do. The calibration uses nothing of the clip but its clean motion and the
+noise's own draws: no estimate, no smoothing, no comparison with anything but the noise itself, so calibrating
+on a held-out clip fits nothing to it (the noise is the condition every method is then compared under).
+
+How. :func:`processing.noise_model.final_terms` draws the final model for the calibration seeds
+``CALIBRATION_SEED + k`` (k < K, K = max(:data:`MIN_SEEDS`, ceil(:data:`CALIBRATION_FRAMES` / T)), so that a
+short clip is averaged over as many frames as a long one) as terms linear in the two strengths; each seed's
+jitter spread, a random draw in the model, is taken at the K-quantiles of its normal instead (stratified), so
+that K seeds average it well. With those draws fixed, the pooled errors are smooth in the strengths, and
+``scipy.optimize.least_squares`` solves the two log-ratio equations from the strengths fitted on the embedded
+clips (``start`` in the presets file, ``python -m research.fit_noise``). The result is rounded to 6 significant
+digits and cached per clip content, so the same clip always gets the same bytes.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
-from dataclasses import dataclass
+import math
+from collections import OrderedDict
+from collections.abc import Callable
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from processing import resources
+from processing import metrics
+from processing.motion import Motion
+from processing.noise_model import FinalTerms, NoiseParams, final_terms
 
-__all__ = ["PRESETS", "PRESETS_FILE", "Target", "fit", "fit_all", "measure", "preset_names", "preset_params"]
+__all__ = ["CALIBRATION_FRAMES", "CALIBRATION_SEED", "FORMAT", "MIN_SEEDS", "PRESETS_FILE", "TOLERANCE",
+           "calibration_seeds", "check", "expected_error", "preset_names", "preset_params", "target"]
 
-PRESETS_FILE = resources.packaged("noise_presets.json")
-FORMAT = "jitterlab-noise-presets/1"
-SOURCE = ("SmoothNet (Zeng et al., ECCV 2022), README of https://github.com/cure-lab/SmoothNet (commit 065387e), "
-          "table '3D Keypoint Results', column 'MPJPE (Input/Output)' and 'Accel (Input/Output)', input values")
-FIT_SEEDS = tuple(range(64))
-FIT_TILE_SECONDS = 5.0
-TOLERANCE = 0.05  # relative: the fitted noise matches each figure within 5 %
-
-
-@dataclass(frozen=True)
-class Target:
-    """A published input error: root-relative MPJPE (mm) and Accel (mm/frame²) of 3D keypoints."""
-
-    dataset: str
-    estimator: str
-    mpjpe_mm: float
-    accel_mm_per_frame2: float
-    row: str  # the README's row, as it reads there
-
-
-PRESETS: dict[str, Target] = {
-    "3dpw-spin": Target("3DPW", "SPIN", 87.58, 30.84, "3DPW | SPIN | 87.58/86.67 | 30.84/5.53"),
-    "h36m-fcn": Target("Human3.6M", "FCN", 54.55, 19.17, "Human3.6M | FCN | 54.55/52.72 | 19.17/1.03"),
-    "aistpp-spin": Target("AIST++", "SPIN", 107.17, 33.19, "AIST++ | SPIN | 107.17/95.21 | 33.19/4.17"),
-}
-
-
-def preset_names() -> tuple[str, ...]:
-    return tuple(PRESETS)
+PRESETS_FILE = Path(__file__).resolve().parents[1] / "models" / "noise_presets.json"
+FORMAT = "jitterlab-noise-presets/2"
+TOLERANCE = 0.05  # relative: a preset's error on a clip is within 5 % of its target
+CALIBRATION_SEED = 1_000_000  # far from the seeds results use (0, 1, ...): the calibration never sees their draws
+CALIBRATION_FRAMES = 3000
+MIN_SEEDS = 12
+_SOLVED_TO = 1e-3  # relative MPJPE error the solver must reach on the calibration draws
+_LOW, _HIGH = np.log([1e-5, 1e-4]), np.log([1.0, 20.0])  # bounds of log(jitter_mean), log(distort_sd)
+_CACHE: OrderedDict[str, dict[str, float]] = OrderedDict()
+_CACHE_SIZE = 4096
 
 
 @lru_cache(maxsize=4)
@@ -59,8 +64,8 @@ def _load(path: str) -> dict[str, Any]:
     try:
         doc = json.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as exc:
-        raise ValueError(f"{path}: noise presets cannot be read ({exc.strerror or exc}); run `jitterlab fit-noise`"
-                         ) from None
+        raise ValueError(f"{path}: noise presets cannot be read ({exc.strerror or exc}); "
+                         "run `python -m research.fit_noise`") from None
     except json.JSONDecodeError as exc:
         raise ValueError(f"{path}: not valid JSON ({exc})") from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT or not isinstance(doc.get("presets"), dict):
@@ -68,126 +73,187 @@ def _load(path: str) -> dict[str, Any]:
     return doc
 
 
-def preset_params(name: str, model: str = "final", path: str | Path | None = None) -> dict[str, float]:
-    """The fitted noise parameters of preset ``name``, to pass to :func:`processing.noise.apply`.
+def preset_names(path: str | Path | None = None) -> tuple[str, ...]:
+    """The presets of the presets file (default :data:`PRESETS_FILE`), in its order."""
+    return tuple(_load(str(path or PRESETS_FILE))["presets"])
+
+
+def _entry(name: str, path: str | Path | None) -> dict[str, Any]:
+    file = str(path or PRESETS_FILE)
+    presets = _load(file)["presets"]
+    if name not in presets:
+        raise ValueError(f"unknown noise preset {name!r} (known: {', '.join(presets)})")
+    entry = presets[name]
+    try:
+        float(entry["target"]["mpjpe_mm"]), float(entry["target"]["accel_mm_per_frame2"])
+        float(entry["start"]["jitter_mean"]), float(entry["start"]["distort_sd"])
+    except (KeyError, TypeError, ValueError):
+        raise ValueError(f"{file}: presets.{name} needs target.mpjpe_mm, target.accel_mm_per_frame2, "
+                         "start.jitter_mean and start.distort_sd (numbers)") from None
+    return entry
+
+
+def check(name: str, model: str = "final", path: str | Path | None = None) -> None:
+    """Raise ValueError unless ``name`` is a preset and ``model`` the final model (presets scale only it)."""
+    _entry(name, path)
+    if model != "final":
+        raise ValueError(f"noise preset {name!r} is calibrated for the final model, not {model!r}")
+
+
+def target(name: str, path: str | Path | None = None) -> tuple[float, float]:
+    """The preset's target: root-relative MPJPE (mm) and Accel (mm/frame²)."""
+    t = _entry(name, path)["target"]
+    return float(t["mpjpe_mm"]), float(t["accel_mm_per_frame2"])
+
+
+def calibration_seeds(n_frames: int) -> tuple[int, ...]:
+    """The seeds a clip of ``n_frames`` frames is calibrated on (see the module docstring)."""
+    k = max(MIN_SEEDS, math.ceil(CALIBRATION_FRAMES / max(n_frames, 1)))
+    return tuple(range(CALIBRATION_SEED, CALIBRATION_SEED + k))
+
+
+def _strengths(jitter_mean: float, distort_sd: float) -> dict[str, float]:
+    # jitter_sd keeps the thesis's ratio to jitter_mean (1:1): the clip-to-clip spread of jitter scales with it.
+    return {"jitter_mean": jitter_mean, "jitter_sd": jitter_mean, "distort_sd": distort_sd}
+
+
+def expected_error(terms: FinalTerms, jitter_mean: float, distort_sd: float,
+                   z: np.ndarray | None = None) -> tuple[float, float]:
+    """Root-relative MPJPE (mm) and Accel (mm/frame²) of the noise drawn in ``terms``, pooled over its seeds.
+
+    Each seed's jitter spread is ``|jitter_mean (1 + z_k)|`` (``jitter_sd = jitter_mean``); ``z`` defaults to
+    the seeds' own draws ``terms.z``.
+    """
+    z = terms.z if z is None else z
+    noisy = terms.positions(np.abs(jitter_mean * (1.0 + z)), distort_sd)
+    err = (noisy - noisy[:, :, :1]) - terms.clean_relative[None]
+    mpjpe, accel = metrics.batch_errors(err, np.zeros_like(err))
+    return float(mpjpe.mean()), float(accel.mean())  # every seed has the clip's T frames: equal weights
+
+
+def _key(motion: Motion, name: str, entry: dict[str, Any]) -> str:
+    h = hashlib.sha256()
+    s = motion.skeleton
+    for a in (motion.rotations, s.offsets, s.parents, np.array(s.fixed)):
+        h.update(np.ascontiguousarray(a).tobytes())
+        h.update(str(a.shape).encode())
+    h.update(json.dumps([name, entry["target"], entry["start"]], sort_keys=True).encode())
+    return h.hexdigest()
+
+
+def preset_params(name: str, model: str, motion: Motion, path: str | Path | None = None) -> dict[str, float]:
+    """The final model's strengths that give ``motion`` preset ``name``'s error, for :func:`processing.noise.apply`.
 
     Parameters
     ----------
     name : str
-        One of :data:`PRESETS` (``3dpw-spin``, ``h36m-fcn``, ``aistpp-spin``).
+        A preset of the presets file (``3dpw-spin``, ``h36m-fcn``, ``aistpp-spin``).
     model : str
-        The noise model the preset is used with; presets are fitted for ``final`` only.
+        The noise model the preset is used with; presets calibrate the ``final`` model only.
+    motion : Motion, T >= 3 frames
+        The clip to be noised, on any skeleton.
     path : path, optional
         The presets file (default :data:`PRESETS_FILE`).
-
-    Raises
-    ------
-    ValueError
-        For an unknown preset, another model, or a missing or malformed presets file.
-    """
-    if name not in PRESETS:
-        raise ValueError(f"unknown noise preset {name!r} (known: {', '.join(PRESETS)})")
-    if model != "final":
-        raise ValueError(f"noise preset {name!r} is fitted for the final model, not {model!r}")
-    doc = _load(str(path or PRESETS_FILE))
-    entry = doc["presets"].get(name)
-    if not isinstance(entry, dict) or not isinstance(entry.get("params"), dict):
-        raise ValueError(f"{path or PRESETS_FILE}: preset {name!r} is missing; run `jitterlab fit-noise`")
-    return {k: float(v) for k, v in entry["params"].items()}
-
-
-# -- fitting ---------------------------------------------------------------------------------------------------
-def _clips(tile_seconds: float) -> list:
-    from processing.datasets import embedded_clips
-    from processing.evaluation.cases import prepare_clip
-
-    return [prepare_clip(c, tile_seconds) for c in embedded_clips()]
-
-
-def measure(params: dict[str, float], seeds: tuple[int, ...] = FIT_SEEDS, clips: list | None = None,
-            tile_seconds: float = FIT_TILE_SECONDS) -> tuple[float, float]:
-    """Root-relative MPJPE (mm) and Accel (mm/frame²) of the final model's noisy input with ``params``.
-
-    Pooled frame by frame (each clip weighted by its frames) over ``clips`` (default: every embedded clip,
-    looping ones tiled to ``tile_seconds``) and ``seeds``, so that a long clip counts as much as it is seen.
-    """
-    from processing import metrics, noise
-
-    clips = _clips(tile_seconds) if clips is None else clips
-    err = np.zeros(2)
-    frames = np.zeros(2)
-    for clip in clips:
-        clean = clip.positions()
-        for seed in seeds:
-            noisy = noise.apply(clip, "final", seed, **params).positions()
-            t = clip.n_frames
-            err += [metrics.mpjpe(noisy, clean, root_relative=True) * t,
-                    metrics.acceleration_error(noisy, clean, root_relative=True) * (t - 2)]
-            frames += [t, t - 2]
-    mpjpe, accel = err / frames
-    return float(mpjpe), float(accel)
-
-
-def _params(x: np.ndarray) -> dict[str, float]:
-    from processing.noise import NoiseParams
-
-    base = NoiseParams()
-    jitter = float(np.exp(x[0]))
-    # jitter_sd keeps the thesis's ratio to jitter_mean: the clip-to-clip spread of jitter scales with it.
-    return {"jitter_mean": jitter, "jitter_sd": jitter * base.jitter_sd / base.jitter_mean,
-            "distort_sd": float(np.exp(x[1]))}
-
-
-def fit(target: Target, seeds: tuple[int, ...] = FIT_SEEDS, clips: list | None = None,
-        tile_seconds: float = FIT_TILE_SECONDS) -> dict[str, Any]:
-    """Fit ``jitter_mean`` (and ``jitter_sd``) and ``distort_sd`` so that :func:`measure` hits ``target``.
-
-    Least squares on the log ratio of measured to target errors, over the logs of the two parameters; with
-    the seeds fixed the errors are a smooth function of the parameters (the jitter and the distortions are
-    scaled draws of the same random numbers).
 
     Returns
     -------
     dict
-        ``params`` (fitted, rounded to 6 significant digits), ``measured`` (``mpjpe_mm``,
-        ``accel_mm_per_frame2`` of the rounded params), ``relative_error`` of each and ``n_evaluations``.
-    """
-    from scipy.optimize import least_squares
+        ``jitter_mean``, ``jitter_sd`` (equal) and ``distort_sd``, 6 significant digits.
 
-    clips = _clips(tile_seconds) if clips is None else clips
-    goal = np.log([target.mpjpe_mm, target.accel_mm_per_frame2])
+    Raises
+    ------
+    ValueError
+        For an unknown preset, another model, a malformed presets file, a clip under 3 frames, or a clip on
+        which the final model cannot reach the target (one that barely moves from its rest pose).
+    """
+    check(name, model, path)
+    if motion.n_frames < 3:
+        raise ValueError(f"{motion.clip or motion.source}: noise preset {name!r} needs a clip of at least 3 frames "
+                         f"(Accel), got {motion.n_frames}")
+    entry = _entry(name, path)
+    key = _key(motion, name, entry)
+    if key not in _CACHE:
+        _CACHE[key] = _calibrate(motion, name, entry)
+        while len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    _CACHE.move_to_end(key)
+    return dict(_CACHE[key])
+
+
+def _calibrate(motion: Motion, name: str, entry: dict[str, Any]) -> dict[str, float]:
+    from scipy.stats import norm
+
+    seeds = calibration_seeds(motion.n_frames)
+    terms = final_terms(motion, seeds, NoiseParams())
+    z = norm.ppf((np.arange(len(seeds)) + 0.5) / len(seeds))  # stratified jitter spreads (module docstring)
+    goal = np.log([float(entry["target"]["mpjpe_mm"]), float(entry["target"]["accel_mm_per_frame2"])])
 
     def residual(x: np.ndarray) -> np.ndarray:
-        return np.log(measure(_params(x), seeds, clips)) - goal
+        """log(measured / target) of MPJPE and Accel at log strengths ``x`` (a strength of 0 at -inf)."""
+        return np.log(expected_error(terms, float(np.exp(x[0])), float(np.exp(x[1])), z)) - goal
 
-    # Start: the thesis's jitter, a distortion spread of 1 (the error of 87 mm needs far more than its 0.3).
-    start = np.log([0.01, 1.0])
-    result = least_squares(residual, start, method="trf", x_scale=1.0, diff_step=1e-3, xtol=1e-8, ftol=1e-8,
-                           bounds=(np.log([1e-4, 1e-3]), np.log([1.0, 10.0])), max_nfev=60)
-    params = {k: float(f"{v:.6g}") for k, v in _params(result.x).items()}
-    mpjpe, accel = measure(params, seeds, clips)
-    return {"params": params, "measured": {"mpjpe_mm": round(mpjpe, 3), "accel_mm_per_frame2": round(accel, 3)},
-            "relative_error": {"mpjpe_mm": round(mpjpe / target.mpjpe_mm - 1, 5),
-                               "accel_mm_per_frame2": round(accel / target.accel_mm_per_frame2 - 1, 5)},
-            "n_evaluations": int(result.nfev)}
+    x = _solve(residual, np.log([float(entry["start"]["jitter_mean"]), float(entry["start"]["distort_sd"])]))
+    params = {k: float(f"{v:.6g}") for k, v in _strengths(*np.exp(x)).items()}
+    got = np.exp(residual(np.log([params["jitter_mean"], params["distort_sd"]])))
+    if abs(got[0] - 1.0) > _SOLVED_TO:
+        mpjpe, accel = np.exp(goal) * got
+        raise ValueError(f"{motion.clip or motion.source}: the final noise model cannot give noise preset {name!r}'s "
+                         f"MPJPE on this clip (best: {mpjpe:.1f} mm for {np.exp(goal[0]):.2f}); its joints barely "
+                         "move when they turn")
+    return params
 
 
-def fit_all(names: tuple[str, ...] | None = None, seeds: tuple[int, ...] = FIT_SEEDS,
-            tile_seconds: float = FIT_TILE_SECONDS) -> dict[str, Any]:
-    """Fit every preset (or ``names``); the document that ``models/noise_presets.json`` holds."""
-    from processing.datasets import embedded_clips
+def _first_guess(residual: Callable[[np.ndarray], np.ndarray], start: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Log strengths from two evaluations and a rough model of how the errors add up, and whether that model
+    has both errors at all.
 
-    names = names or preset_names()
-    unknown = [n for n in names if n not in PRESETS]
-    if unknown:
-        raise ValueError(f"unknown noise preset(s) {', '.join(unknown)} (known: {', '.join(PRESETS)})")
-    clips = _clips(tile_seconds)
-    presets = {}
-    for name in names:
-        t = PRESETS[name]
-        presets[name] = {"dataset": t.dataset, "estimator": t.estimator,
-                         "target": {"mpjpe_mm": t.mpjpe_mm, "accel_mm_per_frame2": t.accel_mm_per_frame2},
-                         "source": {"reference": SOURCE, "row": t.row}, **fit(t, seeds, clips, tile_seconds)}
-    return {"format": FORMAT, "model": "final", "metric": "root-relative MPJPE and Accel of the noisy input",
-            "clips": list(embedded_clips()), "tile_seconds": tile_seconds, "seeds": list(seeds),
-            "tolerance": TOLERANCE, "presets": presets}
+    At the start's strengths, measured with and without distortion: jitter Accel ``a_j``, total ``a``; jitter
+    MPJPE ``m_j``, total ``m`` (relative to the targets). Taken as Accel adding linearly and MPJPE in quadrature,
+    each part in proportion to its strength, the scales ``s`` (jitter) and ``t`` (distortion) that give both
+    targets solve ``a_j s + a_d t = 1`` and ``m_j^2 s^2 + m_d^2 t^2 = 1`` (``a_d = a - a_j``,
+    ``m_d^2 = m^2 - m_j^2``); there is no such ``s > 0`` when the distortion alone brings more Accel than the
+    target at the target MPJPE (``a_d > m_d``: a fast clip), and jitter only adds Accel.
+    """
+    m, a = np.exp(residual(start))
+    m_j, a_j = np.exp(residual(np.array([start[0], _LOW[1]])))
+    a_d, m_d = max(a - a_j, 1e-9), float(np.sqrt(max(m * m - m_j * m_j, 1e-18)))
+    if a_d >= m_d:
+        return start - np.log(m), False
+    # t from the Accel line, s = (1 - a_d t) / a_j, put into the MPJPE circle: a quadratic in t.
+    k = m_j / a_j
+    qa, qb, qc = (k * a_d) ** 2 + m_d**2, -2 * k * k * a_d, k * k - 1
+    t = (-qb + np.sqrt(max(qb * qb - 4 * qa * qc, 0.0))) / (2 * qa)
+    s_ = (1 - a_d * t) / a_j
+    if t <= 0 or s_ <= 0:
+        return start - np.log(m), True
+    return start + np.log([s_, t]), True
+
+
+def _solve(residual: Callable[[np.ndarray], np.ndarray], start: np.ndarray) -> np.ndarray:
+    """Log strengths where both residuals vanish; where none does, the target MPJPE with the nearest Accel.
+
+    Powell's hybrid method (MINPACK, Broyden updates) from :func:`_first_guess`. A clip whose distortion
+    alone moves more than the target Accel at the target MPJPE (fast motion per frame: a backflip at 16 fps)
+    cannot have both errors: it gets the least jitter (the lower bound) and the distortion that gives the MPJPE
+    (Brent's method), the Accel nearest the target.
+    """
+    from scipy.optimize import brentq, root
+
+    guess, both = _first_guess(residual, start)
+    guess = np.clip(guess, _LOW, _HIGH)
+    if both:
+        sol = root(residual, guess, method="hybr", options={"xtol": 1e-5, "maxfev": 30, "eps": 1e-6})
+        if sol.success and np.all(sol.x >= _LOW) and np.all(sol.x <= _HIGH) and np.max(np.abs(sol.fun)) < _SOLVED_TO:
+            return np.asarray(sol.x)
+
+    def mpjpe(v: float) -> float:
+        return float(residual(np.array([_LOW[0], v]))[0])
+
+    if mpjpe(_LOW[1]) * mpjpe(_HIGH[1]) > 0:
+        return guess  # not even the MPJPE: the caller says so
+    x = np.array([_LOW[0], brentq(mpjpe, _LOW[1], _HIGH[1], xtol=1e-6)])
+    if residual(x)[1] < 0 and not both:  # the rough model was wrong: there is room for jitter after all
+        sol = root(residual, x, method="hybr", options={"xtol": 1e-5, "maxfev": 30, "eps": 1e-6})
+        if sol.success and np.all(sol.x >= _LOW) and np.max(np.abs(sol.fun)) < _SOLVED_TO:
+            return np.asarray(sol.x)
+    return x

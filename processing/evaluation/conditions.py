@@ -1,11 +1,13 @@
 """The noise conditions every method is compared on (``docs/results.md``): one list, used by every table.
 
 To add a condition, add an entry to :data:`CONDITIONS` (name -> noise model and parameter overrides); the
-fitted noise presets (``models/noise_presets.json``, ``jitterlab fit-noise``) are appended by :func:`conditions`
-as ``preset NAME``.
+noise presets (``models/noise_presets.json``: published estimator errors, calibrated on each clip by
+:mod:`processing.noise_presets`) are appended by :func:`conditions` as ``preset NAME``.
 """
 
 from __future__ import annotations
+
+from processing import noise_presets
 
 __all__ = ["CONDITIONS", "conditions"]
 
@@ -20,15 +22,11 @@ CONDITIONS: dict[str, tuple[str, dict[str, float]]] = {
 }
 
 
-def conditions(presets: bool = True) -> dict[str, tuple[str, dict[str, float]]]:
-    """:data:`CONDITIONS`, then each fitted noise preset (when its file exists and ``presets``)."""
-    out = dict(CONDITIONS)
-    if presets:
-        try:
-            from processing import noise_presets
-        except ImportError:  # presets are optional: a checkout without them still has every base condition
-            return out
-        if noise_presets.PRESETS_FILE.is_file():
-            for name in noise_presets.preset_names():
-                out[f"preset {name}"] = ("final", noise_presets.preset_params(name))
+def conditions(presets: bool = True) -> dict[str, tuple[str, dict[str, float | str]]]:
+    """:data:`CONDITIONS`, then each noise preset (when its file exists and ``presets``) as ``{"preset": NAME}``:
+    ``noise.apply`` calibrates it on each clip."""
+    out: dict[str, tuple[str, dict[str, float | str]]] = {k: (m, dict(p)) for k, (m, p) in CONDITIONS.items()}
+    if presets and noise_presets.PRESETS_FILE.is_file():
+        for name in noise_presets.preset_names():
+            out[f"preset {name}"] = ("final", {"preset": name})
     return out

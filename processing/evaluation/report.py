@@ -125,7 +125,7 @@ def _conditions(conditions: Mapping[str, Mapping[str, Any]], main: str) -> list[
              "of the noise's error; `*`: the paired 95 % interval excludes zero, so only there is a method better "
              "(negative) or worse (positive) than the condition's best filter."]
     for name, c in conditions.items():
-        params = ", ".join(f"{k}={v:g}" for k, v in c["params"].items())
+        params = ", ".join(f"{k}={v:g}" if isinstance(v, int | float) else f"{k}={v}" for k, v in c["params"].items())
         lines += ["", f"### {name}: `{c['model']}` model" + (f" with {params}" if params else ""), "",
                   *_condition_table(c["rows"])]
         for label, reason in c.get("left_out", {}).items():

@@ -257,7 +257,7 @@ class _Resolver:
         plan = SetPlan(
             set_id=set_id, section_id=section_id, clip=spec.clip, source=source, cut=cut, n_frames=n_frames,
             fps=motion.fps, noise_model=spec.noise.model, noise_seed=spec.noise.seed,
-            noise_params=dict(spec.noise.params), priority=priority, variants=tuple(variants),
+            noise_params=self._noise_params(spec, motion, cut, path), priority=priority, variants=tuple(variants),
             attention_check=check is not None, noisy=noisy, has_truth=has_truth, load_options=options,
         )
         if self.collect and has_truth:  # build --check: every method on this set's clip, as the build runs it
@@ -303,6 +303,19 @@ class _Resolver:
             raise self.fail(f"{path}.duration_s", f"clip {clip!r} does not loop and is shorter ({length}) than "
                             f"{spec.duration_s:g} s")
         return ("tile", n, 0)
+
+    def _noise_params(self, spec: SetSpec, motion: Motion, cut: tuple[str, int, int], path: str) -> dict[str, Any]:
+        """The set's noise parameters; a preset's strengths calibrated on the set's frames, then its params."""
+        if spec.noise.preset is None:
+            return dict(spec.noise.params)
+        from processing.noise_presets import preset_params
+        from processing.stimuli.sources import cut_motion
+
+        try:
+            calibrated = preset_params(spec.noise.preset, spec.noise.model, cut_motion(cut, motion))
+        except ValueError as exc:
+            raise self.fail(f"{path}.noise.preset", str(exc)) from None
+        return {**calibrated, **spec.noise.params}
 
     def _check_noise(self, spec: SetSpec, path: str) -> None:
         from processing.noise import NoiseParams

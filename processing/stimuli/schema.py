@@ -34,21 +34,19 @@ class _Strict(BaseModel):
 class NoiseSpec(_Strict):
     model: Literal["initial", "final", "dropout"] = "final"
     seed: Annotated[int, Field(ge=0)] = 0
-    preset: str | None = None  # fitted to a real estimator's error (processing.noise_presets); params override it
+    preset: str | None = None  # a real estimator's error (processing.noise_presets); params override it
     params: dict[str, float | str] = Field(default_factory=dict)
 
-    @model_validator(mode="before")
-    @classmethod
-    def _expand_preset(cls, value: Any) -> Any:
-        # The preset's fitted parameters become ordinary params, so the plan, the cache key and the study record
-        # all hold the numbers actually used.
-        if isinstance(value, dict) and value.get("preset") is not None:
-            from processing.noise_presets import preset_params
+    @model_validator(mode="after")
+    def _known_preset(self) -> NoiseSpec:
+        # The preset is calibrated on the set's clip when the plan is made (processing.stimuli.config), and its
+        # strengths are written into the set's noise parameters there: the plan, the cache key and the study
+        # record hold the numbers used. Here only the name and the model are checked.
+        if self.preset is not None:
+            from processing.noise_presets import check
 
-            params = value.get("params") or {}
-            value = {**value, "params": {**preset_params(value["preset"], value.get("model", "final")),
-                                         **(params if isinstance(params, dict) else {})}}
-        return value
+            check(self.preset, self.model)
+        return self
 
 
 class TuneSpec(_Strict):

@@ -18,7 +18,7 @@ from processing.motion import Motion
 if TYPE_CHECKING:
     from processing.stimuli.plan import SetPlan
 
-__all__ = ["align_noisy", "check_skeleton", "cut_frames", "resample", "source_frames"]
+__all__ = ["align_noisy", "check_skeleton", "cut_frames", "cut_motion", "resample", "source_frames"]
 
 
 def check_skeleton(file: str, motion: Motion, clip: str, reference: Motion) -> None:
@@ -31,6 +31,12 @@ def check_skeleton(file: str, motion: Motion, clip: str, reference: Motion) -> N
     if worst > 1e-3:
         raise ValueError(f"{file!r} has bone offsets up to {worst * 1000:.1f} mm from clip {clip!r}'s: not the same "
                          "body")
+
+
+def cut_motion(plan_cut: tuple[str, int, int], clip: Motion) -> Motion:
+    """A set's frames of ``clip`` as they are: ``("slice", start, stop)`` or ``("tile", n_frames, 0)`` (looping)."""
+    kind, a, b = plan_cut
+    return clip.slice(a, b) if kind == "slice" else clip.tile(a / clip.fps)
 
 
 def cut_frames(plan_cut: tuple[str, int, int], clip_frames: int) -> tuple[int, int] | None:

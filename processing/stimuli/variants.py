@@ -29,8 +29,9 @@ def ground_truth(plan: SetPlan, clip: Motion, mesh: CharacterMesh) -> Motion:
 
 def set_frames(plan: SetPlan, clip: Motion) -> Motion:
     """The set's frames of ``clip`` as they are (not grounded): a slice, or a looping clip tiled."""
-    kind, a, b = plan.cut
-    cut = clip.slice(a, b) if kind == "slice" else clip.tile(a / clip.fps)
+    from processing.stimuli.sources import cut_motion
+
+    cut = cut_motion(plan.cut, clip)
     if cut.n_frames != plan.n_frames:
         raise ValueError(f"set {plan.set_id}: expected {plan.n_frames} frames, the clip gave {cut.n_frames}")
     return cut
