@@ -257,21 +257,36 @@ class FinalTerms:
         return forward_kinematics_batch(self.motion.skeleton, rotations, translation)
 
 
-def final_terms(motion: Motion, seeds: tuple[int, ...], p: NoiseParams) -> FinalTerms:
+def final_terms(motion: Motion, seeds: tuple[int, ...], p: NoiseParams, runs: bool = True) -> FinalTerms:
     """The final model's draws of ``seeds`` on ``motion`` as :class:`FinalTerms` (``p``'s run probabilities and
-    root frame; its strengths are left to the caller). Each seed's generator is drawn in :func:`draw`'s order."""
+    root frame; its strengths are left to the caller).
+
+    ``runs=True``: each seed's generator drawn in :func:`draw`'s order, the model's own noise. ``runs=False``:
+    each frame and joint distorted on its own, with the probability the chain gives that frame
+    (``pi (1 - lambda^(t+1))``, ``pi = p / (p + 1 - p_after)``, ``lambda = p_after - p``: the chain starts off)
+    and its own factor: every frame's distribution is the model's, but frames are independent, so an average
+    over frames (MPJPE) has far less spread than over runs of 25 frames; frame-to-frame terms (Accel) are not
+    the model's.
+    """
     moving, heading, r_all = _local(motion, p)
     r = r_all[:, moving]
     n_frames, n_moving = r.shape[:2]
     z = np.empty(len(seeds))
     jitter = np.empty((len(seeds),) + r.shape)
     distortion = np.empty_like(jitter)
+    pi, lam = p.distort_p / (p.distort_p + 1.0 - p.distort_p_after), p.distort_p_after - p.distort_p
+    on = pi * (1.0 - lam ** (np.arange(n_frames) + 1.0))
     for k, seed in enumerate(seeds):  # one generator per seed, each drawn in the model's order
         rng = np.random.Generator(np.random.PCG64(int(seed)))
         z[k] = rng.standard_normal()
         jitter[k] = rng.standard_normal(size=r.shape)
-        runs = markov_runs(rng, n_frames, n_moving, p.distort_p, p.distort_p_after)
-        betas = rng.standard_normal(size=(n_frames + 1, n_moving))
-        betas[0] = 0.0  # run id 0 = not distorted
-        distortion[k] = np.take_along_axis(betas, runs, axis=0)[..., None] * r
+        if runs:
+            ids = markov_runs(rng, n_frames, n_moving, p.distort_p, p.distort_p_after)
+            betas = rng.standard_normal(size=(n_frames + 1, n_moving))
+            betas[0] = 0.0  # run id 0 = not distorted
+            factor = np.take_along_axis(betas, ids, axis=0)
+        else:
+            factor = (rng.random(size=(n_frames, n_moving)) < on[:, None]) * rng.standard_normal(size=(n_frames,
+                                                                                                      n_moving))
+        distortion[k] = factor[..., None] * r
     return FinalTerms(motion, heading, r, z, jitter, distortion)

@@ -17,14 +17,25 @@ predict this; the clip's own rotations do. The calibration uses nothing of the c
 noise's own draws: no estimate, no smoothing, no comparison with anything but the noise itself, so calibrating
 on a held-out clip fits nothing to it (the noise is the condition every method is then compared under).
 
-How. :func:`processing.noise_model.final_terms` draws the final model for the calibration seeds
-``CALIBRATION_SEED + k`` (k < K, K = max(:data:`MIN_SEEDS`, ceil(:data:`CALIBRATION_FRAMES` / T)), so that a
-short clip is averaged over as many frames as a long one) as terms linear in the two strengths; each seed's
-jitter spread, a random draw in the model, is taken at the K-quantiles of its normal instead (stratified), so
-that K seeds average it well. With those draws fixed, the pooled errors are smooth in the strengths, and
-``scipy.optimize.least_squares`` solves the two log-ratio equations from the strengths fitted on the embedded
-clips (``start`` in the presets file, ``python -m research.fit_noise``). The result is rounded to 6 significant
-digits and cached per clip content, so the same clip always gets the same bytes.
+How. :func:`processing.noise_model.final_terms` draws the final model for calibration seeds of the clip's own
+(:func:`calibration_seeds`: above ``2**63``, derived from the clip's content, so that they are never the seeds
+results use and two clips' calibration errors are independent; about :data:`CALIBRATION_FRAMES` frames per
+estimate, so a short clip is averaged over as many frames as a long one) as terms linear in the two strengths.
+MPJPE, an average over frames, is estimated with every frame distorted on its own (the model's distribution per
+frame, but independent frames: a clip's MPJPE under one seed of the model varies by about a third, its runs
+last 25 frames; this way by a twentieth), Accel with the model's own runs; each seed's jitter spread is taken at
+the quantiles of its normal (stratified). With those draws fixed the errors are smooth in the strengths, and
+Powell's hybrid method (``scipy.optimize.root``) solves the two log-ratio equations, starting near the strengths
+fitted on the embedded clips pooled (``start`` in the presets file, ``python -m research.fit_noise``). A clip
+whose distortion alone already gives more Accel than the target at the target MPJPE (fast motion per frame:
+DeepMimic's backflip at 16 fps, some Bandai Namco runs) cannot have both: it gets the target MPJPE and the least
+jitter. The result is rounded to 6 significant digits and cached per clip content: the same clip always gets the
+same bytes. A calibration costs about a second per clip and preset on this machine.
+
+Precision. The expected MPJPE of a clip at its calibrated strengths is within a few per cent of the target; a
+figure measured over a few seeds scatters far more (one seed: about a third, skewed: most seeds read low, a few
+high), so figures pool many clips and seeds: ``models/noise_presets.json`` (``checks``: DeepMimic, SMPL, Bandai
+Namco) and ``tests/processing/test_noise_presets.py``.
 """
 
 from __future__ import annotations
@@ -50,9 +61,9 @@ __all__ = ["CALIBRATION_FRAMES", "CALIBRATION_SEED", "FORMAT", "MIN_SEEDS", "PRE
 PRESETS_FILE = Path(__file__).resolve().parents[1] / "models" / "noise_presets.json"
 FORMAT = "jitterlab-noise-presets/2"
 TOLERANCE = 0.05  # relative: a preset's error on a clip is within 5 % of its target
-CALIBRATION_SEED = 1_000_000  # far from the seeds results use (0, 1, ...): the calibration never sees their draws
-CALIBRATION_FRAMES = 3000
-MIN_SEEDS = 12
+CALIBRATION_SEED = 2**63  # far above the seeds results use (0, 1, ...): the calibration never sees their draws
+CALIBRATION_FRAMES = 2000  # per estimate: MPJPE's and Accel's
+MIN_SEEDS = 8
 _SOLVED_TO = 1e-3  # relative MPJPE error the solver must reach on the calibration draws
 _LOW, _HIGH = np.log([1e-5, 1e-4]), np.log([1.0, 20.0])  # bounds of log(jitter_mean), log(distort_sd)
 _CACHE: OrderedDict[str, dict[str, float]] = OrderedDict()
@@ -106,10 +117,15 @@ def target(name: str, path: str | Path | None = None) -> tuple[float, float]:
     return float(t["mpjpe_mm"]), float(t["accel_mm_per_frame2"])
 
 
-def calibration_seeds(n_frames: int) -> tuple[int, ...]:
-    """The seeds a clip of ``n_frames`` frames is calibrated on (see the module docstring)."""
-    k = max(MIN_SEEDS, math.ceil(CALIBRATION_FRAMES / max(n_frames, 1)))
-    return tuple(range(CALIBRATION_SEED, CALIBRATION_SEED + k))
+def calibration_seeds(motion: Motion) -> tuple[int, ...]:
+    """The seeds ``motion`` is calibrated on: K of them (module docstring), each ``2**63`` plus 8 bytes of the
+    SHA-256 of the clip's digest and k. Seeds of their own per clip: with shared seeds every clip of the same
+    length and joint count would get the same draws, and their calibration errors would add up instead of
+    averaging out over clips (measured: 7 % low on every 300-frame embedded clip at once)."""
+    k = 2 * max(MIN_SEEDS, math.ceil(CALIBRATION_FRAMES / max(motion.n_frames, 1)))
+    digest = _digest(motion)
+    return tuple(CALIBRATION_SEED + int.from_bytes(hashlib.sha256(f"{digest}:{i}".encode()).digest()[:8], "big")
+                 for i in range(k))
 
 
 def _strengths(jitter_mean: float, distort_sd: float) -> dict[str, float]:
@@ -131,14 +147,18 @@ def expected_error(terms: FinalTerms, jitter_mean: float, distort_sd: float,
     return float(mpjpe.mean()), float(accel.mean())  # every seed has the clip's T frames: equal weights
 
 
-def _key(motion: Motion, name: str, entry: dict[str, Any]) -> str:
+def _digest(motion: Motion) -> str:
+    """SHA-256 of what the noise's error depends on: the local rotations and the skeleton."""
     h = hashlib.sha256()
     s = motion.skeleton
     for a in (motion.rotations, s.offsets, s.parents, np.array(s.fixed)):
         h.update(np.ascontiguousarray(a).tobytes())
         h.update(str(a.shape).encode())
-    h.update(json.dumps([name, entry["target"], entry["start"]], sort_keys=True).encode())
     return h.hexdigest()
+
+
+def _key(motion: Motion, name: str, entry: dict[str, Any]) -> str:
+    return _digest(motion) + json.dumps([name, entry["target"], entry["start"]], sort_keys=True)
 
 
 def preset_params(name: str, model: str, motion: Motion, path: str | Path | None = None) -> dict[str, float]:
@@ -183,14 +203,20 @@ def preset_params(name: str, model: str, motion: Motion, path: str | Path | None
 def _calibrate(motion: Motion, name: str, entry: dict[str, Any]) -> dict[str, float]:
     from scipy.stats import norm
 
-    seeds = calibration_seeds(motion.n_frames)
-    terms = final_terms(motion, seeds, NoiseParams())
-    z = norm.ppf((np.arange(len(seeds)) + 0.5) / len(seeds))  # stratified jitter spreads (module docstring)
+    seeds = calibration_seeds(motion)
+    # MPJPE from frames distorted independently (the model's distribution per frame, far less spread over a
+    # clip), Accel from the model's own runs; each with its own half of the seeds.
+    frames_apart = final_terms(motion, seeds[::2], NoiseParams(), runs=False)
+    in_runs = final_terms(motion, seeds[1::2], NoiseParams())
+    z_apart, z_runs = (norm.ppf((np.arange(len(t.z)) + 0.5) / len(t.z)) for t in (frames_apart, in_runs))
     goal = np.log([float(entry["target"]["mpjpe_mm"]), float(entry["target"]["accel_mm_per_frame2"])])
 
     def residual(x: np.ndarray) -> np.ndarray:
-        """log(measured / target) of MPJPE and Accel at log strengths ``x`` (a strength of 0 at -inf)."""
-        return np.log(expected_error(terms, float(np.exp(x[0])), float(np.exp(x[1])), z)) - goal
+        """log(measured / target) of MPJPE and Accel at log strengths ``x``."""
+        jitter, distort = float(np.exp(x[0])), float(np.exp(x[1]))
+        mpjpe = expected_error(frames_apart, jitter, distort, z_apart)[0]
+        accel = expected_error(in_runs, jitter, distort, z_runs)[1]
+        return np.log([mpjpe, accel]) - goal
 
     x = _solve(residual, np.log([float(entry["start"]["jitter_mean"]), float(entry["start"]["distort_sd"])]))
     params = {k: float(f"{v:.6g}") for k, v in _strengths(*np.exp(x)).items()}
@@ -242,18 +268,21 @@ def _solve(residual: Callable[[np.ndarray], np.ndarray], start: np.ndarray) -> n
     guess, both = _first_guess(residual, start)
     guess = np.clip(guess, _LOW, _HIGH)
     if both:
-        sol = root(residual, guess, method="hybr", options={"xtol": 1e-5, "maxfev": 30, "eps": 1e-6})
+        sol = root(residual, guess, method="hybr", options={"xtol": 1e-5, "maxfev": 16, "eps": 1e-6})
         if sol.success and np.all(sol.x >= _LOW) and np.all(sol.x <= _HIGH) and np.max(np.abs(sol.fun)) < _SOLVED_TO:
             return np.asarray(sol.x)
 
     def mpjpe(v: float) -> float:
         return float(residual(np.array([_LOW[0], v]))[0])
 
-    if mpjpe(_LOW[1]) * mpjpe(_HIGH[1]) > 0:
-        return guess  # not even the MPJPE: the caller says so
-    x = np.array([_LOW[0], brentq(mpjpe, _LOW[1], _HIGH[1], xtol=1e-6)])
+    low, high = max(guess[1] - 1.0, _LOW[1]), min(guess[1] + 1.0, _HIGH[1])
+    if mpjpe(low) * mpjpe(high) > 0:
+        low, high = _LOW[1], _HIGH[1]
+        if mpjpe(low) * mpjpe(high) > 0:
+            return guess  # not even the MPJPE: the caller says so
+    x = np.array([_LOW[0], brentq(mpjpe, low, high, xtol=1e-6)])
     if residual(x)[1] < 0 and not both:  # the rough model was wrong: there is room for jitter after all
-        sol = root(residual, x, method="hybr", options={"xtol": 1e-5, "maxfev": 30, "eps": 1e-6})
+        sol = root(residual, x, method="hybr", options={"xtol": 1e-5, "maxfev": 16, "eps": 1e-6})
         if sol.success and np.all(sol.x >= _LOW) and np.max(np.abs(sol.fun)) < _SOLVED_TO:
             return np.asarray(sol.x)
     return x
