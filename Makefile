@@ -75,5 +75,7 @@ bench: python-deps
 	for b in bench/bench_*.py bench/load_test.py; do $(BIN)/python $$b || exit 1; done
 	npm run bench --workspace web
 
+# With JITTERLAB_BANDAI=/path/to/Bandai-Namco-Research-Motiondataset/dataset (fetched outside the repository) the
+# document gains its section "real motion capture" (dataset-1, the held-out test set); without it, it says how.
 results: python-deps
 	$(BIN)/jitterlab evaluate --results-md docs/results.md

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -18,6 +19,10 @@ RESULTS_SEEDS = 20  # --results-md with the default seeds uses 0 .. 19
 DEFAULT_BENCH = "bench/bench_smoothing.json"
 DEFAULT_SCALE = "bench/bench_scale.json"
 # The benchmark figures the results document quotes: files of the checkout `make results` runs in.
+REAL_MOCAP_ENV = "JITTERLAB_BANDAI"
+REAL_MOCAP_TEST = "Bandai-Namco-Research-Motiondataset-1"  # the held-out test set: evaluated, never fitted on
+REAL_MOCAP_SEEDS = list(range(10))
+REAL_MOCAP_CONDITIONS = ("final", "preset 3dpw-spin")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -42,6 +47,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "processing/evaluation/conditions.py")
     parser.add_argument("--bench-json", default=DEFAULT_BENCH, metavar="FILE",
                         help=f"benchmark figures for the results document's closing note ({DEFAULT_BENCH})")
+    parser.add_argument("--real-mocap", default=os.environ.get(REAL_MOCAP_ENV), metavar="DIR",
+                        help=f"with --results-md: the Bandai Namco dataset folder (default ${REAL_MOCAP_ENV}); its "
+                             f"dataset-1 gives the results document's section 'real motion capture'")
     parser.add_argument("--scale-json", default=DEFAULT_SCALE, metavar="FILE",
                         help=f"bench/bench_scale.py's figures for the results document's speed section "
                              f"({DEFAULT_SCALE}, if it exists)")
@@ -83,9 +91,11 @@ def run(args: argparse.Namespace) -> int:
                                keep=kept)
             undistorted = None
             extra: dict = {}
+            real: dict = {"env": REAL_MOCAP_ENV, "dataset": REAL_MOCAP_TEST}
             if args.results_md:
                 undistorted = _undistorted(args, cases, params, engine, progress)
                 extra = _conditions(args, cases, tables_spec["mpjpe"], engine, progress)
+                real = _real_mocap(args, tables_spec["mpjpe"], engine, progress)
     finally:
         progress.close()
     skipped, other_skeleton = _applicable(skipped)
@@ -125,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
         path = Path(args.results_md)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(results_markdown(tables, config, tune, bench, clip_info, undistorted, extra,
-                                         scale), encoding="utf-8")
+                                         scale, real), encoding="utf-8")
         print(f"wrote {path}")
     return 0
 
@@ -169,6 +179,33 @@ def _conditions(args, cases, variants, engine, progress) -> dict:
         table = [rows[("noisy",)]] + [_relabelled(rows[v.key], v) for v in variants if v.key in rows]
         out[name] = {"model": model, "params": params, "rows": ev.with_paired(table),
                      "left_out": _applicable(skipped)[0]}
+    return out
+
+
+def _real_mocap(args, variants, engine, progress) -> dict:
+    """The MPJPE-priority methods on every clip of Bandai Namco dataset-1 under ``--real-mocap``, raw (no tiling),
+    seeds 0-9, in :data:`REAL_MOCAP_CONDITIONS`; without the folder, what the document needs to say how to get it."""
+    from processing import evaluation as ev
+    from processing.evaluation.conditions import conditions
+    from processing.evaluation.stream import CaseSet, NoiseSpec
+
+    out: dict = {"env": REAL_MOCAP_ENV, "dataset": REAL_MOCAP_TEST}
+    if not args.real_mocap:
+        return out
+    root = Path(args.real_mocap)
+    clips = sorted(str(f) for f in root.rglob("*.bvh") if REAL_MOCAP_TEST in f.parts)
+    if not clips:
+        raise ValueError(f"--real-mocap {root}: no BVH files under a folder {REAL_MOCAP_TEST}")
+    out.update(source=str(root), clips=len(clips), seeds=REAL_MOCAP_SEEDS, tables={})
+    for name in REAL_MOCAP_CONDITIONS:
+        model, params = conditions()[name]
+        cs = CaseSet(tuple(clips), tuple(REAL_MOCAP_SEEDS), NoiseSpec.of(model, params, 0.0))
+        progress.reset(f"real motion capture, {name}", len(cs))
+        skipped: dict[str, str] = {}
+        rows = ev.evaluate(cs, variants, skipped=skipped, engine=engine, progress=progress)
+        table = [rows[("noisy",)]] + [_relabelled(rows[v.key], v) for v in variants if v.key in rows]
+        out["tables"][name] = {"model": model, "params": params, "rows": ev.with_paired(table),
+                               "left_out": _applicable(skipped)[0]}
     return out
 
 

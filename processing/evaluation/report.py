@@ -118,7 +118,44 @@ def _condition_table(rows: Sequence[Row]) -> list[str]:
     return out
 
 
-def _conditions(conditions: Mapping[str, Mapping[str, Any]], main: str) -> list[str]:
+def _protocol(config: Mapping[str, Any]) -> str:
+    tile = config.get("tile_seconds", 0)
+    if not tile:
+        return "raw (no clip tiled)"
+    return (f"tiled (looping clips shorter than {tile:g} s repeated to it with `Motion.tile`; clips that do not "
+            "loop raw)")
+
+
+def _real_mocap(real: Mapping[str, Any]) -> list[str]:
+    """The section "Real motion capture": dataset-1 of the Bandai Namco dataset, or how to get it."""
+    lines = ["", "## Real motion capture", ""]
+    if "tables" not in real:
+        return lines + [
+            f"Not generated here: the Bandai Namco Research Motion Dataset was not given. Its {real['dataset']} "
+            "(175 BVH clips at 30 fps, professional motion capture, CC BY-NC 4.0) is jitterlab's held-out test set "
+            "of real motion capture: nothing is trained, tuned or fitted on it. To add this section, fetch the "
+            "dataset (https://github.com/BandaiNamcoResearchInc/Bandai-Namco-Research-Motiondataset; outside this "
+            "repository, e.g. `git clone` it and keep its `dataset/` folder) and run "
+            f"`{real['env']}=/path/to/dataset make results` (or `jitterlab evaluate --results-md docs/results.md "
+            "--real-mocap /path/to/dataset`)."]
+    seeds = real["seeds"]
+    lines += [f"The methods of the MPJPE-priority table on every clip of {real['dataset']} ({real['clips']} BVH "
+              f"files under `{real['dataset']}`, the held-out test set: nothing is trained, tuned or fitted on it), "
+              f"noise seeds {seeds[0]}-{seeds[-1]}; the filters keep the parameters tuned on the embedded clips, "
+              "and learned smoothers trained for other skeletons are left out. \"points\": percentage points of "
+              "the noise's error; `*`: the paired 95 % interval excludes zero."]
+    for name, c in real["tables"].items():
+        params = ", ".join(f"{k}={v}" for k, v in c["params"].items())
+        lines += ["", f"### {name}: `{c['model']}` model" + (f" with {params}" if params else ""), "",
+                  f"Protocol: raw (no clip tiled; the BVH clips do not loop), {real['clips']} clips x "
+                  f"{len(seeds)} seeds, 95 % CI over the noise seeds with the clips as strata.", "",
+                  *_condition_table(c["rows"])]
+        for label, reason in c.get("left_out", {}).items():
+            lines.append(f"\nLeft out: {label}, which failed: {reason}")
+    return lines
+
+
+def _conditions(conditions: Mapping[str, Mapping[str, Any]], main: str, protocol: str = "") -> list[str]:
     lines = ["", "## Every noise condition (MPJPE-priority methods)", "",
              f"The methods of the MPJPE-priority table on the same clips and seeds under each noise condition of "
              f"`processing/evaluation/conditions.py` besides the main one ({main}). \"points\": percentage points "
@@ -127,7 +164,7 @@ def _conditions(conditions: Mapping[str, Mapping[str, Any]], main: str) -> list[
     for name, c in conditions.items():
         params = ", ".join(f"{k}={v:g}" if isinstance(v, int | float) else f"{k}={v}" for k, v in c["params"].items())
         lines += ["", f"### {name}: `{c['model']}` model" + (f" with {params}" if params else ""), "",
-                  *_condition_table(c["rows"])]
+                  *([f"Protocol: {protocol}.", ""] if protocol else []), *_condition_table(c["rows"])]
         for label, reason in c.get("left_out", {}).items():
             lines.append(f"\nLeft out: {label}, which failed: {reason}")
     return lines
@@ -260,18 +297,23 @@ def results_markdown(
     undistorted: tuple[float, float] | None = None,
     conditions: Mapping[str, Mapping[str, Any]] | None = None,
     scale: Mapping[str, Any] | None = None,
+    real: Mapping[str, Any] | None = None,
 ) -> str:
     """The whole document as a string (ends with a newline).
+
+    ``real``: the section "Real motion capture": ``{"env", "dataset"}`` and, when the dataset was evaluated,
+    ``"source"``, ``"clips"``, ``"seeds"`` and ``"tables"`` (per condition ``{"model", "params", "rows"}``).
 
     ``undistorted``: the noise's pooled (MPJPE, AAE) on the same cases without limb distortion, if known.
     ``conditions``: per further noise condition, ``{"model", "params", "rows"}``. ``scale``: the figures
     ``bench/bench_scale.py`` wrote, for the speed section.
     """
     lines = _setup(tables, config, tune, clip_info)
+    protocol = _protocol(config)
     for priority in ("mpjpe", "aae"):
         title, thesis_tables, w = _TITLES[priority]
         lines += ["", f"## {title} (thesis tables {thesis_tables} form; tuned at w = {w})", "",
-                  table_markdown(tables[priority])]
+                  f"Protocol: {protocol}.", "", table_markdown(tables[priority])]
     if tune is not None:
         lines += ["", "## Tuned parameters, training and validation (`jitterlab tune`)", "", *_tuned_table(tune)]
         spline = tune["results"].get("bspline", {})
@@ -282,7 +324,9 @@ def results_markdown(
                       f"0.0068 in tables 4.2 to 4.9) were tuned for its own clips; on our quaternion channels the "
                       f"mean-error search finds s = {found}."]
     if conditions:
-        lines += _conditions(conditions, config["noise"]["model"])
+        lines += _conditions(conditions, config["noise"]["model"], protocol)
+    if real is not None:
+        lines += _real_mocap(real)
     if scale:
         lines += ["", *_scale(scale)]
     lines += ["", *_closing(tables, bench, undistorted), ""]

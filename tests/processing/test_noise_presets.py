@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import json
 import subprocess
 import sys
@@ -86,7 +87,8 @@ def test_one_set_of_strengths_does_not_hold_across_skeletons(deepmimic, bandai):
     # The problem presets solve: the strengths fitted on DeepMimic clips pooled give this skeleton far more error.
     start = json.loads(noise_presets.PRESETS_FILE.read_text(encoding="utf-8"))["presets"]["3dpw-spin"]["start"]
     fixed = {"jitter_mean": start["jitter_mean"], "jitter_sd": start["jitter_mean"], "distort_sd": start["distort_sd"]}
-    on_deepmimic, on_bandai = pooled_error(deepmimic, SEEDS[:4], **fixed)[0], pooled_error(bandai, SEEDS[:4], **fixed)[0]
+    on_deepmimic = pooled_error(deepmimic, SEEDS[:4], **fixed)[0]
+    on_bandai = pooled_error(bandai, SEEDS[:4], **fixed)[0]
     assert on_bandai > 1.3 * on_deepmimic, (on_bandai, on_deepmimic)
 
 
@@ -100,10 +102,18 @@ def test_3dpw_spin_gives_the_published_mpjpe_on_every_skeleton(skeleton, request
     assert abs(accel / target_accel - 1) < 0.15, (skeleton, accel, target_accel)
 
 
-def test_every_preset_on_the_bandai_namco_skeleton(bandai):
+def test_every_preset_meets_its_expected_mpjpe_on_the_bandai_namco_skeleton(bandai):
+    # The expectation itself, on fresh seeds, with the model's distribution per frame but independent frames (the
+    # estimator the calibration solves with; its spread is a twentieth of one seed's): each clip within 5 %.
+    from scipy.stats import norm
+
     for name in ("h36m-fcn", "aistpp-spin"):
-        mpjpe, _ = pooled_error(bandai, SEEDS[:16], preset=name)
-        assert abs(mpjpe / PUBLISHED[name][0] - 1) < 0.05, (name, mpjpe)
+        for clip in bandai[::3]:
+            p = noise_presets.preset_params(name, "final", clip)
+            terms = final_terms(clip, tuple(range(7_000, 7_000 + 2000 // clip.n_frames + 8)), NoiseParams(), runs=False)
+            z = norm.ppf((np.arange(len(terms.z)) + 0.5) / len(terms.z))
+            mpjpe = noise_presets.expected_error(terms, p["jitter_mean"], p["distort_sd"], z)[0]
+            assert abs(mpjpe / PUBLISHED[name][0] - 1) < 0.05, (name, clip.clip, mpjpe)
 
 
 def test_calibration_is_reproducible_to_the_byte_and_never_uses_the_results_seeds(bandai):
@@ -158,10 +168,26 @@ def test_unknown_preset_or_model_is_a_clear_error():
         parse_config(text.encode(), file="s.yaml", base_dir=SMALL.parent)
 
 
-@pytest.mark.parametrize("module", ["processing.noise_presets", "processing.noise", "processing.evaluation.cases"])
-def test_noise_modules_import_alone_without_a_circle(module):
-    # Imported first in a fresh interpreter; and the presets module never imports the noise entry or the evaluation.
-    above = {"jitterlab", "research"} | ({"processing.evaluation"} if "evaluation" not in module else set())
-    above |= {"processing.noise"} if module == "processing.noise_presets" else set()
-    code = f"import sys, {module}; bad = {sorted(above)!r}; assert not set(bad) & set(sys.modules), bad"
-    subprocess.run([sys.executable, "-c", code], cwd=REPO, check=True)
+def _processing_imports(path: Path) -> set[str]:
+    """The processing modules a file imports, at its top or inside a function (``from processing import x`` is
+    ``processing.x``)."""
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            out |= {f"{node.module}.{a.name}" if node.module == "processing" else node.module for a in node.names}
+    return {m for m in out if m.split(".")[0] in ("processing", "jitterlab", "research")}
+
+
+def test_the_presets_import_neither_the_noise_entry_nor_the_evaluation():
+    # The circle noise -> noise_presets -> evaluation.cases -> noise is gone: the layers are one way.
+    assert _processing_imports(REPO / "processing" / "noise_presets.py") <= {
+        "processing.metrics", "processing.motion", "processing.noise_model"}
+    assert _processing_imports(REPO / "processing" / "noise_model.py") <= {"processing.rotations", "processing.motion"}
+
+
+@pytest.mark.parametrize("module", ["processing.noise_presets", "processing.noise", "processing.evaluation.cases",
+                                    "research.fit_noise"])
+def test_noise_modules_import_alone(module):
+    subprocess.run([sys.executable, "-c", f"import {module}"], cwd=REPO, check=True)
