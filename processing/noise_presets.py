@@ -1,8 +1,8 @@
 """Noise presets: a real pose estimator's published error, met on every clip of every skeleton.
 
 A preset is a *target error*: the root-relative MPJPE (mm) and Accel (mm/frame²) of 3D keypoints that
-SmoothNet's README reports for one dataset and estimator before smoothing (``models/noise_presets.json`` holds
-each figure with its source row). Applying it to a clip (``noise.apply(m, "final", seed, preset="3dpw-spin")``)
+SmoothNet's README reports for one dataset and estimator before smoothing (the packaged
+``processing/models/noise_presets.json`` holds each figure with its source row). Applying it to a clip (``noise.apply(m, "final", seed, preset="3dpw-spin")``)
 scales the final noise model so that the noise's *expected* error on that clip, measured in joint positions,
 is the target: :func:`preset_params` solves for the jitter level (``jitter_mean``, ``jitter_sd`` kept equal to
 it, the thesis's ratio) and the limb-distortion spread ``distort_sd``; the run probabilities stay the thesis's.
@@ -34,8 +34,8 @@ same bytes. A calibration costs about a second per clip and preset on this machi
 
 Precision. The expected MPJPE of a clip at its calibrated strengths is within a few per cent of the target; a
 figure measured over a few seeds scatters far more (one seed: about a third, skewed: most seeds read low, a few
-high), so figures pool many clips and seeds: ``models/noise_presets.json`` (``checks``: DeepMimic, SMPL, Bandai
-Namco) and ``tests/processing/test_noise_presets.py``.
+high), so figures pool many clips and seeds: ``processing/models/noise_presets.json`` (``checks``: DeepMimic,
+SMPL, Bandai Namco) and ``tests/processing/test_noise_presets.py``.
 """
 
 from __future__ import annotations
@@ -51,14 +51,14 @@ from typing import Any
 
 import numpy as np
 
-from processing import metrics
+from processing import metrics, resources
 from processing.motion import Motion
 from processing.noise_model import FinalTerms, NoiseParams, final_terms
 
 __all__ = ["CALIBRATION_FRAMES", "CALIBRATION_SEED", "FORMAT", "MIN_SEEDS", "PRESETS_FILE", "TOLERANCE",
            "calibration_seeds", "check", "expected_error", "preset_names", "preset_params", "target"]
 
-PRESETS_FILE = Path(__file__).resolve().parents[1] / "models" / "noise_presets.json"
+PRESETS_FILE = resources.packaged("noise_presets.json")
 FORMAT = "jitterlab-noise-presets/2"
 TOLERANCE = 0.05  # relative: a preset's error on a clip is within 5 % of its target
 CALIBRATION_SEED = 2**63  # far above the seeds results use (0, 1, ...): the calibration never sees their draws

@@ -2,7 +2,7 @@
 
 A preset is a target error (SmoothNet's input MPJPE and Accel for one dataset and estimator); at run time
 :mod:`processing.noise_presets` calibrates the final model on each clip to it. This script writes
-``models/noise_presets.json``:
+``processing/models/noise_presets.json``:
 
 - each preset's target and its source row (:data:`PRESETS`, typed from SmoothNet's README);
 - ``start``: the strengths fitted on the embedded clips pooled (looping ones tiled to 5 s, noise seeds 0-63),
@@ -72,7 +72,7 @@ def deepmimic_clips() -> list[Motion]:
 def smpl_clips() -> list[Motion]:
     """The embedded clips retargeted to SMPL, and the BEDLAM fixture (a real SMPL-X animation) when present."""
     import processing
-    from processing.smoothing.lstm.smpl_data import retarget
+    from processing.training.smpl_data import retarget
 
     clips = [retarget(m) for m in deepmimic_clips()]
     return clips + ([processing.load(str(BEDLAM))] if BEDLAM.is_file() else [])

@@ -1,7 +1,7 @@
 """The noise conditions every method is compared on (``docs/results.md``): one list, used by every table.
 
 To add a condition, add an entry to :data:`CONDITIONS` (name -> noise model and parameter overrides); the
-noise presets (``models/noise_presets.json``: published estimator errors, calibrated on each clip by
+noise presets (``processing/models/noise_presets.json``: published estimator errors, calibrated on each clip by
 :mod:`processing.noise_presets`) are appended by :func:`conditions` as ``preset NAME``.
 """
 

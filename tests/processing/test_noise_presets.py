@@ -51,7 +51,7 @@ def deepmimic():
 
 @pytest.fixture(scope="module")
 def smpl(deepmimic):
-    from processing.smoothing.lstm.smpl_data import retarget
+    from processing.training.smpl_data import retarget
 
     return [retarget(m) for m in deepmimic] + ([processing.load(str(BEDLAM_FIXTURE))] if BEDLAM_FIXTURE.is_file()
                                                else [])
@@ -183,7 +183,7 @@ def _processing_imports(path: Path) -> set[str]:
 def test_the_presets_import_neither_the_noise_entry_nor_the_evaluation():
     # The circle noise -> noise_presets -> evaluation.cases -> noise is gone: the layers are one way.
     assert _processing_imports(REPO / "processing" / "noise_presets.py") <= {
-        "processing.metrics", "processing.motion", "processing.noise_model"}
+        "processing.metrics", "processing.motion", "processing.noise_model", "processing.resources"}
     assert _processing_imports(REPO / "processing" / "noise_model.py") <= {"processing.rotations", "processing.motion"}
 
 
