@@ -2,10 +2,11 @@
 
 A preset is a *target error*: the root-relative MPJPE (mm) and Accel (mm/frame²) of 3D keypoints that
 SmoothNet's README reports for one dataset and estimator before smoothing (the packaged
-``processing/models/noise_presets.json`` holds each figure with its source row). Applying it to a clip (``noise.apply(m, "final", seed, preset="3dpw-spin")``)
-scales the final noise model so that the noise's *expected* error on that clip, measured in joint positions,
-is the target: :func:`preset_params` solves for the jitter level (``jitter_mean``, ``jitter_sd`` kept equal to
-it, the thesis's ratio) and the limb-distortion spread ``distort_sd``; the run probabilities stay the thesis's.
+``processing/models/noise_presets.json`` holds each figure with its source row). Applying it to a clip
+(``noise.apply(m, "final", seed, preset="3dpw-spin")``) scales the final noise model so that the noise's
+*expected* error on that clip, measured in joint positions, is the target: :func:`preset_params` solves for
+the jitter level (``jitter_mean``, ``jitter_sd`` kept equal to it, the thesis's ratio) and the limb-distortion
+spread ``distort_sd``; the run probabilities stay the thesis's.
 
 Why per clip. The model acts on local joint rotations, so the same strengths move different skeletons' joints by
 different amounts: with the strengths fitted on the embedded DeepMimic clips, a Bandai Namco clip gets about
