@@ -8,6 +8,7 @@ import json
 import os
 import sys
 from pathlib import Path
+from typing import Any
 
 from jitterlab.commands._smoothing_args import add_case_arguments, case_config, noise_params, resolve_cases
 
@@ -57,28 +58,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from processing import evaluation as ev
-    from processing import resources
     from processing.evaluation.engine import Engine, Progress
     from processing.evaluation.report import results_markdown
     from processing.evaluation.stream import CaseSet, NoiseSpec
-    from processing.tuning import load_result
 
     if args.results_md and args.methods:
         raise ValueError("--results-md writes the standard comparison; leave out --methods")
     if args.results_md and args.seeds == DEFAULT_SEEDS:
         args.seeds = list(range(RESULTS_SEEDS))
     clips, dataset = resolve_cases(args, args.clips, args.part)
-    tune = None
-    if not args.no_tune:
-        tune = load_result(args.tune if args.tune is not None else resources.packaged(DEFAULT_TUNE))
-    if args.methods:
-        variants = [ev.from_tune(ev.parse_variant(s), tune) for s in args.methods]
-        tables_spec = {"methods": variants}
-    else:
-        shipped = [resources.packaged(n) for n in resources.packaged_names() if n.endswith(".pt")]
-        ckpts = [] if args.no_lstm else ev.checkpoints(args.models_dir) if args.models_dir else shipped
-        tables_spec = ev.suite(tune, ckpts)
-
+    tune, tables_spec = _variants(args)
     params = noise_params(args.noise_param)
     cases = CaseSet(tuple(clips), tuple(args.seeds), NoiseSpec.of(args.noise, params, args.tile_seconds))
     unique = {v.key: v for vs in tables_spec.values() for v in vs}
@@ -112,18 +101,7 @@ def run(args: argparse.Namespace) -> int:
     config["protocol"] = protocol
     for name, table in tables.items():
         print(f"\n{_title(name)}: {protocol}\n{ev.table_text(table)}")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    doc = {"format": "jitterlab-evaluate/1", "config": config,
-           "tables": {name: [r.to_dict() for r in table] for name, table in tables.items()}}
-    if args.results_md:
-        doc["conditions"] = {name: {"model": c["model"], "params": c["params"],
-                                    "rows": [r.to_dict() for r in c["rows"]]} for name, c in extra.items()}
-    (out / "evaluate.json").write_text(json.dumps(doc, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
-    (out / "evaluate.csv").write_text(ev.table_csv(tables), encoding="utf-8")
-    md = "\n\n".join(f"## {_title(name)}\n\n{protocol}.\n\n{ev.table_markdown(t)}" for name, t in tables.items())
-    (out / "evaluate.md").write_text(md + "\n", encoding="utf-8")
-    print(f"\nwrote {out / 'evaluate.csv'}, {out / 'evaluate.json'}, {out / 'evaluate.md'}")
+    _write_tables(Path(args.out), config, tables, extra if args.results_md else None)
 
     if args.results_md:
         bench = _read_bench(Path(args.bench_json), {"ratio", "vectorised_fps", "loop_fps", "pipeline_fps"})
@@ -138,6 +116,40 @@ def run(args: argparse.Namespace) -> int:
                                          scale, real), encoding="utf-8")
         print(f"wrote {path}")
     return 0
+
+
+def _variants(args: argparse.Namespace) -> tuple[dict[str, Any] | None, dict[str, list[Any]]]:
+    """The tune result (None with --no-tune) and the variants of each table: --methods, or the standard suite."""
+    from processing import evaluation as ev
+    from processing import resources
+    from processing.tuning import load_result
+
+    tune = None
+    if not args.no_tune:
+        tune = load_result(args.tune if args.tune is not None else resources.packaged(DEFAULT_TUNE))
+    if args.methods:
+        return tune, {"methods": [ev.from_tune(ev.parse_variant(s), tune) for s in args.methods]}
+    shipped = [resources.packaged(n) for n in resources.packaged_names() if n.endswith(".pt")]
+    ckpts = [] if args.no_lstm else ev.checkpoints(args.models_dir) if args.models_dir else shipped
+    return tune, ev.suite(tune, ckpts)
+
+
+def _write_tables(out: Path, config: dict[str, Any], tables: dict[str, Any], extra: dict[str, Any] | None) -> None:
+    """evaluate.json (with the further conditions' rows when given), evaluate.csv and evaluate.md in ``out``."""
+    from processing import evaluation as ev
+
+    out.mkdir(parents=True, exist_ok=True)
+    protocol = config["protocol"]
+    doc: dict[str, Any] = {"format": "jitterlab-evaluate/1", "config": config,
+                           "tables": {name: [r.to_dict() for r in table] for name, table in tables.items()}}
+    if extra is not None:
+        doc["conditions"] = {name: {"model": c["model"], "params": c["params"],
+                                    "rows": [r.to_dict() for r in c["rows"]]} for name, c in extra.items()}
+    (out / "evaluate.json").write_text(json.dumps(doc, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
+    (out / "evaluate.csv").write_text(ev.table_csv(tables), encoding="utf-8")
+    md = "\n\n".join(f"## {_title(name)}\n\n{protocol}.\n\n{ev.table_markdown(t)}" for name, t in tables.items())
+    (out / "evaluate.md").write_text(md + "\n", encoding="utf-8")
+    print(f"\nwrote {out / 'evaluate.csv'}, {out / 'evaluate.json'}, {out / 'evaluate.md'}")
 
 
 def _applicable(skipped: dict[str, str]) -> tuple[dict[str, str], list[str]]:
