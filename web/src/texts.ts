@@ -16,6 +16,12 @@ export const texts = {
   starting: "Starting…",
   decline: "I do not want to take part",
   declined: "Thank you for your time. You have chosen not to take part; you can close this page.",
+  surveyClosed: (status: string) =>
+    status === "paused"
+      ? "This study is paused and takes no new participants just now. Please try again later; you can close this page."
+      : status === "full"
+        ? "This study has all the participants it needs, so it takes no new ones. Thank you for your interest; you can close this page."
+        : "This study has closed and takes no new participants. Thank you for your interest; you can close this page.",
   checking: "Checking that your browser can show the animations…",
   screenedOut: {
     no_webgl:

@@ -68,9 +68,12 @@ interface Props {
   setKey: string;
   /** Filled with a function that reads the current set's playback record. */
   playbackRef?: RefObject<(() => Playback) | null>;
+  /** Filled with a function that reads when the current set was first drawn with every character posed
+   * (performance.now(); null until then): the moment the set is shown, whatever was preloaded before. */
+  shownAtRef?: RefObject<(() => number | null) | null>;
 }
 
-export function Viewer({ lanes, bounds = null, onLoop, speedMultiplier = 1, setKey, playbackRef }: Props) {
+export function Viewer({ lanes, bounds = null, onLoop, speedMultiplier = 1, setKey, playbackRef, shownAtRef }: Props) {
   const canvasRef = useRef<HTMLCanvasElement>(null);
   const stageRef = useRef<Stage | null>(null);
   const onLoopRef = useRef(onLoop);
@@ -94,14 +97,16 @@ export function Viewer({ lanes, bounds = null, onLoop, speedMultiplier = 1, setK
     const stage = new Stage(canvas, { onLoop: (n) => onLoopRef.current?.(n) });
     stageRef.current = stage;
     if (playbackRef) playbackRef.current = () => stage.playback();
+    if (shownAtRef) shownAtRef.current = () => stage.firstSyncedFrameAt;
     if (import.meta.env.VITE_TEST_HOOKS === "1") exposeHooks(stage);
     return () => {
       if (playbackRef) playbackRef.current = null;
+      if (shownAtRef) shownAtRef.current = null;
       stage.dispose();
       stageRef.current = null;
       if (import.meta.env.VITE_TEST_HOOKS === "1") delete window.__jitterlab;
     };
-  }, [playbackRef]);
+  }, [playbackRef, shownAtRef]);
 
   useEffect(() => {
     const stage = stageRef.current;

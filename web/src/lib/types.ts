@@ -43,6 +43,10 @@ export interface SurveyInfo {
   bounds?: Record<string, SetBounds>;
   /** Frames per second below which the study cannot be shown as meant (0: no check). */
   min_fps?: number;
+  /** Whether the survey takes new participants: "open", or "paused", "closed", "full" (who is in may finish). */
+  status?: "open" | "paused" | "closed" | "full";
+  /** Whether the config lets `jl_speed` change the playback rate (its browser tests only). */
+  allow_speed?: boolean;
 }
 
 export interface CreatedParticipant {

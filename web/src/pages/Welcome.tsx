@@ -1,9 +1,8 @@
-import { useEffect, useRef, useState } from "react";
-import { api } from "../lib/api";
-import { prolificIds } from "../lib/params";
-import { checkBrowser, type ScreenCheck } from "../lib/screening";
+import { useState } from "react";
+import type { ScreenCheck } from "../lib/screening";
 import type { SurveyInfo } from "../lib/types";
 import { texts } from "../texts";
+import { useScreening } from "./useScreening";
 
 function screenoutText(check: ScreenCheck): string {
   if (check.reason === "no_webgl") return texts.screenedOut.no_webgl;
@@ -12,42 +11,22 @@ function screenoutText(check: ScreenCheck): string {
   return texts.declined;
 }
 
+function ScreenedOut({ survey, check }: { survey: SurveyInfo; check: ScreenCheck }) {
+  return (
+    <main className="page narrow">
+      <h1>{survey.title || texts.appTitle}</h1>
+      <p role="alert" data-testid="screened-out" data-reason={check.reason}>
+        {screenoutText(check)}
+      </p>
+    </main>
+  );
+}
+
 export function Welcome({ survey, onStart }: { survey: SurveyInfo; onStart: () => Promise<void> }) {
   const [agreed, setAgreed] = useState(false);
   const [busy, setBusy] = useState(false);
   const [error, setError] = useState<string | null>(null);
-  const [check, setCheck] = useState<ScreenCheck | null>(null);
-  const reported = useRef(false);
-
-  const report = (c: ScreenCheck) => {
-    if (reported.current || !c.reason) return;
-    reported.current = true;
-    const pid = prolificIds(window.location.search).prolific_pid;
-    void api
-      .screenout(survey.survey_id, {
-        reason: c.reason,
-        ...(c.fps !== undefined ? { fps: c.fps } : {}),
-        screen: c.screen,
-        ...(pid ? { prolific_pid: pid } : {}),
-      })
-      .catch(() => undefined);
-  };
-
-  // The browser check runs before consent; a participant it screens out is told why, and the
-  // server records the reason once (a failed report does not change what the participant sees).
-  useEffect(() => {
-    let cancelled = false;
-    void checkBrowser(survey.min_fps ?? 0).then((c) => {
-      if (cancelled) return;
-      setCheck(c);
-      if (c.reason) report(c);
-    });
-    return () => {
-      cancelled = true;
-    };
-    // eslint-disable-next-line react-hooks/exhaustive-deps -- once per survey
-  }, [survey.survey_id]);
-
+  const { check, decline } = useScreening(survey);
   const start = async () => {
     setBusy(true);
     setError(null);
@@ -58,24 +37,7 @@ export function Welcome({ survey, onStart }: { survey: SurveyInfo; onStart: () =
       setBusy(false);
     }
   };
-
-  const decline = () => {
-    const c: ScreenCheck = { reason: "declined", screen: check?.screen ?? { width: window.innerWidth, height: window.innerHeight } };
-    setCheck(c);
-    report(c);
-  };
-
-  if (check?.reason) {
-    return (
-      <main className="page narrow">
-        <h1>{survey.title || texts.appTitle}</h1>
-        <p role="alert" data-testid="screened-out" data-reason={check.reason}>
-          {screenoutText(check)}
-        </p>
-      </main>
-    );
-  }
-
+  if (check?.reason) return <ScreenedOut survey={survey} check={check} />;
   return (
     <main className="page narrow">
       <h1>{survey.title || texts.appTitle}</h1>
