@@ -15,6 +15,7 @@ from typing import Any
 from sqlalchemy import delete, func, select
 from sqlalchemy.orm import Session
 
+from server import study
 from server.models import Participant, Stimulus, Survey
 
 MANIFEST_FORMAT = "jitterlab-bundle/1"
@@ -129,7 +130,39 @@ def _check_manifest(m: dict, where: str) -> dict[str, str]:
                  "must be null or an object with a 'set_id'")
         _require(training["set_id"] not in set_ids, f"{where}.training", "its set id is also a survey set")
         _check_stimuli(training.get("stimuli"), f"{where}.training", training["set_id"], len(labels), seen)
+    _check_study(m.get("study"), where)
     return seen
+
+
+def _check_study(block: Any, where: str) -> None:
+    if block is None:
+        return
+    w = f"{where}: study"
+    _require(isinstance(block, dict), w, "must be an object")
+    cap = block.get("max_participants")
+    _require(cap is None or (isinstance(cap, int) and not isinstance(cap, bool) and cap >= 1), w,
+             "'max_participants' must be null or an integer >= 1")
+    for flag in ("require_prolific", "allow_speed", "lab_mode"):
+        _require(block.get(flag) is None or isinstance(block.get(flag), bool), w, f"'{flag}' must be true or false")
+    limits = block.get("limits") or {}
+    _require(isinstance(limits, dict) and set(limits) <= {"starts", "screenouts"}, w,
+             "'limits' may set only 'starts' and 'screenouts'")
+    for name, value in limits.items():
+        _require(value is None or _valid_limit(value), f"{w}.limits.{name}",
+                 f"{value!r} is not a rate limit such as '30 per minute;300 per hour'")
+    try:
+        study.settings({"study": block})
+    except ValueError as exc:
+        raise BundleError(str(exc).replace("manifest.json", where, 1)) from None
+
+
+def _valid_limit(value: Any) -> bool:
+    from limits import parse_many
+
+    try:
+        return isinstance(value, str) and bool(parse_many(value))
+    except ValueError:
+        return False
 
 
 def _check_key(key: dict, manifest: dict, stimuli: dict[str, str], where: str) -> None:
@@ -206,9 +239,11 @@ def publish(session: Session, bundle: Bundle, replace: bool = False) -> str:
     clash = session.scalars(select(Stimulus.stimulus_id).where(Stimulus.stimulus_id.in_(bundle.stimuli))).first()
     if clash:
         raise BundleError(f"stimulus id {clash} is already used by another published survey")
+    caps = study.settings(bundle.manifest)
     session.add(Survey(survey_id=bundle.survey_id, title=bundle.manifest["title"],
                        manifest_json=bundle.manifest_bytes.decode(), key_json=bundle.key_bytes.decode(),
-                       bundle_sha256=bundle.sha256, n_participants=0))
+                       bundle_sha256=bundle.sha256, n_participants=0, state="open",
+                       max_participants=caps.max_participants, closes_at=caps.closes_at, deletions=0))
     session.flush()
     for sid, (set_id, data) in sorted(bundle.stimuli.items()):
         session.add(Stimulus(stimulus_id=sid, survey_id=bundle.survey_id, set_id=set_id,

@@ -60,15 +60,19 @@ def load_secret_key(instance_dir: Path) -> str:
     env = os.environ.get("JITTERLAB_SECRET_KEY")
     if env:
         return env
-    path = instance_dir / "secret_key"
-    instance_dir.mkdir(parents=True, exist_ok=True)
+    return load_secret_file(instance_dir / "secret_key", "JITTERLAB_SECRET_KEY")
+
+
+def load_secret_file(path: Path, env_name: str) -> str:
+    """A random key kept in ``path``, created there once (exclusive create: workers starting together agree)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
     try:
         fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
     except FileExistsError:
         key = path.read_text().strip()
         if key:
             return key
-        raise RuntimeError(f"{path} is empty; delete it or set JITTERLAB_SECRET_KEY") from None
+        raise RuntimeError(f"{path} is empty; delete it or set {env_name}") from None
     key = secrets.token_hex(32)
     with os.fdopen(fd, "w") as fh:
         fh.write(key)
@@ -88,4 +92,6 @@ def defaults() -> dict:
         "SQLITE_BUSY_TIMEOUT_MS": 15000,
         "REPORT_BOOTSTRAP": 2000,
         "REPORT_SEED": 0,
+        # How long a researcher's report view waits for the report process before it answers "being computed".
+        "REPORT_WAIT_S": float(os.environ.get("JITTERLAB_REPORT_WAIT_S", "60")),
     }

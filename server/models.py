@@ -38,6 +38,13 @@ class Survey(Base):
     # Incremented atomically for each new participant: the row of the Latin square and the assignment seed.
     n_participants: Mapped[int] = mapped_column(Integer, default=0)
     published_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    # "open", "paused" or "closed" (server.study): only an open survey takes new participants.
+    state: Mapped[str] = mapped_column(String(16), default="open", server_default="open")
+    # Caps from the config's study block at publish, changeable by `jitterlab survey open`; None: no cap.
+    max_participants: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    closes_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
+    # Participants deleted on withdrawal: the count stays on record, never who they were.
+    deletions: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
 
 
 class Stimulus(Base):
@@ -74,6 +81,9 @@ class Participant(Base):
     client_key: Mapped[str | None] = mapped_column(String(64), nullable=True)
     # How often this participant was started: > 1 when the same Prolific id came back (a cleared browser).
     starts: Mapped[int] = mapped_column(Integer, default=1)
+    # The Prolific id of an earlier participant of the survey, started from another Prolific session: kept as a
+    # participant of its own and flagged, never allowed to take over the earlier one's place.
+    duplicate_of: Mapped[str | None] = mapped_column(String(32), nullable=True)
 
 
 class StimulusFetch(Base):
@@ -101,6 +111,10 @@ class Ranking(Base):
     playback_fps: Mapped[float | None] = mapped_column(Float, nullable=True)
     playback_hidden: Mapped[bool | None] = mapped_column(Boolean, nullable=True)
     playback_frames: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    # Seconds from the first frame showing every character of the set to the answer (the client's clock).
+    seconds_shown: Mapped[float | None] = mapped_column(Float, nullable=True)
+    # The playback rate the set was watched at (1 unless the survey's config allows jl_speed).
+    speed: Mapped[float | None] = mapped_column(Float, nullable=True)
     created_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
     updated_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
 
@@ -139,3 +153,19 @@ class RateLimit(Base):
     key: Mapped[str] = mapped_column(String(512), primary_key=True)
     count: Mapped[int] = mapped_column(Integer)
     expires_at: Mapped[float] = mapped_column(Float)  # Unix time
+
+
+class ReportCache(Base):
+    """The last report computed for a survey, with the answers' revision it was computed from."""
+
+    __tablename__ = "report_cache"
+
+    survey_id: Mapped[str] = mapped_column(ForeignKey("surveys.survey_id", ondelete="CASCADE"), primary_key=True)
+    revision: Mapped[str | None] = mapped_column(String(64), nullable=True)
+    computed_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
+    body_html: Mapped[str | None] = mapped_column(Text, nullable=True)
+    zip_data: Mapped[bytes | None] = mapped_column(LargeBinary, nullable=True)
+    # A computation under way: for which revision and since when (another worker then does not start one).
+    pending_revision: Mapped[str | None] = mapped_column(String(64), nullable=True)
+    pending_since: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
+    error: Mapped[str | None] = mapped_column(Text, nullable=True)

@@ -1,5 +1,5 @@
 """Rate limits (Flask-Limiter): logins per account and address with growing delays, participant starts and
-screen-outs per address; a refused request is 429 with ``Retry-After``.
+screen-outs per address and survey (the survey's config may set its own, or lab mode); a refused request is 429 with ``Retry-After``.
 
 Counters live in the database by default (table ``rate_limits``), so every gunicorn worker sees the same counts;
 ``JITTERLAB_RATE_LIMIT_STORAGE`` names another `limits` storage (``memory://`` for one process, ``redis://...``).
@@ -31,9 +31,12 @@ DEFAULTS = {
     "LIMIT_LOGIN_ACCOUNT": "5 per minute;20 per hour;50 per day",
     # failed logins from one address, whatever the account
     "LIMIT_LOGIN_ADDRESS": "20 per minute;100 per hour",
-    # participant starts and screen-outs from one address (a lab behind one NAT stays well below)
+    # participant starts, and screen-outs, from one address per survey, unless the survey's config sets its own
+    # (study.limits, or study.lab_mode for many participants behind one address: docs/running-a-study.md)
     "LIMIT_PARTICIPANTS": "30 per minute;300 per hour",
 }
+# The views limited per survey, and the name of their limit in the config's study.limits.
+SURVEY_LIMITS = {"api.create_participant": "starts", "api.record_screenout": "screenouts"}
 
 
 class SqlStorage(Storage):
@@ -102,6 +105,28 @@ def _setting(name: str) -> str:
     return current_app.config[name]
 
 
+def _survey_limit(kind: str) -> Callable[[], str]:
+    """The limit of ``kind`` for the survey the request names: its config's, else ``LIMIT_PARTICIPANTS``."""
+    def value() -> str:
+        from server import study
+        from server import surveys as survey_store
+        from server.db import reading
+
+        survey_id = (request.view_args or {}).get("survey_id", "")
+        docs = None
+        if survey_id:
+            # A read that ends at once: the counter's own write (another connection) must not wait behind it.
+            with reading() as session:
+                docs = survey_store.docs(session, survey_id)
+        own = study.settings(docs.manifest).limits.get(kind) if docs is not None else None
+        return own or _setting("LIMIT_PARTICIPANTS")
+    return value
+
+
+def _survey_key() -> str:
+    return f"{get_remote_address()}|{(request.view_args or {}).get('survey_id', '')}"
+
+
 def _hooks_only_for(app: Flask, limiter: Limiter, endpoints: set[str]) -> None:
     """Run the limiter's before/after/teardown request hooks for ``endpoints`` only (its request filter alone still
     resolves the limits and sets up its context on every request)."""
@@ -146,7 +171,6 @@ def init_app(app: Flask, engine: Engine) -> Limiter:
                                          methods=["POST"], deduct_when=_failed_login)(
         limiter.limit(lambda: _setting("LIMIT_LOGIN_ADDRESS"), methods=["POST"], deduct_when=_failed_login)(
             views["admin.login"]))
-    participants = limiter.shared_limit(lambda: _setting("LIMIT_PARTICIPANTS"), scope="participant-starts")
-    for endpoint in ("api.create_participant", "api.record_screenout"):
-        views[endpoint] = participants(views[endpoint])
+    for endpoint, kind in SURVEY_LIMITS.items():
+        views[endpoint] = limiter.limit(_survey_limit(kind), key_func=_survey_key)(views[endpoint])
     return limiter

@@ -30,13 +30,15 @@ def make_bundle(survey_id: str = "synthetic", sets_per_panel: int = 2, seed: int
                 counterbalance: Mapping[str, str] | None = None, training: bool = True,
                 attention_check: bool = False, variants: Sequence[str] = VARIANTS,
                 sections: Sequence[tuple[str, str]] = THESIS_SECTIONS,
-                priorities: Sequence[str | None] = ("mpjpe", "aae")) -> tuple[dict, dict, dict[str, bytes]]:
+                priorities: Sequence[str | None] = ("mpjpe", "aae"),
+                study: Mapping[str, Any] | None = None) -> tuple[dict, dict, dict[str, bytes]]:
     """Return ``(manifest, key, {stimulus_id: glb_bytes})``: by default the thesis's two-section, two-priority
     survey of six variants; ``variants`` (2..8 names), ``sections`` (``(section_id, title)`` pairs) and
     ``priorities`` (``None``: sets without one) give other designs.
 
     ``attention_check`` adds a set "jitter-check" to the first section whose last variant's slot holds a
-    deliberately "broken" stimulus, as the builder's attention checks do.
+    deliberately "broken" stimulus, as the builder's attention checks do. ``study`` is the manifest's study
+    block (default: Prolific ids not required, so that tests may start participants without them).
     """
     if sets_per_panel < 1:
         raise ValueError(f"sets_per_panel must be at least 1, got {sets_per_panel}")
@@ -98,7 +100,8 @@ def make_bundle(survey_id: str = "synthetic", sets_per_panel: int = 2, seed: int
                        "redirect_url": "https://app.prolific.com/submissions/complete?cc=C0DE1234"},
         "counterbalance": dict(counterbalance or {"sections": "latin_square", "sets": "random"}),
         "labels": [chr(ord("A") + i) for i in range(len(variants))], "training": None,
-        "sections": section_docs}
+        "sections": section_docs,
+        "study": dict(study if study is not None else {"require_prolific": False})}
     if training:
         manifest["training"] = {"set_id": "training", "stimuli": stimuli_for("training", "training")}
         key_sets["training"] = {"section_id": "training", "clip": "deepmimic/walk", "priority": priorities[0],

@@ -29,4 +29,4 @@ def require_login():
     return redirect(url_for("admin.login", next=request.full_path.rstrip("?")))
 
 
-from server.admin import auth, exports, views  # noqa: E402,F401  (routes register on bp)
+from server.admin import auth, exports, study_views, views  # noqa: E402,F401  (routes register on bp)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import json
 
-from flask import Response, abort
+from flask import Response, abort, current_app, request
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
@@ -41,6 +41,17 @@ def feedback_rows(session: Session, survey_id: str) -> list[dict]:
     return rows
 
 
+def maybe_pseudonymised(rows: list[dict]) -> list[dict]:
+    """``rows`` with Prolific and session ids replaced by keyed hashes when the request asks ``?pseudonymise=1``."""
+    if request.args.get("pseudonymise") != "1":
+        return rows
+    from pathlib import Path
+
+    from server.withdraw import pseudonym_key, pseudonymise
+
+    return pseudonymise(rows, pseudonym_key(Path(current_app.instance_path)))
+
+
 def _csv(name: str, survey_id: str, text: str) -> Response:
     return Response(text, mimetype="text/csv",
                     headers={"Content-Disposition": f'attachment; filename="{survey_id}-{name}.csv"'})
@@ -51,7 +62,8 @@ def export_feedback(survey_id: str):
     session = get_session()
     if survey_store.docs(session, survey_id) is None:
         abort(404)
-    return _csv("feedback", survey_id, write_csv(FEEDBACK_COLUMNS, feedback_rows(session, survey_id)))
+    return _csv("feedback", survey_id, write_csv(FEEDBACK_COLUMNS, maybe_pseudonymised(
+        feedback_rows(session, survey_id))))
 
 
 @bp.get("/surveys/<survey_id>/participants.csv")
@@ -60,4 +72,5 @@ def export_participants(survey_id: str):
     docs = survey_store.docs(session, survey_id)
     if docs is None:
         abort(404)
-    return _csv("participants", survey_id, write_csv(quality.COLUMNS, quality.participant_quality(session, docs)))
+    return _csv("participants", survey_id, write_csv(quality.COLUMNS, maybe_pseudonymised(
+        quality.participant_quality(session, docs))))

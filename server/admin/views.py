@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from flask import Response, abort, current_app, jsonify, render_template
+from flask import Response, abort, current_app, jsonify, render_template, request
 from sqlalchemy import select
 
+from server import study
 from server import surveys as survey_store
 from server.admin import bp
 from server.admin.auth import LogoutForm
@@ -34,9 +35,18 @@ def surveys():
 
 @bp.get("/surveys/<survey_id>")
 def dashboard(survey_id: str):
-    docs = _docs(survey_id)
-    return render_template("admin/dashboard.html", docs=docs, counts=survey_counts(get_session(), docs),
-                           logout=LogoutForm())
+    from server.admin.study_views import StateForm, WithdrawForm
+    from server.report.cache import cached
+
+    session = get_session()
+    found = survey_store.load(session, survey_id)
+    if found is None:
+        abort(404)
+    survey, docs = found
+    return render_template("admin/dashboard.html", docs=docs, counts=survey_counts(session, docs), survey=survey,
+                           status=study.status(session, survey), report=cached(session, survey_id),
+                           deleted=request.args.get("deleted", type=int), state_form=StateForm(),
+                           withdraw_form=WithdrawForm(), logout=LogoutForm())
 
 
 @bp.get("/api/surveys/<survey_id>/counts")
@@ -49,39 +59,39 @@ def counts_json(survey_id: str):
 
 @bp.get("/surveys/<survey_id>/export.csv")
 def export_csv(survey_id: str):
+    from server.admin.exports import maybe_pseudonymised
+
     _docs(survey_id)
-    text = to_csv(rows_from_db(get_session(), survey_id))
+    text = to_csv(maybe_pseudonymised(rows_from_db(get_session(), survey_id)))
     return Response(text, mimetype="text/csv",
                     headers={"Content-Disposition": f'attachment; filename="{survey_id}-responses.csv"'})
 
 
-def _report(survey_id: str, with_figures: bool = True):
-    # Imported here: numpy, pandas, scipy and matplotlib would otherwise load in every worker at start.
-    from server.report import build
+def _cached_report(survey_id: str):
+    # Computed in a process of its own (server.report.cache), never in this request's thread.
+    from server.report import cache
 
     _docs(survey_id)
-    cfg = current_app.config
-    return build.compute(survey_id, rows_from_db(get_session(), survey_id), n_boot=cfg["REPORT_BOOTSTRAP"],
-                         seed=cfg["REPORT_SEED"], with_figures=with_figures,
-                         design=design_from_db(get_session(), survey_id))
+    return cache.request(get_session(), survey_id, current_app.config)
 
 
 @bp.get("/surveys/<survey_id>/report")
 def report(survey_id: str):
-    from server.report.build import data_uri
-
-    rep = _report(survey_id)
-    images = {name: data_uri(data, "image/svg+xml") for name, data in rep.figures.items()
-              if name.endswith(".svg")}
-    return render_template("admin/report.html", rep=rep, images=images, logout=LogoutForm())
+    row, fresh = _cached_report(survey_id)
+    resp = Response(render_template("admin/report.html", survey_id=survey_id, report=row, fresh=fresh,
+                                    logout=LogoutForm()))
+    if not fresh:
+        resp.headers["Refresh"] = "5"
+    return resp
 
 
 @bp.get("/surveys/<survey_id>/report.zip")
 def report_zip(survey_id: str):
-    from server.report.build import zip_bytes
-
-    data = zip_bytes(_report(survey_id))
-    return Response(data, mimetype="application/zip",
+    row, fresh = _cached_report(survey_id)
+    if row is None or row.zip_data is None or not fresh:
+        return Response("The report of the current answers is being computed; try again in a few seconds.\n",
+                        status=503, mimetype="text/plain", headers={"Retry-After": "5"})
+    return Response(row.zip_data, mimetype="application/zip",
                     headers={"Content-Disposition": f'attachment; filename="{survey_id}-report.zip"'})
 
 

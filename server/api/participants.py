@@ -12,7 +12,7 @@ from flask import current_app, request
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from server import assignment
+from server import assignment, study
 from server import surveys as survey_store
 from server.api import ranking_sql
 from server.api.body import parse_body
@@ -143,7 +143,15 @@ def _row_values(pk: int, set_id: str, ranking_json: str, body: RankingBody) -> d
     return {"participant_pk": pk, "set_id": set_id, "ranking_json": ranking_json,
             "seconds_on_set": body.seconds_on_set, "loops_watched": body.loops_watched,
             "playback_fps": play.fps if play else None, "playback_hidden": play.hidden if play else None,
-            "playback_frames": play.frames if play else None, "created_at": now, "updated_at": now}
+            "playback_frames": play.frames if play else None, "seconds_shown": body.seconds_shown,
+            "speed": body.speed, "created_at": now, "updated_at": now}
+
+
+def _check_speed(body: RankingBody, docs: survey_store.SurveyDocs) -> None:
+    # jl_speed is a switch for a survey's browser tests: a study's answers are made at the animation's own speed.
+    if body.speed not in (None, 1.0) and not study.settings(docs.manifest).allow_speed:
+        raise ApiError(422, "speed_not_allowed",
+                       f"'speed' {body.speed} differs from 1, and this survey's config does not allow jl_speed")
 
 
 def _stored_in_one_statement(stmts: ranking_sql.RankingStatements, participant_id: str, set_id: str,
@@ -156,6 +164,7 @@ def _stored_in_one_statement(stmts: ranking_sql.RankingStatements, participant_i
     docs = current_app.extensions.get("jitterlab_participant_docs", {}).get(known.survey_id)
     if docs is None or sorted(body.ranking) != sorted(docs.labels):
         return None
+    _check_speed(body, docs)
     ranking_json = json.dumps(body.ranking, separators=(",", ":"))
     with stmts.transaction(autocommit=True) as db:
         row = db.one("single", {**_row_values(known.pk, set_id, ranking_json, body), "digest": digest})
@@ -185,6 +194,7 @@ def put_ranking(participant_id: str, set_id: str):
             raise ApiError(404, "set_not_assigned", f"set {set_id!r} is not in this participant's assignment")
         docs = _cached_docs(participant.survey_id, lambda: _docs_row(db, participant.survey_id))
         ranking = _check_ranking(body.ranking, docs.labels)
+        _check_speed(body, docs)
         ranking_json = json.dumps(ranking, separators=(",", ":"))
         if participant.completed_at is not None:
             stored_row = db.one("stored", {"participant_pk": participant.id, "set_id": set_id})

@@ -29,7 +29,7 @@ from server.models import Participant, Ranking, Survey
 
 _P, _R, _S = Participant.__table__.c, cast(Table, Ranking.__table__), Survey.__table__.c
 VALUES = ("participant_pk", "set_id", "ranking_json", "seconds_on_set", "loops_watched", "playback_fps",
-          "playback_hidden", "playback_frames", "created_at", "updated_at")
+          "playback_hidden", "playback_frames", "seconds_shown", "speed", "created_at", "updated_at")
 
 
 def _statements(dialect_name: str) -> dict[str, ClauseElement]:

@@ -51,6 +51,10 @@ class RankingBody(Body):
     seconds_on_set: Annotated[float, Field(ge=0, le=86400)] | None = None
     loops_watched: Annotated[StrictInt, Field(ge=0, le=100_000)] | None = None
     playback: Playback | None = None
+    seconds_shown: Annotated[float, Field(ge=0, le=86400)] | None = Field(
+        None, description="Seconds from the first frame showing every character of the set to the answer")
+    speed: Annotated[float, Field(ge=0.25, le=16)] | None = Field(
+        None, description="The playback rate the set was watched at (other than 1 only where the survey allows it)")
 
 
 # A scale answer is an integer; text is a string; a bool is accepted here and refused by the survey's questions (422).
@@ -113,6 +117,9 @@ class SurveyInfo(Out):
         "are ({min, max, about_root}, metres); the viewer frames the set from it")
     min_fps: float = Field(0.0, ge=0, description="The manifest's analysis.min_fps: a browser that cannot play this "
                            "smoothly is told so before consent (0: no check)")
+    status: Literal["open", "paused", "closed", "full"] = Field(
+        "open", description="Whether the survey takes new participants; who is in already can finish in any state")
+    allow_speed: bool = Field(False, description="Whether the config lets jl_speed change the playback rate")
 
 
 class ParticipantCreated(Out):

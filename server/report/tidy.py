@@ -22,11 +22,11 @@ from server.surveys import docs_for
 COLUMNS = ["participant_id", "prolific_pid", "study_id", "session_id", "section_id", "criterion_id", "criterion",
            "set_id",
            "clip", "priority", "attention_check", "is_attention_check", "stimulus_id", "variant", "method",
-           "params", "rank", "label", "position", "seconds_on_set", "loops_watched", "playback_fps", "tab_hidden",
-           "playback_frames", "mpjpe_mm", "accel_mm_per_frame2", "answered_at", "started_at", "completed_at",
+           "params", "rank", "label", "position", "seconds_on_set", "seconds_shown", "loops_watched", "speed",
+           "playback_fps", "tab_hidden", "playback_frames", "mpjpe_mm", "accel_mm_per_frame2", "answered_at", "started_at", "completed_at",
            "quality_flags"]
 _INT = {"rank", "position", "loops_watched", "playback_frames"}
-_FLOAT = {"seconds_on_set", "mpjpe_mm", "accel_mm_per_frame2", "playback_fps"}
+_FLOAT = {"seconds_on_set", "seconds_shown", "speed", "mpjpe_mm", "accel_mm_per_frame2", "playback_fps"}
 _BOOL = {"attention_check", "is_attention_check"}
 _OPTIONAL_BOOL = {"tab_hidden"}           # None when the browser sent no playback record
 
@@ -94,7 +94,10 @@ def rows_from_db(session: Session, survey_id: str) -> list[dict]:
                         "params": json.dumps(kstim.get("params") or {}, sort_keys=True),
                         "rank": order.index(s["label"]) + 1, "label": s["label"],
                         "position": labels.index(s["label"]) + 1,
-                        "seconds_on_set": answer.seconds_on_set, "loops_watched": answer.loops_watched,
+                        "seconds_on_set": answer.seconds_on_set, "seconds_shown": answer.seconds_shown,
+                        "loops_watched": answer.loops_watched,
+                        # the playback rate of the answer: 1 unless the config allowed jl_speed
+                        "speed": answer.speed if answer.speed is not None else 1.0,
                         "playback_fps": answer.playback_fps,
                         "tab_hidden": answer.playback_hidden,
                         "playback_frames": answer.playback_frames,

@@ -12,7 +12,8 @@ from server import create_app, synthetic
 from server.bundle import publish, read_bundle
 from server.db import get_session
 
-TABLES = ("rankings", "stimulus_fetches", "rate_limits", "screenouts", "participants", "stimuli", "surveys",
+TABLES = ("report_cache", "rankings", "stimulus_fetches", "rate_limits", "screenouts", "participants", "stimuli",
+          "surveys",
           "researchers")
 
 

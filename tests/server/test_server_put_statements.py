@@ -55,12 +55,13 @@ def test_a_ranking_put_is_at_most_two_statements_in_one_transaction(app, client,
 def test_a_known_participant_still_needs_its_current_token(app, client, published):
     """A resume issues a new token (only its hash is stored): the old one is refused even for a participant whose
     row the process keeps, the new one stores, and a completed participant cannot change an answer."""
-    body, old = start(client, prolific_pid="known-1")
+    body, old = start(client, prolific_pid="known-1", session_id="session-1")
     pid = body["participant_id"]
     sets = set_ids_in_order(body["assignment"])
     url = f"/api/v1/participants/{pid}/rankings/"
     assert client.put(url + sets[0], json={"ranking": list("ABCDEF")}, headers=old).get_json()["stored"] is True
-    resumed = client.post("/api/v1/surveys/synthetic/participants", json={"prolific_pid": "known-1"})
+    resumed = client.post("/api/v1/surveys/synthetic/participants",
+                          json={"prolific_pid": "known-1", "session_id": "session-1"})
     assert resumed.status_code == 200 and resumed.get_json()["participant_id"] == pid
     new = {"Authorization": f"Bearer {resumed.get_json()['token']}"}
     refused = client.put(url + sets[1], json={"ranking": list("ABCDEF")}, headers=old)

@@ -37,11 +37,11 @@ def _quality(admin_client) -> dict[str, dict]:
 
 
 def test_bot_fast_and_careful_participants(app, admin_client, client, published):
-    bot, bot_h = start(client)
+    bot, bot_h = start(client, prolific_pid="bot", session_id="s-bot")
     _answer_all(client, bot, bot_h)  # nine rankings in screen order, no stimulus loaded
-    hasty, hasty_h = start(client)
+    hasty, hasty_h = start(client, prolific_pid="hasty", session_id="s-hasty")
     _answer_all(client, hasty, hasty_h, fetch=True)  # loads the files, answers at once
-    careful, careful_h = start(client)
+    careful, careful_h = start(client, prolific_pid="careful", session_id="s-careful")
     for st in _sets(careful):
         for s in st["stimuli"]:
             assert "?p=" + careful["participant_id"] in s["url"]
@@ -61,7 +61,7 @@ def test_bot_fast_and_careful_participants(app, admin_client, client, published)
     assert q[careful["participant_id"]]["quality_flags"] == ""
     counts = admin_client.get("/admin/api/surveys/synthetic/counts").get_json()["flagged"]
     assert counts == {"ranked_before_one_loop": 1, "stimuli_not_fetched": 1, "attention_check_failed": 0,
-                      "prolific_id_restarted": 0}
+                      "prolific_id_restarted": 0, "duplicate_prolific_id": 0, "no_prolific_id": 0}
     assert "stimuli not fetched <strong>1</strong>" in admin_client.get("/admin/surveys/synthetic").get_data(
         as_text=True)
 
@@ -98,13 +98,14 @@ def test_failed_attention_check_is_flagged(app, admin_client, client, make_bundl
 
 
 def test_the_same_prolific_id_resumes_the_first_participant(app, admin_client, client, published):
-    first, first_h = start(client, prolific_pid="PROLIFIC1")
+    first, first_h = start(client, prolific_pid="PROLIFIC1", session_id="SESSION1")
     order = set_ids_in_order(first["assignment"])
     for set_id in order[:2]:
         client.put(f"/api/v1/participants/{first['participant_id']}/rankings/{set_id}",
                    json={"ranking": list("ABCDEF")}, headers=first_h)
     # The browser lost its state: the same study link again.
-    again = client.post("/api/v1/surveys/synthetic/participants", json={"prolific_pid": "PROLIFIC1"})
+    again = client.post("/api/v1/surveys/synthetic/participants",
+                        json={"prolific_pid": "PROLIFIC1", "session_id": "SESSION1"})
     assert again.status_code == 200
     body = again.get_json()
     assert body["resumed"] is True and body["participant_id"] == first["participant_id"]
@@ -131,7 +132,8 @@ def test_a_retried_start_with_a_client_key_returns_the_same_participant(app, adm
         made.get_json()["participant_id"]
     for bad in ("short", "no spaces allowed", "x" * 65):
         assert client.post(url, json={"client_key": bad}).status_code == 400
-    assert _quality(admin_client)[made.get_json()["participant_id"]]["quality_flags"] == ""  # a retry, no restart
+    # a retry, no restart (the flag says only that this start came without a Prolific id)
+    assert _quality(admin_client)[made.get_json()["participant_id"]]["quality_flags"] == "no_prolific_id"
 
 
 def test_concurrent_retries_of_one_start_make_one_participant(app, client, published):

@@ -80,7 +80,8 @@ def test_participant_starts_are_limited_per_address(limited):
     assert refused.status_code == 429 and 0 < int(refused.headers["Retry-After"]) <= 60
     err = refused.get_json()["error"]
     assert err["status"] == 429 and err["code"] == "rate_limited" and "Retry-After" in err["message"]
-    # screen-outs share the budget; another address has its own
-    assert client.post("/api/v1/surveys/synthetic/screenouts", json={"reason": "declined"},
-                       headers={"X-Forwarded-For": "203.0.113.50"}).status_code == 429
+    # screen-outs have a budget of their own (the same default); another address has its own
+    screenouts = [client.post("/api/v1/surveys/synthetic/screenouts", json={"reason": "declined"},
+                              headers={"X-Forwarded-For": "203.0.113.50"}).status_code for _ in range(6)]
+    assert screenouts == [201] * 5 + [429]
     assert client.post(url, json={}, headers={"X-Forwarded-For": "203.0.113.51"}).status_code == 201
