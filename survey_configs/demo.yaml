@@ -108,3 +108,9 @@ attention_check:
   noise: {model: final, seed: 2}
   priority: aae
   broken: {replaces: noisy, sd_deg: 25, seed: 7}
+
+# How the server runs it (docs/running-a-study.md). The demo is opened without Prolific ids (make demo prints a
+# plain link), and its browser tests play the animations faster with ?jl_speed=; a real study leaves both off.
+study:
+  require_prolific: false
+  allow_speed: true

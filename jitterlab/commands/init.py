@@ -42,6 +42,14 @@ completion:
   code: "{code}"   # quoted: a code of digits only must stay text
   redirect_url: "https://app.prolific.com/submissions/complete?cc={code}"
 
+# How the server runs the study (docs/running-a-study.md); every key is optional:
+# study:
+#   max_participants: 60              # no new starts once 60 have started (completed plus in progress)
+#   closes_at: 2027-01-31T18:00:00Z   # no new starts from then on
+#   require_prolific: true            # default with a completion code: starts without PROLIFIC_PID are refused
+#   lab_mode: false                   # true: many participants behind one address (a lab, a campus NAT)
+#   limits: {{starts: "30 per minute;300 per hour", screenouts: "30 per minute;300 per hour"}}
+
 counterbalance: {{sections: latin_square, sets: random}}
 # "swap": a clip shown with MPJPE-priority parameters in one section gets AAE-priority ones in the next.
 # "none": no priorities at all (every variant takes plain params).

@@ -222,7 +222,9 @@ def _manifest(plan: SurveyPlan, listed: dict[str, list[dict[str, Any]]]) -> dict
                 "duration_s": _fixed((s.n_frames - 1) / s.fps), "stimuli": listed[set_id]}
 
     sections_by_id = {sec.id: sec for sec in cfg.sections}
-    return {
+    # Only a config that has a study block says one: the server's defaults are the block's (docs/contracts.md).
+    study = {"study": cfg.study.manifest(bool(cfg.completion.code))} if "study" in cfg.model_fields_set else {}
+    return {**study,
         "format": MANIFEST_FORMAT,
         "survey_id": cfg.survey_id,
         "title": cfg.title,

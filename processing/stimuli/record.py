@@ -27,6 +27,21 @@ PLANNED_TESTS = {
 }
 
 
+# What the stimuli were made from, with licence and attribution (docs/data-licences.md has the full text).
+DATA_SOURCES = {
+    "deepmimic": {"name": "DeepMimic humanoid motion clips, as shipped in pybullet_data (the PyPI package pybullet)",
+                  "licence": "MIT (DeepMimic, Peng et al. 2018); pybullet_data under the zlib licence of bullet3",
+                  "attribution": "X. B. Peng, P. Abbeel, S. Levine, M. van de Panne: DeepMimic, ACM TOG 37(4), "
+                                 "2018; github.com/xbpeng/DeepMimic, github.com/bulletphysics/bullet3"},
+    "file": {"name": "a motion file the study's config names (the researcher's own data)",
+             "licence": "as granted by the file's owner (the study record keeps its sha256)", "attribution": ""},
+}
+
+
+def _data_source(clip: str | None) -> str:
+    return "deepmimic" if clip is not None and clip.startswith("deepmimic/") else "file"
+
+
 def _noise(s: SetPlan) -> dict[str, Any]:
     from processing.noise import NoiseParams
 
@@ -72,6 +87,7 @@ def study_record(plan: SurveyPlan, code_sha256: str, clip_sha256: dict[str, str]
             elif "seed" in v.params:
                 seeds["methods"][f"{s.set_id}/{v.name}"] = v.params["seed"]
         sets.append({"set_id": s.set_id, "section_id": s.section_id, "clip": s.clip,
+                     "data_source": _data_source(s.clip),
                      "clip_sha256": clip_sha256.get(s.source), "cut": list(s.cut), "frames": s.n_frames,
                      "fps": s.fps, "priority": s.priority, "attention_check": s.attention_check,
                      "noise": noise, "variants": variants})
@@ -86,6 +102,7 @@ def study_record(plan: SurveyPlan, code_sha256: str, clip_sha256: dict[str, str]
         "counterbalance": cfg.counterbalance.model_dump(),
         "priority_rule": cfg.priority_rule,
         "sets": sets,
+        "data_sources": {k: DATA_SOURCES[k] for k in sorted({entry["data_source"] for entry in sets})},
         "analysis": {**cfg.analysis.model_dump(), "criteria": criteria, "tests": dict(PLANNED_TESTS)},
     }
 

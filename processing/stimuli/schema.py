@@ -8,11 +8,12 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import AwareDatetime, BaseModel, ConfigDict, Field, model_validator
 
 __all__ = [
     "AnalysisSpec", "AttentionCheckSpec", "BrokenSpec", "BvhSpec", "CompletionSpec", "CounterbalanceSpec",
-    "FeedbackQuestion", "NoiseSpec", "NoisySourceSpec", "SectionSpec", "SetSpec", "SurveyConfig", "TextsSpec",
+    "FeedbackQuestion", "LimitsSpec", "NoiseSpec", "NoisySourceSpec", "SectionSpec", "SetSpec", "StudySpec",
+    "SurveyConfig", "TextsSpec",
     "TuneSpec", "VariantSpec", "PRIORITIES", "SPECIAL_METHODS", "THESIS_VARIANTS",
 ]
 
@@ -227,6 +228,36 @@ class AnalysisSpec(_Strict):
     exclude_flagged: bool = False  # leave out participants who failed an attention check
 
 
+RateLimit = Annotated[str, Field(pattern=r"^\d+ per (\d+ )?(second|minute|hour|day)s?(;\d+ per (\d+ )?"
+                                         r"(second|minute|hour|day)s?)*$")]
+
+
+class LimitsSpec(_Strict):
+    """Per-address limits of the survey server (Flask-Limiter syntax); unset: the server's defaults."""
+
+    starts: RateLimit | None = None  # participant starts from one address (default 30 per minute;300 per hour)
+    screenouts: RateLimit | None = None  # screen-outs from one address (the same default)
+
+
+class StudySpec(_Strict):
+    """How the server runs the study: who may start, until when, and how many (docs/running-a-study.md)."""
+
+    max_participants: Annotated[int, Field(ge=1)] | None = None  # completed plus in progress
+    closes_at: AwareDatetime | None = None  # no new participants from then on (ISO 8601 with a zone)
+    require_prolific: bool | None = None  # refuse starts without PROLIFIC_PID; default: yes (a completion code)
+    allow_speed: bool = False  # let ?jl_speed= change the playback rate (browser tests only, never a study)
+    lab_mode: bool = False  # many participants behind one address: 600 starts a minute per address
+    limits: LimitsSpec = Field(default_factory=LimitsSpec)
+
+    def manifest(self, has_completion_code: bool) -> dict[str, Any]:
+        """The manifest's ``study`` block, ``require_prolific`` resolved."""
+        require = self.require_prolific if self.require_prolific is not None else has_completion_code
+        return {"max_participants": self.max_participants,
+                "closes_at": self.closes_at.isoformat() if self.closes_at else None,
+                "require_prolific": require, "allow_speed": self.allow_speed, "lab_mode": self.lab_mode,
+                "limits": self.limits.model_dump(exclude_none=True)}
+
+
 class SurveyConfig(_Strict):
     survey_id: Identifier
     title: str = Field(min_length=1)
@@ -242,3 +273,4 @@ class SurveyConfig(_Strict):
     training: SetSpec | None = None
     attention_check: AttentionCheckSpec | None = None
     analysis: AnalysisSpec = Field(default_factory=AnalysisSpec)
+    study: StudySpec = Field(default_factory=StudySpec)
