@@ -1,5 +1,6 @@
 """Rate limits (Flask-Limiter): logins per account and address with growing delays, participant starts and
-screen-outs per address and survey (the survey's config may set its own, or lab mode); a refused request is 429 with ``Retry-After``.
+screen-outs per address and survey (the survey's config may set its own, or lab mode); a refused request is 429
+with ``Retry-After``.
 
 Counters live in the database by default (table ``rate_limits``), so every gunicorn worker sees the same counts;
 ``JITTERLAB_RATE_LIMIT_STORAGE`` names another `limits` storage (``memory://`` for one process, ``redis://...``).

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import datetime as dt
 from dataclasses import dataclass
+from typing import Literal, cast
 
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
@@ -65,10 +66,13 @@ def _aware(when: dt.datetime) -> dt.datetime:
     return when if when.tzinfo is not None else when.replace(tzinfo=dt.UTC)
 
 
-def status(session: Session, survey: Survey, now: dt.datetime | None = None) -> str:
+Status = Literal["open", "paused", "closed", "full"]
+
+
+def status(session: Session, survey: Survey, now: dt.datetime | None = None) -> Status:
     """``open``, ``paused``, ``closed`` (by state or close time) or ``full`` (the cap is reached)."""
-    if survey.state != "open":
-        return survey.state
+    if survey.state in ("paused", "closed"):
+        return cast(Status, survey.state)
     now = now or dt.datetime.now(dt.UTC)
     if survey.closes_at is not None and now >= _aware(survey.closes_at):
         return "closed"

@@ -34,8 +34,9 @@ def delete_participant(session: Session, survey_id: str, prolific_pid: str) -> i
         raise ValueError(f"survey_id: no published survey {survey_id!r}")
     pks = list(session.scalars(select(Participant.id).where(Participant.survey_id == survey_id,
                                                             Participant.prolific_pid == prolific_pid)))
-    screened = session.execute(delete(Screenout).where(Screenout.survey_id == survey_id,
-                                                       Screenout.prolific_pid == prolific_pid)).rowcount
+    result = session.execute(delete(Screenout).where(Screenout.survey_id == survey_id,
+                                                     Screenout.prolific_pid == prolific_pid))
+    screened = int(getattr(result, "rowcount", 0))
     if not pks and not screened:
         raise ValueError(f"prolific_pid: no participant of survey {survey_id!r} has this Prolific id")
     if pks:

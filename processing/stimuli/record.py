@@ -102,7 +102,7 @@ def study_record(plan: SurveyPlan, code_sha256: str, clip_sha256: dict[str, str]
         "counterbalance": cfg.counterbalance.model_dump(),
         "priority_rule": cfg.priority_rule,
         "sets": sets,
-        "data_sources": {k: DATA_SOURCES[k] for k in sorted({entry["data_source"] for entry in sets})},
+        "data_sources": {k: DATA_SOURCES[k] for k in sorted({_data_source(s.clip) for s in plan.all_sets()})},
         "analysis": {**cfg.analysis.model_dump(), "criteria": criteria, "tests": dict(PLANNED_TESTS)},
     }
 

@@ -14,7 +14,7 @@ from server.assignment import stimulus_url
 from server.db import get_session
 from server.errors import ApiError
 from server.models import Survey
-from server.report.tidy import design_from_db, rows_from_db, to_csv
+from server.report.tidy import rows_from_db, to_csv
 from server.webapp import index_response
 
 

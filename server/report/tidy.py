@@ -23,8 +23,8 @@ COLUMNS = ["participant_id", "prolific_pid", "study_id", "session_id", "section_
            "set_id",
            "clip", "priority", "attention_check", "is_attention_check", "stimulus_id", "variant", "method",
            "params", "rank", "label", "position", "seconds_on_set", "seconds_shown", "loops_watched", "speed",
-           "playback_fps", "tab_hidden", "playback_frames", "mpjpe_mm", "accel_mm_per_frame2", "answered_at", "started_at", "completed_at",
-           "quality_flags"]
+           "playback_fps", "tab_hidden", "playback_frames", "mpjpe_mm", "accel_mm_per_frame2", "answered_at",
+           "started_at", "completed_at", "quality_flags"]
 _INT = {"rank", "position", "loops_watched", "playback_frames"}
 _FLOAT = {"seconds_on_set", "seconds_shown", "speed", "mpjpe_mm", "accel_mm_per_frame2", "playback_fps"}
 _BOOL = {"attention_check", "is_attention_check"}

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import datetime as dt
 import sys
+from typing import TYPE_CHECKING
 
 from sqlalchemy.orm import Session
 
@@ -13,8 +14,11 @@ from server.config import default_database_url
 from server.db import make_engine
 from server.models import ReportCache
 
+if TYPE_CHECKING:
+    from server.report.build import Report
 
-def body_html(rep) -> str:  # type: ignore[no-untyped-def]
+
+def body_html(rep: Report) -> str:
     """The report's content with its figures inline, as the admin page shows it."""
     from jinja2 import Environment, FileSystemLoader, select_autoescape
 
