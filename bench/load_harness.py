@@ -196,23 +196,25 @@ class Nginx:
     """The recipe's nginx (server/deploy/nginx.conf, its @NAMES@ filled in) in a temporary prefix on a free port,
     in front of the API at ``api`` (host:port); no root needed, in its own process group."""
 
-    def __init__(self, prefix: Path, api: str, web_dist: Path, stimuli_dir: Path, port: int | None = None) -> None:
-        self.prefix, self.port = Path(prefix), port or free_port()
+    def __init__(self, prefix: Path, api: str, web_dist: Path, stimuli_dir: Path, port: int | None = None,
+                 conf: str = "nginx.conf", names: dict[str, str] | None = None) -> None:
+        self.prefix, self.port, self.conf = Path(prefix), port or free_port(), conf
         self.names = {"@LISTEN@": f"127.0.0.1:{self.port}", "@API@": api, "@WEB_DIST@": str(web_dist),
-                      "@STIMULI_DIR@": str(stimuli_dir)}
+                      "@STIMULI_DIR@": str(stimuli_dir), **(names or {})}
         self.base = f"http://127.0.0.1:{self.port}"
         self.log = self.prefix / "nginx.out"
         self.proc: subprocess.Popen | None = None
 
     def start(self, timeout: float = 30.0) -> Nginx:
         (self.prefix / "tmp").mkdir(parents=True, exist_ok=True)
-        conf = NGINX_CONF.read_text()
-        for name, value in self.names.items():
-            conf = conf.replace(name, value)
-        (self.prefix / "nginx.conf").write_text(conf)
+        for part in (self.conf, "http.conf", "locations.conf"):  # the main file and the two it includes
+            conf = (NGINX_CONF.parent / part).read_text()
+            for name, value in self.names.items():
+                conf = conf.replace(name, value)
+            (self.prefix / part).write_text(conf)
         # Started by root (a container), nginx would run its workers as nobody, who cannot read a private temp dir.
         run_as = f"user {pwd.getpwuid(os.geteuid()).pw_name};" if os.geteuid() == 0 else ""
-        cmd = [nginx_binary(), "-p", f"{self.prefix}/", "-c", "nginx.conf", "-e", "error.log",
+        cmd = [nginx_binary(), "-p", f"{self.prefix}/", "-c", self.conf, "-e", "error.log",
                "-g", f"daemon off; {run_as}"]
         with self.log.open("ab") as log:
             self.proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)

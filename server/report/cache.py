@@ -74,9 +74,9 @@ def _spawn(database_url: str, survey_id: str, n_boot: int, seed: int) -> None:
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep),
            "DATABASE_URL": database_url}
     proc = subprocess.Popen([sys.executable, "-m", "server.report.worker", survey_id, str(n_boot), str(seed)],
-                            env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                            env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)  # errors: the server's log
     # Reaped by a thread of its own, so that no finished worker lingers as a zombie of the web worker.
-    threading.Thread(target=proc.communicate, daemon=True).start()
+    threading.Thread(target=proc.wait, daemon=True).start()
 
 
 def request(session: Session, survey_id: str, cfg: dict) -> tuple[ReportCache | None, bool]:

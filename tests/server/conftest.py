@@ -54,7 +54,7 @@ def web_dist(tmp_path):
 def app(database_url, web_dist):
     app = create_app({"TESTING": True, "DATABASE_URL": database_url, "SECRET_KEY": "test-secret",
                       "WEB_DIST": str(web_dist), "REPORT_BOOTSTRAP": 300,
-                      "RATELIMIT_ENABLED": False})
+                      "RATELIMIT_ENABLED": False, "REPORT_WAIT_S": 600})
     yield app
     app.extensions["jitterlab_engine"].dispose()
 
