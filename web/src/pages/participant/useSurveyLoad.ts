@@ -5,7 +5,7 @@ import type { RetryQueue } from "../../lib/queue";
 import { loadSession, type StoredSession } from "../../lib/session";
 import type { KeyValueStorage } from "../../lib/queue";
 import type { SurveyInfo } from "../../lib/types";
-import { firstView } from "./resume";
+import { firstView, type FetchParticipant } from "./resume";
 import type { View } from "./view";
 
 export interface LoadTargets {
@@ -20,6 +20,7 @@ export function useSurveyLoad(
   queue: RetryQueue,
   targets: LoadTargets,
   fetchSurvey: (id: string) => Promise<SurveyInfo> = api.survey,
+  fetchParticipant: FetchParticipant = api.participant,
 ): void {
   const { setSurvey, setSession, setView } = targets;
   useEffect(() => {
@@ -31,7 +32,7 @@ export function useSurveyLoad(
         setSurvey(info);
         const s = loadSession(storage, surveyId);
         if (s) setSession(s);
-        const v = await firstView(info, s, queue);
+        const v = await firstView(info, s, queue, fetchParticipant);
         if (!cancelled) setView(v);
       } catch (err) {
         if (!cancelled) setView({ kind: "error", message: err instanceof Error ? err.message : String(err) });
@@ -40,5 +41,5 @@ export function useSurveyLoad(
     return () => {
       cancelled = true;
     };
-  }, [surveyId, storage, queue, setSurvey, setSession, setView, fetchSurvey]);
+  }, [surveyId, storage, queue, setSurvey, setSession, setView, fetchSurvey, fetchParticipant]);
 }

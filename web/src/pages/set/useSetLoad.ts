@@ -14,7 +14,14 @@ export interface SetLoad {
   retry: () => void;
 }
 
-export function useSetLoad(set: AssignedSet, nextSet: AssignedSet | null): SetLoad {
+export interface Loader {
+  load: typeof loadSet;
+  preload: (urls: string[]) => void;
+}
+
+const three: Loader = { load: loadSet, preload: preloadSet };
+
+export function useSetLoad(set: AssignedSet, nextSet: AssignedSet | null, loader: Loader = three): SetLoad {
   // Results are tagged with their set id, so nothing from the previous set shows while the next loads.
   const [result, setResult] = useState<{ setId: string; lanes?: LaneSpec[]; error?: string; at?: number } | null>(null);
   const [loadedState, setLoaded] = useState<{ setId: string; fraction: number }>({ setId: "", fraction: 0 });
@@ -23,7 +30,7 @@ export function useSetLoad(set: AssignedSet, nextSet: AssignedSet | null): SetLo
     let cancelled = false;
     const setId = set.set_id;
     const urls = set.stimuli.map((s) => s.url);
-    loadSet(urls, (fraction) => !cancelled && setLoaded({ setId, fraction }))
+    loader.load(urls, (fraction) => !cancelled && setLoaded({ setId, fraction }))
       .then((gltfs) => {
         if (cancelled) return;
         const lanes = set.stimuli.map((s, i): LaneSpec => ({
@@ -31,7 +38,7 @@ export function useSetLoad(set: AssignedSet, nextSet: AssignedSet | null): SetLo
           layers: [{ gltf: gltfs[i], look: "default", source: s.url }],
         }));
         setResult({ setId, lanes, at: performance.now() });
-        if (nextSet) preloadSet(nextSet.stimuli.map((s) => s.url));
+        if (nextSet) loader.preload(nextSet.stimuli.map((s) => s.url));
       })
       .catch((err: unknown) => {
         if (!cancelled) setResult({ setId, error: err instanceof Error ? err.message : String(err) });
@@ -39,7 +46,7 @@ export function useSetLoad(set: AssignedSet, nextSet: AssignedSet | null): SetLo
     return () => {
       cancelled = true;
     };
-  }, [set, nextSet, attempt]);
+  }, [set, nextSet, attempt, loader]);
   const mine = result?.setId === set.set_id ? result : null;
   return {
     lanes: mine?.lanes ?? null,
