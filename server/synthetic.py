@@ -26,6 +26,15 @@ def _sid(seed: int, *parts: object) -> str:
 THESIS_SECTIONS = (("jitter", "Jitter"), ("naturalness", "Natural movement"))
 
 
+# What every synthetic manifest says the same way.
+_FIXED: dict[str, Any] = {
+    "texts": {"welcome": "Welcome", "consent": "Consent", "instructions": "Instructions", "completion": "Thank you"},
+    "feedback": [{"id": "difficulty", "text": "How hard was it?", "kind": "scale", "min": 1, "max": 5},
+                 {"id": "comments", "text": "Anything else?", "kind": "text"}],
+    "completion": {"code": "C0DE1234", "redirect_url": "https://app.prolific.com/submissions/complete?cc=C0DE1234"},
+}
+
+
 def make_bundle(survey_id: str = "synthetic", sets_per_panel: int = 2, seed: int = 0,
                 counterbalance: Mapping[str, str] | None = None, training: bool = True,
                 attention_check: bool = False, variants: Sequence[str] = VARIANTS,
@@ -91,13 +100,7 @@ def make_bundle(survey_id: str = "synthetic", sets_per_panel: int = 2, seed: int
         section_docs.append({"section_id": section_id, "title": title,
                          "criterion": f"Rank the characters by {title.lower()}, best first.", "sets": sets})
     manifest: dict[str, Any] = {
-        "format": "jitterlab-bundle/1", "survey_id": survey_id, "title": "Synthetic survey",
-        "texts": {"welcome": "Welcome", "consent": "Consent", "instructions": "Instructions",
-                  "completion": "Thank you"},
-        "feedback": [{"id": "difficulty", "text": "How hard was it?", "kind": "scale", "min": 1, "max": 5},
-                     {"id": "comments", "text": "Anything else?", "kind": "text"}],
-        "completion": {"code": "C0DE1234",
-                       "redirect_url": "https://app.prolific.com/submissions/complete?cc=C0DE1234"},
+        "format": "jitterlab-bundle/1", "survey_id": survey_id, "title": "Synthetic survey", **_FIXED,
         "counterbalance": dict(counterbalance or {"sections": "latin_square", "sets": "random"}),
         "labels": [chr(ord("A") + i) for i in range(len(variants))], "training": None,
         "sections": section_docs,

@@ -116,13 +116,18 @@ export async function serverAnswers(page: Page): Promise<Record<string, string[]
   return ((await r.json()) as { answered: Record<string, string[]> }).answered;
 }
 
-/** Log in as the suite's researcher and fetch the tidy CSV export. */
-export async function exportCsv(page: Page): Promise<Record<string, string>[]> {
+/** Log in as the suite's researcher. */
+export async function logIn(page: Page): Promise<void> {
   await page.goto(`${BASE()}/admin/login`);
   await page.getByLabel("Username").fill(ADMIN.username);
   await page.getByLabel("Password").fill(ADMIN.password);
   await page.getByRole("button", { name: "Log in" }).click();
   await page.waitForURL((u) => !u.pathname.endsWith("/login"));
+}
+
+/** Log in as the suite's researcher and fetch the tidy CSV export. */
+export async function exportCsv(page: Page): Promise<Record<string, string>[]> {
+  await logIn(page);
   const r = await page.request.get(`${BASE()}/admin/surveys/${SURVEY()}/export.csv`);
   expect(r.status()).toBe(200);
   return parseCsv(await r.text());

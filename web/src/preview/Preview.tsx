@@ -44,6 +44,58 @@ export function buildPreviewLanes(set: PreviewSet, gltfs: GLTF[], overlay: boole
   });
 }
 
+// Focusable so that a keyboard can scroll a long list of methods and parameters.
+function MethodList({ set }: { set: PreviewSet | null }) {
+  return (
+    <aside className="side" tabIndex={0} aria-labelledby="methods-h">
+      <h2 id="methods-h">Methods, left to right</h2>
+      <ol className="methods">
+        {(set ? orderedStimuli(set, []).map((x) => x.stim) : []).map((s) => (
+          <li key={s.stimulus_id}>
+            <strong>{s.variant}</strong>
+            {s.method !== s.variant ? ` — ${s.method}` : ""}
+            {describe(s.params)}
+            {s.is_ground_truth ? " (ground truth)" : ""}
+          </li>
+        ))}
+      </ol>
+    </aside>
+  );
+}
+
+interface HeaderProps {
+  surveyId: string;
+  data: PreviewData;
+  setId: string;
+  onSet: (id: string) => void;
+  overlay: boolean;
+  onOverlay: (on: boolean) => void;
+}
+
+function PreviewHeader({ surveyId, data, setId, onSet, overlay, onOverlay }: HeaderProps) {
+  return (
+    <header className="set-header">
+      <h1>Preview: {surveyId}</h1>
+      <div className="actions">
+        <label>
+          Set{" "}
+          <select value={setId} onChange={(e) => onSet(e.target.value)} data-testid="preview-set">
+            {data.sets.map((s) => (
+              <option key={s.set_id} value={s.set_id}>
+                {s.section_id} / {s.set_id} ({s.clip}, {s.priority})
+              </option>
+            ))}
+          </select>
+        </label>
+        <label className="check">
+          <input type="checkbox" checked={overlay} onChange={(e) => onOverlay(e.target.checked)} />
+          Overlay: ground truth (green) under each variant (red)
+        </label>
+      </div>
+    </header>
+  );
+}
+
 export function Preview({ surveyId }: { surveyId: string }) {
   const [data, setData] = useState<PreviewData | null>(null);
   const [error, setError] = useState<string | null>(null);
@@ -90,25 +142,7 @@ export function Preview({ surveyId }: { surveyId: string }) {
   if (!data) return <p className="page">Loading…</p>;
   return (
     <main className="page set-page preview">
-      <header className="set-header">
-        <h1>Preview: {surveyId}</h1>
-        <div className="actions">
-          <label>
-            Set{" "}
-            <select value={setId} onChange={(e) => setSetId(e.target.value)} data-testid="preview-set">
-              {data.sets.map((s) => (
-                <option key={s.set_id} value={s.set_id}>
-                  {s.section_id} / {s.set_id} ({s.clip}, {s.priority})
-                </option>
-              ))}
-            </select>
-          </label>
-          <label className="check">
-            <input type="checkbox" checked={overlay} onChange={(e) => setOverlay(e.target.checked)} />
-            Overlay: ground truth (green) under each variant (red)
-          </label>
-        </div>
-      </header>
+      <PreviewHeader surveyId={surveyId} data={data} setId={setId} onSet={setSetId} overlay={overlay} onOverlay={setOverlay} />
       <div className="set-body">
         <div className="stage-wrap">
           <Viewer lanes={lanes} setKey={`${setId}:${overlay}`} />
@@ -118,20 +152,7 @@ export function Preview({ surveyId }: { surveyId: string }) {
             </div>
           ) : null}
         </div>
-        {/* Focusable so that a keyboard can scroll a long list of methods and parameters. */}
-        <aside className="side" tabIndex={0} aria-labelledby="methods-h">
-          <h2 id="methods-h">Methods, left to right</h2>
-          <ol className="methods">
-            {(set ? orderedStimuli(set, []).map((x) => x.stim) : []).map((s) => (
-              <li key={s.stimulus_id}>
-                <strong>{s.variant}</strong>
-                {s.method !== s.variant ? ` — ${s.method}` : ""}
-                {describe(s.params)}
-                {s.is_ground_truth ? " (ground truth)" : ""}
-              </li>
-            ))}
-          </ol>
-        </aside>
+        <MethodList set={set} />
       </div>
     </main>
   );
