@@ -26,17 +26,28 @@ def _sid(seed: int, *parts: object) -> str:
 THESIS_SECTIONS = (("jitter", "Jitter"), ("naturalness", "Natural movement"))
 
 
+# What every synthetic manifest says the same way.
+_FIXED: dict[str, Any] = {
+    "texts": {"welcome": "Welcome", "consent": "Consent", "instructions": "Instructions", "completion": "Thank you"},
+    "feedback": [{"id": "difficulty", "text": "How hard was it?", "kind": "scale", "min": 1, "max": 5},
+                 {"id": "comments", "text": "Anything else?", "kind": "text"}],
+    "completion": {"code": "C0DE1234", "redirect_url": "https://app.prolific.com/submissions/complete?cc=C0DE1234"},
+}
+
+
 def make_bundle(survey_id: str = "synthetic", sets_per_panel: int = 2, seed: int = 0,
                 counterbalance: Mapping[str, str] | None = None, training: bool = True,
                 attention_check: bool = False, variants: Sequence[str] = VARIANTS,
                 sections: Sequence[tuple[str, str]] = THESIS_SECTIONS,
-                priorities: Sequence[str | None] = ("mpjpe", "aae")) -> tuple[dict, dict, dict[str, bytes]]:
+                priorities: Sequence[str | None] = ("mpjpe", "aae"),
+                study: Mapping[str, Any] | None = None) -> tuple[dict, dict, dict[str, bytes]]:
     """Return ``(manifest, key, {stimulus_id: glb_bytes})``: by default the thesis's two-section, two-priority
     survey of six variants; ``variants`` (2..8 names), ``sections`` (``(section_id, title)`` pairs) and
     ``priorities`` (``None``: sets without one) give other designs.
 
     ``attention_check`` adds a set "jitter-check" to the first section whose last variant's slot holds a
-    deliberately "broken" stimulus, as the builder's attention checks do.
+    deliberately "broken" stimulus, as the builder's attention checks do. ``study`` is the manifest's study
+    block (default: Prolific ids not required, so that tests may start participants without them).
     """
     if sets_per_panel < 1:
         raise ValueError(f"sets_per_panel must be at least 1, got {sets_per_panel}")
@@ -89,16 +100,11 @@ def make_bundle(survey_id: str = "synthetic", sets_per_panel: int = 2, seed: int
         section_docs.append({"section_id": section_id, "title": title,
                          "criterion": f"Rank the characters by {title.lower()}, best first.", "sets": sets})
     manifest: dict[str, Any] = {
-        "format": "jitterlab-bundle/1", "survey_id": survey_id, "title": "Synthetic survey",
-        "texts": {"welcome": "Welcome", "consent": "Consent", "instructions": "Instructions",
-                  "completion": "Thank you"},
-        "feedback": [{"id": "difficulty", "text": "How hard was it?", "kind": "scale", "min": 1, "max": 5},
-                     {"id": "comments", "text": "Anything else?", "kind": "text"}],
-        "completion": {"code": "C0DE1234",
-                       "redirect_url": "https://app.prolific.com/submissions/complete?cc=C0DE1234"},
+        "format": "jitterlab-bundle/1", "survey_id": survey_id, "title": "Synthetic survey", **_FIXED,
         "counterbalance": dict(counterbalance or {"sections": "latin_square", "sets": "random"}),
         "labels": [chr(ord("A") + i) for i in range(len(variants))], "training": None,
-        "sections": section_docs}
+        "sections": section_docs,
+        "study": dict(study if study is not None else {"require_prolific": False})}
     if training:
         manifest["training"] = {"set_id": "training", "stimuli": stimuli_for("training", "training")}
         key_sets["training"] = {"section_id": "training", "clip": "deepmimic/walk", "priority": priorities[0],

@@ -12,7 +12,8 @@ from server import create_app, synthetic
 from server.bundle import publish, read_bundle
 from server.db import get_session
 
-TABLES = ("rankings", "stimulus_fetches", "rate_limits", "screenouts", "participants", "stimuli", "surveys",
+TABLES = ("report_cache", "rankings", "stimulus_fetches", "rate_limits", "screenouts", "participants", "stimuli",
+          "surveys",
           "researchers")
 
 
@@ -53,7 +54,7 @@ def web_dist(tmp_path):
 def app(database_url, web_dist):
     app = create_app({"TESTING": True, "DATABASE_URL": database_url, "SECRET_KEY": "test-secret",
                       "WEB_DIST": str(web_dist), "REPORT_BOOTSTRAP": 300,
-                      "RATELIMIT_ENABLED": False})
+                      "RATELIMIT_ENABLED": False, "REPORT_WAIT_S": 600})
     yield app
     app.extensions["jitterlab_engine"].dispose()
 
