@@ -1,6 +1,6 @@
 """The internet-facing recipe, server/deploy/nginx-tls.conf, started for real with a self-signed certificate in
-front of the recipe's gunicorn: HTTPS serves the app (with the app's HSTS), plain HTTP answers every path with a permanent
-redirect to the same path and query over HTTPS, and a client that checks the certificate accepts it."""
+front of the recipe's gunicorn: HTTPS serves the app (with the app's HSTS), plain HTTP answers every path with a
+permanent redirect to the same path and query over HTTPS, and a client that checks the certificate accepts it."""
 
 from __future__ import annotations
 
