@@ -10,7 +10,7 @@ from werkzeug.security import check_password_hash, generate_password_hash
 from wtforms import PasswordField, StringField
 from wtforms.validators import DataRequired, Length
 
-from server.admin import bp
+from server.admin.blueprint import bp
 from server.admin.passwords import DEMO_ENV, demo_mode, weakness
 from server.db import get_session, reading
 from server.models import Researcher

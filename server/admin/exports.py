@@ -12,7 +12,7 @@ from sqlalchemy.orm import Session
 
 from server import quality
 from server import surveys as survey_store
-from server.admin import bp
+from server.admin.blueprint import bp
 from server.csvsafe import write_csv
 from server.db import get_session
 from server.models import Participant

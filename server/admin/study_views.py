@@ -11,8 +11,8 @@ from wtforms import HiddenField, StringField
 from wtforms.validators import AnyOf, DataRequired, Length
 
 from server import study, withdraw
-from server.admin import bp
 from server.admin.auth import LogoutForm
+from server.admin.blueprint import bp
 from server.db import get_session, writing
 from server.models import Participant, Survey
 

@@ -7,8 +7,8 @@ from sqlalchemy import select
 
 from server import study
 from server import surveys as survey_store
-from server.admin import bp
 from server.admin.auth import LogoutForm
+from server.admin.blueprint import bp
 from server.admin.dashboard import survey_counts
 from server.assignment import stimulus_url
 from server.db import get_session

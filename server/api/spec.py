@@ -16,7 +16,7 @@ from typing import Literal
 from pydantic import BaseModel
 from pydantic.json_schema import models_json_schema
 
-from server.api import bp
+from server.api.blueprint import bp
 from server.api.schemas import Error
 
 # Path parameters: their longest accepted value (longer ones cannot exist in the database).
