@@ -213,7 +213,9 @@ def _calibrate(motion: Motion, name: str, entry: dict[str, Any]) -> dict[str, fl
     goal = np.log([float(entry["target"]["mpjpe_mm"]), float(entry["target"]["accel_mm_per_frame2"])])
 
     def residual(x: np.ndarray) -> np.ndarray:
-        """log(measured / target) of MPJPE and Accel at log strengths ``x``."""
+        """log(measured / target) of MPJPE and Accel at log strengths ``x``, held to the bounds: the root finder is
+        unbounded and may step far out (a strength of e^50 makes the positions overflow)."""
+        x = np.clip(x, _LOW, _HIGH)
         jitter, distort = float(np.exp(x[0])), float(np.exp(x[1]))
         mpjpe = expected_error(frames_apart, jitter, distort, z_apart)[0]
         accel = expected_error(in_runs, jitter, distort, z_runs)[1]
