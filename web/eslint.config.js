@@ -15,6 +15,12 @@ export default tseslint.config(
     },
   },
   {
+    // Product code: no function or component over a screen (issue 27); tests may keep a long scenario.
+    files: ["src/**/*.{ts,tsx}"],
+    ignores: ["src/**/*.test.{ts,tsx}"],
+    rules: { "max-lines-per-function": ["error", { max: 80 }] },
+  },
+  {
     files: ["**/*.{js,mjs}"],
     extends: [js.configs.recommended],
     languageOptions: { globals: { ...globals.node, ...globals.browser } },
