@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +23,7 @@ def _buffered_open(self: FlaskClient, *args: object, buffered: bool = True, **kw
 FlaskClient.open = _buffered_open
 
 REPO = Path(__file__).resolve().parents[1]
+SMALL_CONFIG = REPO / "tests" / "stimuli" / "small.yaml"
 # Optional extra check: the licensed BEDLAM file is kept outside the repository and used only where it exists.
 BEDLAM_FIXTURE = REPO.parent / "shared" / "fixtures" / "bedlam_smplx_animation.npz"
 
@@ -63,3 +66,46 @@ _SMPL_SOURCES = ["generated"] + (["bedlam"] if BEDLAM_FIXTURE.is_file() else [])
 def bedlam_path(request: pytest.FixtureRequest, generated_smplx: Path) -> Path:
     """An SMPL-X animation file in BEDLAM's layout (126 frames at 30 fps, pelvis about 1.44 m up)."""
     return BEDLAM_FIXTURE if request.param == "bedlam" else generated_smplx
+
+
+def _tree_digest(root: Path) -> dict[str, str]:
+    return {p.relative_to(root).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="session")
+def small_bundle(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Path, object]]:
+    """tests/stimuli/small.yaml built once for the session (no cache): ``(folder, build_bundle's result)``.
+
+    Shared read-only by the bundle, .glb, record, bounds and report-plan tests (each made its own identical build
+    before); a test that needs to change a bundle copies it first. The folder's files are hashed here and again
+    at the end of the session, so a test that writes into the shared build fails the run instead of another test.
+    """
+    from processing.stimuli import build_bundle, load_config
+
+    out = tmp_path_factory.mktemp("small-bundle") / "small"
+    result = build_bundle(load_config(SMALL_CONFIG), out, cache=False)
+    before = _tree_digest(out)
+    yield out, result
+    assert _tree_digest(out) == before, f"a test changed the shared small bundle in {out}"
+
+
+# Session artefacts that several modules share: under pytest-xdist (make test-python runs `-n 2 --dist loadgroup`)
+# every module that uses one runs on the same worker, so the artefact is built once per run, not once per worker.
+_SHARED_ARTEFACTS = ("small_bundle",)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Give each test an ``xdist_group``: its module's, or the shared artefact's that a test of its module uses.
+
+    A module's tests stay on one worker (its module-scoped fixtures, trained models and built bundles among them,
+    are made once); the modules are spread over the workers.
+    """
+    groups: dict[str, str] = {}
+    for item in items:
+        module = item.nodeid.split("::", 1)[0]
+        shared = next((name for name in _SHARED_ARTEFACTS if name in getattr(item, "fixturenames", ())), None)
+        if shared is not None or module not in groups:
+            groups[module] = shared or groups.get(module, module)
+    for item in items:
+        item.add_marker(pytest.mark.xdist_group(groups[item.nodeid.split("::", 1)[0]]))

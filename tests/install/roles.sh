@@ -12,10 +12,15 @@ VENVS=$ROOT/build/venvs
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 
+# uv (the dev extra's, from PyPI) creates and fills each venv: the same packages from the same index as pip, resolved
+# and installed in seconds from its cache instead of a minute or more per role.
+UV=${UV:-$ROOT/.venv/bin/uv}
+[ -x "$UV" ] || { echo "install-roles: $UV not found: run make python-deps (uv is in the dev extra)" >&2; exit 1; }
+
 fresh_venv() {  # fresh_venv NAME SPEC -> build/venvs/NAME with SPEC installed (not editable: the package alone)
   rm -rf "$VENVS/$1"
-  "$PYTHON" -m venv "$VENVS/$1"
-  "$VENVS/$1/bin/pip" install -q --disable-pip-version-check "$2"
+  "$UV" venv -q --no-python-downloads --python "$(command -v "$PYTHON")" "$VENVS/$1"
+  "$UV" pip install -q --python "$VENVS/$1/bin/python" "$2"
   echo "install-roles: $1: $(du -sh "$VENVS/$1"/lib/python3*/site-packages | cut -f1) of packages"
 }
 

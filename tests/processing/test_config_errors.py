@@ -7,7 +7,6 @@ nesting, huge integers, python tags). The builder's own table of specific mistak
 
 from __future__ import annotations
 
-import contextlib
 import copy
 import math
 from pathlib import Path
@@ -18,31 +17,28 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from processing.stimuli.config import ConfigError, SurveyPlan, parse_config
-from tests.timeouts import no_hang as _no_hang
 
 REPO = Path(__file__).resolve().parents[2]
 VALID = (REPO / "tests" / "stimuli" / "small.yaml").read_bytes()
 BASE = yaml.safe_load(VALID)
 FILE = "mistake.yaml"
 # No hypothesis deadline: an example without 'variants' gets the thesis's six, and the first loads the LSTM model
-# (seconds); the SIGALRM guard below still fails a hang.
+# (seconds); pytest-timeout's limit below still fails a hang.
 FUZZ = settings(max_examples=80, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
 FREE_FORM = ("params", "by_priority")  # mappings whose keys are parameter names, not schema fields
 
 
-def no_hang(seconds: float = 60.0) -> contextlib.AbstractContextManager[None]:
-    return _no_hang(seconds, "parse_config")
+pytestmark = pytest.mark.timeout(300)  # a parse that hangs fails its test (pytest-timeout, SIGALRM)
 
 
 def outcome(raw: bytes) -> SurveyPlan | ConfigError:
     """parse_config's plan, or its ConfigError (which must name the file); any other exception fails the test."""
-    with no_hang():
-        try:
-            return parse_config(raw, file=FILE, base_dir=REPO / "tests" / "stimuli")
-        except ConfigError as exc:
-            assert str(exc).startswith(f"{FILE}: "), str(exc)
-            assert "Traceback" not in str(exc) and len(str(exc)) < 2000
-            return exc
+    try:
+        return parse_config(raw, file=FILE, base_dir=REPO / "tests" / "stimuli")
+    except ConfigError as exc:
+        assert str(exc).startswith(f"{FILE}: "), str(exc)
+        assert "Traceback" not in str(exc) and len(str(exc)) < 2000
+        return exc
 
 
 def test_the_base_config_is_valid():

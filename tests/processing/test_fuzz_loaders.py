@@ -1,13 +1,12 @@
 """Loaders fed truncated, corrupt and adversarial files: a MotionError / ValueError naming the file, nothing else.
 
-Every example runs under a wall-clock guard (SIGALRM) as well as hypothesis's deadline, so a hang fails the test
-instead of stalling the suite. ``np.load`` must never unpickle: a pickle that would write a marker file is planted
-in several places and the marker must never appear.
+Each test runs under pytest-timeout's wall-clock limit as well as hypothesis's per-example deadline, so a hang
+fails the test instead of stalling the suite. ``np.load`` must never unpickle: a pickle that would write a marker
+file is planted in several places and the marker must never appear.
 """
 
 from __future__ import annotations
 
-import contextlib
 import io
 import json
 import math
@@ -27,9 +26,9 @@ import processing
 from processing.datasets import embedded, npz
 from processing.datasets.native import save_native
 from processing.motion import Motion
-from tests.timeouts import no_hang as _no_hang
 
-HANG_SECONDS = 10
+# A hang in a loader fails the test (pytest-timeout, SIGALRM): 60 examples within the 3 s deadline take < 180 s.
+pytestmark = pytest.mark.timeout(300)
 FUZZ = settings(
     max_examples=60,
     deadline=3000,
@@ -38,19 +37,14 @@ FUZZ = settings(
 )
 
 
-def no_hang(seconds: float = HANG_SECONDS) -> contextlib.AbstractContextManager[None]:
-    return _no_hang(seconds, "loader")
-
-
 def load_outcome(path: Path) -> Motion | ValueError:
     """Load ``path``; a ValueError is returned (and must name the file), any other exception fails the test."""
-    with no_hang():
-        try:
-            return processing.load(path)
-        except ValueError as exc:  # MotionError is a ValueError
-            assert str(path) in str(exc), f"error does not name the file: {exc}"
-            assert "Traceback" not in str(exc)
-            return exc
+    try:
+        return processing.load(path)
+    except ValueError as exc:  # MotionError is a ValueError
+        assert str(path) in str(exc), f"error does not name the file: {exc}"
+        assert "Traceback" not in str(exc)
+        return exc
 
 
 def must_fail(path: Path) -> ValueError:

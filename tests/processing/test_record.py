@@ -18,9 +18,8 @@ SMALL = REPO / "tests" / "stimuli" / "small.yaml"
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    out = tmp_path_factory.mktemp("rec") / "small"
-    build_bundle(load_config(SMALL), out, cache=False)
+def built(small_bundle):
+    out, _ = small_bundle  # small.yaml built once per session (tests/conftest.py), read only
     return out, json.loads((out / "record.json").read_text()), json.loads((out / "key.json").read_text())
 
 

@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from processing.stimuli import build_bundle, load_config
 from processing.stimuli.bounds import set_bounds
 from processing.stimuli.readback import read_glb
 
@@ -17,9 +16,8 @@ SMALL = REPO / "tests" / "stimuli" / "small.yaml"
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    out = tmp_path_factory.mktemp("bundle")
-    build_bundle(load_config(SMALL), out, cache=False)
+def built(small_bundle):
+    out, _ = small_bundle  # small.yaml built once per session (tests/conftest.py), read only
     return out, json.loads((out / "manifest.json").read_text())
 
 

@@ -21,11 +21,9 @@ SMALL = REPO / "tests" / "stimuli" / "small.yaml"
 NAMES = ("ground_truth", "noisy", "bspline", "savgol", "des", "smooth_more", "gaussian", "broken", "mpjpe", "aae")
 
 
-@pytest.fixture(scope="module")
-def bundle(tmp_path_factory):
-    out = tmp_path_factory.mktemp("b") / "small"
-    result = build_bundle(load_config(SMALL), out, cache=False)
-    return out, result
+@pytest.fixture
+def bundle(small_bundle):
+    return small_bundle  # small.yaml built once per session (tests/conftest.py), read only
 
 
 def _tree(root: Path) -> dict[str, bytes]:

@@ -14,7 +14,7 @@ import pytest
 
 import processing
 from processing.skeletons import DEEPMIMIC_HUMANOID, SMPL_BODY
-from processing.stimuli import build_bundle, load_config
+from processing.stimuli import load_config
 from processing.stimuli.character import SHOES, build_character, rest_positions
 from processing.stimuli.gltf import motion_to_glb, stamp
 from processing.stimuli.readback import read_glb
@@ -27,11 +27,9 @@ SMALL = REPO / "tests" / "stimuli" / "small.yaml"
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    plan = load_config(SMALL)
-    out = tmp_path_factory.mktemp("bundle")
-    build_bundle(plan, out, cache=False)
-    return plan, out, json.loads((out / "key.json").read_text())
+def built(small_bundle):
+    out, _ = small_bundle  # small.yaml built once per session (tests/conftest.py), read only
+    return load_config(SMALL), out, json.loads((out / "key.json").read_text())
 
 
 def _motions(plan, set_id):

@@ -3,6 +3,9 @@ bundle (docs/contracts.md section 3 layout) and a logged-in researcher client.""
 
 from __future__ import annotations
 
+import sqlite3
+from contextlib import closing
+
 import pytest
 from pg_cluster import Cluster, PostgresUnavailable
 from server_helpers import csrf_token
@@ -10,7 +13,7 @@ from sqlalchemy import create_engine, text
 
 from server import create_app, synthetic
 from server.bundle import publish, read_bundle
-from server.db import get_session
+from server.db import get_session, make_engine, upgrade
 
 TABLES = ("rankings", "stimulus_fetches", "rate_limits", "screenouts", "participants", "stimuli", "surveys",
           "researchers")
@@ -25,10 +28,25 @@ def postgres_url():
         pytest.fail(str(exc), pytrace=False)
 
 
+@pytest.fixture(scope="session")
+def migrated_sqlite(tmp_path_factory):
+    """A SQLite file migrated to head once per session by the server's own ``upgrade`` (Alembic)."""
+    path = tmp_path_factory.mktemp("sqlite-template") / "template.sqlite3"
+    engine = make_engine(f"sqlite:///{path}")
+    upgrade(engine)
+    engine.dispose()
+    return path
+
+
 @pytest.fixture(params=["sqlite", "postgres"])
-def database_url(request, tmp_path):
+def database_url(request, tmp_path, migrated_sqlite):
     if request.param == "sqlite":
-        return f"sqlite:///{tmp_path / 'test.sqlite3'}"
+        # A copy of the migrated template per test (SQLite's backup API: the WAL's pages included), so each test
+        # starts on its own database at head; create_app's upgrade then finds nothing to do.
+        path = tmp_path / "test.sqlite3"
+        with closing(sqlite3.connect(migrated_sqlite)) as src, closing(sqlite3.connect(path)) as dst:
+            src.backup(dst)
+        return f"sqlite:///{path}"
     url = request.getfixturevalue("postgres_url")
     # One migrated database for the session, emptied before each test: much faster than a database per test.
     engine = create_engine(url)

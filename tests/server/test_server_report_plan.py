@@ -18,13 +18,9 @@ SMALL = Path(__file__).resolve().parents[1] / "stimuli" / "small.yaml"
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    """The small survey built by the real builder, with its record.json (tests may import processing)."""
-    from processing.stimuli import build_bundle, load_config
-
-    out = tmp_path_factory.mktemp("plan") / "bundle"
-    build_bundle(load_config(SMALL), out, cache=False)
-    return out
+def built(small_bundle):
+    """The small survey built by the real builder, with its record.json (tests/conftest.py: once per session)."""
+    return small_bundle[0]
 
 
 def _report(app, client, path: Path, survey_id: str):
