@@ -56,8 +56,11 @@ lint: python-deps node-deps
 	$(BIN)/lint-imports
 	npm run lint --workspace web
 
+# Two workers (pytest-xdist): a module's tests, and all the modules that share a session artefact, stay on one
+# worker (tests/conftest.py), so each trained model and built bundle is made once. The 20 slowest tests are listed.
+PYTEST_WORKERS ?= 2
 test-python: python-deps
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q -n $(PYTEST_WORKERS) --dist loadgroup --durations=20
 
 test-web: node-deps
 	npm test --workspace web

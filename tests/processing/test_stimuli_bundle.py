@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import json
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -178,11 +179,11 @@ def test_cache_reuses_unchanged_sets_and_never_changes_the_output(tmp_path):
     assert len(expected) < 36, "identical stimuli (the ground truth in both sections) share one entry"
 
 
-def test_a_failed_build_leaves_no_manifest(tmp_path, monkeypatch):
-    out = tmp_path / "b"
+def test_a_failed_build_leaves_no_manifest(bundle, tmp_path, monkeypatch):
+    # A complete earlier build of the same config in the folder (a copy of the session's), then a build that fails.
+    out = shutil.copytree(bundle[0], tmp_path / "b")
     plan = load_config(SMALL)
-    build_bundle(plan, out)
-    assert (out / "manifest.json").is_file()
+    assert (out / "manifest.json").is_file() and (out / "key.json").is_file()
     import processing.stimuli.bundle as bundle_module
 
     def fail(*args, **kwargs):
