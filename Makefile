@@ -7,7 +7,8 @@ DEMO_CONFIG := survey_configs/demo.yaml
 DEMO_BUNDLE := build/demo
 PORT ?= 5000
 
-.PHONY: install python-deps node-deps system-deps web models bundle demo test test-python test-web test-e2e test-install lint bench results
+.PHONY: install python-deps node-deps system-deps web models bundle demo test test-python test-web test-e2e test-install lint \
+	lint-python lint-web bench results
 
 install: system-deps python-deps node-deps
 
@@ -48,12 +49,25 @@ demo: install web bundle
 	@echo "Participant link: http://127.0.0.1:$(PORT)/s/demo    Admin: http://127.0.0.1:$(PORT)/admin (admin / jitterlab)"
 	$(BIN)/jitterlab serve --port $(PORT)
 
-test: install web bundle lint test-python test-web test-e2e test-install
+# Steps that do not need each other run two at a time (two cores): the Python and npm installs (network and disk),
+# the web build beside the demo bundle, mypy beside eslint, vitest beside the role installs. pytest and Playwright
+# each use both cores and run alone. `-o web -o bundle`: built once above, not again for each later step.
+SUBMAKE := $(MAKE) --no-print-directory
+test: system-deps
+	$(SUBMAKE) -j2 --output-sync=target python-deps node-deps
+	$(SUBMAKE) -j2 --output-sync=target web bundle lint-python lint-web
+	$(SUBMAKE) -o web -o bundle test-python
+	$(SUBMAKE) -j2 --output-sync=target -o web -o bundle test-web test-install
+	$(SUBMAKE) -o web -o bundle test-e2e
 
-lint: python-deps node-deps
+lint: lint-python lint-web
+
+lint-python: python-deps
 	$(BIN)/ruff check .
 	$(BIN)/mypy
 	$(BIN)/lint-imports
+
+lint-web: node-deps
 	npm run lint --workspace web
 
 # Two workers (pytest-xdist): a module's tests, and all the modules that share a session artefact, stay on one

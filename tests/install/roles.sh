@@ -18,10 +18,11 @@ UV=${UV:-$ROOT/.venv/bin/uv}
 [ -x "$UV" ] || { echo "install-roles: $UV not found: run make python-deps (uv is in the dev extra)" >&2; exit 1; }
 
 fresh_venv() {  # fresh_venv NAME SPEC -> build/venvs/NAME with SPEC installed (not editable: the package alone)
+  local t0=$SECONDS
   rm -rf "$VENVS/$1"
   "$UV" venv -q --no-python-downloads --python "$(command -v "$PYTHON")" "$VENVS/$1"
   "$UV" pip install -q --python "$VENVS/$1/bin/python" "$2"
-  echo "install-roles: $1: $(du -sh "$VENVS/$1"/lib/python3*/site-packages | cut -f1) of packages"
+  echo "install-roles: $1: $(du -sh "$VENVS/$1"/lib/python3*/site-packages | cut -f1) of packages in $((SECONDS - t0)) s"
 }
 
 absent() {  # absent NAME MODULE... : fail when the venv can import one of them
@@ -43,8 +44,13 @@ port=$("$VENVS/server/bin/python" -c "import socket; s = socket.socket(); s.bind
 "$VENVS/server/bin/jitterlab" serve --port "$port" > "$WORK/serve.log" 2>&1 &
 server_pid=$!
 trap 'kill "$server_pid" 2>/dev/null || true; rm -rf "$WORK"' EXIT
-for _ in $(seq 100); do curl -fs -o /dev/null "http://127.0.0.1:$port/api/v1/surveys/demo" && break; sleep 0.2; done
-code=$(curl -s -o "$WORK/page.html" -w '%{http_code}' "http://127.0.0.1:$port/s/demo")
+# Up to 120 s for the first answer (a loaded machine takes long to import the server), unless the server exits.
+for _ in $(seq 600); do
+  curl -fs -o /dev/null "http://127.0.0.1:$port/api/v1/surveys/demo" && break
+  kill -0 "$server_pid" 2>/dev/null || break
+  sleep 0.2
+done
+code=$(curl -s -o "$WORK/page.html" -w '%{http_code}' "http://127.0.0.1:$port/s/demo" || true)
 asset=$(grep -o 'src="/assets/[^"]*\.js"' "$WORK/page.html" | head -1 | cut -d'"' -f2 || true)
 if [ "$code" != 200 ] || [ -z "$asset" ] || [ "$(curl -s -o /dev/null -w '%{http_code}' "http://127.0.0.1:$port$asset")" != 200 ]; then
   echo "install-roles: server: /s/demo answered $code (asset '${asset}')" >&2; cat "$WORK/serve.log" >&2; exit 1
