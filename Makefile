@@ -72,9 +72,11 @@ lint-web: node-deps
 
 # Two workers (pytest-xdist): a module's tests, and all the modules that share a session artefact, stay on one
 # worker (tests/conftest.py), so each trained model and built bundle is made once. The 20 slowest tests are listed.
+# Tests marked `alone` compare a throughput or a latency against a bound: they run afterwards, with both cores.
 PYTEST_WORKERS ?= 2
 test-python: python-deps
-	$(BIN)/pytest -q -n $(PYTEST_WORKERS) --dist loadgroup --durations=20
+	$(BIN)/pytest -q -n $(PYTEST_WORKERS) --dist loadgroup --durations=20 -m "not alone"
+	$(BIN)/pytest -q -m alone
 
 test-web: node-deps
 	npm test --workspace web

@@ -76,6 +76,7 @@ def flood_server(database_url: str, tmp_path: Path):
         yield server, survey_id
 
 
+@pytest.mark.alone  # a throughput or latency figure: measured with both cores (make test-python)
 def test_login_flood_leaves_ranking_throughput_within_20_percent(flood_server, capsys):
     server, survey_id = flood_server
     paced_puts(server.base, survey_id, time.monotonic() + 1.0)  # warm every worker

@@ -152,6 +152,7 @@ def _normal_requests(base: str, survey_id: str, timeout: float) -> float:
     return time.perf_counter() - start
 
 
+@pytest.mark.alone  # a throughput or latency figure: measured with both cores (make test-python)
 def test_half_sent_requests_wait_in_nginx_not_in_gunicorn(recipe: Recipe):
     """More half-sent requests than gunicorn has threads: behind nginx a normal participant is not slowed down;
     the same slow clients sent to gunicorn itself stall it (so this test can tell the two apart)."""
@@ -190,6 +191,7 @@ def test_rate_limits_see_each_client_behind_nginx(recipe: Recipe, tmp_path: Path
     assert refused.status_code == 429 and int(refused.headers["Retry-After"]) > 0
 
 
+@pytest.mark.alone  # a throughput or latency figure: measured with both cores (make test-python)
 def test_login_flood_behind_nginx_leaves_ranking_throughput_within_20_percent(database_url: str, tmp_path: Path,
                                                                               capsys: pytest.CaptureFixture):
     """tests/reliability/test_login_flood.py through nginx (rate limits off, so every guess reaches scrypt)."""

@@ -11,6 +11,7 @@ import socket
 import time
 from pathlib import Path
 
+import pytest
 import requests
 
 from bench.load_harness import Server, cli, publish
@@ -19,6 +20,7 @@ from tests.reliability.bundles import make_bundle
 HALF_SENT = 16  # twice what blocked every sync worker of the old recipe (four workers)
 
 
+@pytest.mark.alone  # a throughput or latency figure: measured with both cores (make test-python)
 def test_half_sent_requests_do_not_block_normal_ones(database_url: str, tmp_path: Path):
     """Four threaded workers (the recipe's 4 x 8 threads) against 16 half-sent requests. More slow clients than
     threads need the buffering proxy of the recipe in front."""
