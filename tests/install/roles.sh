@@ -64,7 +64,7 @@ fresh_venv process "$ROOT[process]"
 absent process torch
 # From another folder: the installed (not editable) package reads its shipped models as package data.
 cd "$WORK"
-"$VENVS/process/bin/python" -c 'import processing, sys; m = processing.load("deepmimic/walk"); out = processing.smooth(m, "lstm"); assert "torch" not in sys.modules; print(f"install-roles: process: processing.smooth(m, \"lstm\") from {__import__("os").getcwd()}: {out.n_frames} frames")'
+"$VENVS/process/bin/python" -c 'import os, processing, sys; m = processing.load("deepmimic/walk"); out = processing.smooth(m, "lstm"); assert "torch" not in sys.modules; print(f"install-roles: process: processing.smooth(m, \"lstm\") from {os.getcwd()}: {out.n_frames} frames")'
 "$VENVS/process/bin/jitterlab" build "$ROOT/survey_configs/demo.yaml" --out "$WORK/demo" --quiet
 "$VENVS/process/bin/python" - "${REFERENCE_BUNDLE:-$ROOT/build/demo}" "$WORK/demo" <<'PY'
 # The learned smoother runs from its ONNX export in both installs, so every file must be the same, not just close.
