@@ -76,7 +76,7 @@ lint-web: node-deps
 PYTEST_WORKERS ?= 2
 test-python: python-deps
 	$(BIN)/pytest -q -n $(PYTEST_WORKERS) --dist loadgroup --durations=20 -m "not alone"
-	$(BIN)/pytest -q -m alone tests/reliability
+	$(BIN)/pytest -q -m alone
 
 test-web: node-deps
 	npm test --workspace web
