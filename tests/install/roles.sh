@@ -12,11 +12,17 @@ VENVS=$ROOT/build/venvs
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 
+# uv (the dev extra's, from PyPI) creates and fills each venv: the same packages from the same index as pip, resolved
+# and installed in seconds from its cache instead of a minute or more per role.
+UV=${UV:-$ROOT/.venv/bin/uv}
+[ -x "$UV" ] || { echo "install-roles: $UV not found: run make python-deps (uv is in the dev extra)" >&2; exit 1; }
+
 fresh_venv() {  # fresh_venv NAME SPEC -> build/venvs/NAME with SPEC installed (not editable: the package alone)
+  local t0=$SECONDS
   rm -rf "$VENVS/$1"
-  "$PYTHON" -m venv "$VENVS/$1"
-  "$VENVS/$1/bin/pip" install -q --disable-pip-version-check "$2"
-  echo "install-roles: $1: $(du -sh "$VENVS/$1"/lib/python3*/site-packages | cut -f1) of packages"
+  "$UV" venv -q --no-python-downloads --python "$(command -v "$PYTHON")" "$VENVS/$1"
+  "$UV" pip install -q --python "$VENVS/$1/bin/python" "$2"
+  echo "install-roles: $1: $(du -sh "$VENVS/$1"/lib/python3*/site-packages | cut -f1) of packages in $((SECONDS - t0)) s"
 }
 
 absent() {  # absent NAME MODULE... : fail when the venv can import one of them
@@ -38,8 +44,13 @@ port=$("$VENVS/server/bin/python" -c "import socket; s = socket.socket(); s.bind
 "$VENVS/server/bin/jitterlab" serve --port "$port" > "$WORK/serve.log" 2>&1 &
 server_pid=$!
 trap 'kill "$server_pid" 2>/dev/null || true; rm -rf "$WORK"' EXIT
-for _ in $(seq 100); do curl -fs -o /dev/null "http://127.0.0.1:$port/api/v1/surveys/demo" && break; sleep 0.2; done
-code=$(curl -s -o "$WORK/page.html" -w '%{http_code}' "http://127.0.0.1:$port/s/demo")
+# Up to 120 s for the first answer (a loaded machine takes long to import the server), unless the server exits.
+for _ in $(seq 600); do
+  curl -fs -o /dev/null "http://127.0.0.1:$port/api/v1/surveys/demo" && break
+  kill -0 "$server_pid" 2>/dev/null || break
+  sleep 0.2
+done
+code=$(curl -s -o "$WORK/page.html" -w '%{http_code}' "http://127.0.0.1:$port/s/demo" || true)
 asset=$(grep -o 'src="/assets/[^"]*\.js"' "$WORK/page.html" | head -1 | cut -d'"' -f2 || true)
 if [ "$code" != 200 ] || [ -z "$asset" ] || [ "$(curl -s -o /dev/null -w '%{http_code}' "http://127.0.0.1:$port$asset")" != 200 ]; then
   echo "install-roles: server: /s/demo answered $code (asset '${asset}')" >&2; cat "$WORK/serve.log" >&2; exit 1
@@ -53,7 +64,7 @@ fresh_venv process "$ROOT[process]"
 absent process torch
 # From another folder: the installed (not editable) package reads its shipped models as package data.
 cd "$WORK"
-"$VENVS/process/bin/python" -c 'import processing, sys; m = processing.load("deepmimic/walk"); out = processing.smooth(m, "lstm"); assert "torch" not in sys.modules; print(f"install-roles: process: processing.smooth(m, \"lstm\") from {__import__("os").getcwd()}: {out.n_frames} frames")'
+"$VENVS/process/bin/python" -c 'import os, processing, sys; m = processing.load("deepmimic/walk"); out = processing.smooth(m, "lstm"); assert "torch" not in sys.modules; print(f"install-roles: process: processing.smooth(m, \"lstm\") from {os.getcwd()}: {out.n_frames} frames")'
 "$VENVS/process/bin/jitterlab" build "$ROOT/survey_configs/demo.yaml" --out "$WORK/demo" --quiet
 "$VENVS/process/bin/python" - "${REFERENCE_BUNDLE:-$ROOT/build/demo}" "$WORK/demo" <<'PY'
 # The learned smoother runs from its ONNX export in both installs, so every file must be the same, not just close.
