@@ -8,7 +8,7 @@ from typing import Any
 
 HELP = "train an LSTM smoother (thesis model or jitterlab's default) and write a .pt checkpoint"
 
-_PRESETS = ("default", "smpl", "conv", "perjoint", "thesis")  # processing.training.presets.PRESETS
+_PRESETS = ("default", "smpl", "any", "conv", "perjoint", "thesis")  # processing.training.presets.PRESETS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -17,15 +17,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="train the default DeepMimic-humanoid model (models/README.md); other options refine it")
     parser.add_argument("--preset", choices=_PRESETS, default=None,
                         help="start from jitterlab's default DeepMimic model, its SMPL twin (trained on the embedded "
-                             "clips retargeted to SMPL), the previous defaults (conv, perjoint), or the thesis's "
-                             "(causal, axis-angle, 2 x 330)")
+                             "clips retargeted to SMPL), the any-skeleton model (any: --clips DIR adds a folder of "
+                             "motion-capture files to its embedded and SMPL clips), the previous defaults (conv, "
+                             "perjoint), or the thesis's (causal, axis-angle, 2 x 330)")
     parser.add_argument("--config", type=Path, help="YAML file with `model:`, `train:` and `post_filter:` sections")
     parser.add_argument("--train-clips", nargs="+", metavar="CLIP",
                         help="clip names or .npz/.txt paths to train on (default: the embedded split's train)")
     parser.add_argument("--validation-clips", nargs="+", metavar="CLIP", help="clips for early stopping and metrics")
     parser.add_argument("--clips", metavar="DIR_OR_GLOB",
                         help="a dataset folder or glob of motion files: train on its train part, validate on its "
-                             "validation part (training streamed in shards of clips)")
+                             "validation part (training streamed in shards of clips; with --preset any, added to "
+                             "the preset's clips)")
     parser.add_argument("--split-file", metavar="FILE", help="with --clips: the split as JSON (as for evaluate)")
     parser.add_argument("--split-seed", type=int, default=0, help="with --clips: seed of the 60/20/20 rule (0)")
     parser.add_argument("--seed", type=int, help="random seed (default 0)")
@@ -91,8 +93,10 @@ def resolve_configs(args: argparse.Namespace) -> tuple[Any, Any, dict[str, Any] 
             raise ValueError("give --clips DIR or --train-clips/--validation-clips, not both")
         from processing.splits import training_parts
 
-        train_d["train_clips"], train_d["validation_clips"] = training_parts(args.clips, args.split_file,
-                                                                             args.split_seed)
+        parts = training_parts(args.clips, args.split_file, args.split_seed)
+        if model.any_skeleton:  # the folder's clips join the preset's (embedded clips, SMPL retargets)
+            parts = (list(train_d["train_clips"]) + parts[0], list(train_d["validation_clips"]) + parts[1])
+        train_d["train_clips"], train_d["validation_clips"] = parts
     elif args.split_file is not None:
         raise ValueError("--split-file needs --clips to be one dataset folder or glob")
     if args.noise is not None:

@@ -55,7 +55,7 @@ class Checkpoint:
 
     def check_skeleton(self, skeleton: Skeleton, where: str = "motion") -> None:
         """ValueError unless ``skeleton`` has the joint names and parents this network was trained for."""
-        check_skeleton(self.skeleton, skeleton, self.path, where)
+        check_skeleton(self.skeleton, skeleton, self.path, where, self.model.any_skeleton)
 
 
 def save(path: str | Path, result: Any, post_filter: dict[str, Any] | None = None, onnx: bool = True) -> Path:

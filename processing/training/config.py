@@ -40,6 +40,9 @@ class TrainConfig(StrictConfig):
         "metrics", the sum of the MPJPE and AAE % of noise left through forward kinematics (the loss is
         mostly squared error and can fall while MPJPE rises).
     stride : frames between the starts of training windows (centred windows; a causal model uses every frame).
+    clips_per_epoch : for an any-skeleton model (:mod:`processing.training.train_any`), how many of the
+        training clips that are files (not embedded or SMPL-retargeted clips) each epoch draws, one noisy copy
+        each; 0 takes them all.
     threads : torch CPU threads. 1 by default: on a shared 2-core machine two threads that each wait for the
         other run several times slower than one (measured by bench/bench_lstm.py).
     """
@@ -67,6 +70,7 @@ class TrainConfig(StrictConfig):
     stride: int = 8
     seed: int = 0
     threads: int = 1
+    clips_per_epoch: int = 0
 
     @model_validator(mode="after")
     def _check(self) -> TrainConfig:
@@ -98,7 +102,7 @@ class TrainConfig(StrictConfig):
             raise ValueError(f"select must be 'loss' or 'metrics', got {self.select!r}")
         for name, low in (("noise_copies", 1), ("validation_copies", 1), ("epochs", 1), ("patience", 1),
                           ("batch_size", 1),
-                          ("stride", 1), ("seed", 0), ("threads", 1)):
+                          ("stride", 1), ("seed", 0), ("threads", 1), ("clips_per_epoch", 0)):
             check_int(name, getattr(self, name), low)
         return self
 

@@ -10,7 +10,7 @@ from processing.skeletons import Skeleton
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.pipeline import BATCH_WINDOWS, denoise_with, kept_mask
 from processing.training.model import Net
-from processing.training.scalenet import ScaleNet
+from processing.training.scalenet import GeometryScaleNet, ScaleNet
 
 __all__ = ["denoise", "predict", "kept_joints", "BATCH_WINDOWS"]
 
@@ -23,7 +23,7 @@ def kept_joints(skeleton: Skeleton, config: ModelConfig) -> torch.Tensor:
 def predict(net: Net, x: torch.Tensor, fixed: torch.Tensor) -> torch.Tensor:
     """``net(x)`` (B, L, F) with the joints marked in ``fixed`` (J,) bool (:func:`kept_joints`) taken from
     the input's last block unchanged."""
-    if isinstance(net, ScaleNet):
+    if isinstance(net, ScaleNet | GeometryScaleNet):
         raise ValueError("predict needs a pose network; a scale network outputs log-factors (pipeline.denoise_with)")
     out = net(x)
     if not bool(fixed.any()):

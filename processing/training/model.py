@@ -22,7 +22,7 @@ from torch import nn
 
 from processing.smoothing.lstm.config import ModelConfig
 from processing.training.perjoint import PerJointConvNet, PerJointNet
-from processing.training.scalenet import ScaleNet
+from processing.training.scalenet import GeometryScaleNet, ScaleNet
 
 __all__ = ["SmootherNet", "Net", "build_model"]
 
@@ -75,11 +75,13 @@ class SmootherNet(nn.Module):
 
 
 # Either network: both map (B, L, C * F) to (B, L, F) and expose n_features and base().
-Net = SmootherNet | PerJointNet | PerJointConvNet | ScaleNet
+Net = SmootherNet | PerJointNet | PerJointConvNet | ScaleNet | GeometryScaleNet
 
 
 def build_model(config: ModelConfig, n_joints: int) -> Net:
     """The network that ``config`` describes for a skeleton of ``n_joints`` joints."""
+    if config.target == "scale" and config.any_skeleton:
+        return GeometryScaleNet(config.hidden_size, config.num_layers, config.min_correction)
     if config.target == "scale":
         return ScaleNet(n_joints, config.hidden_size, config.num_layers, config.min_correction)
     if config.per_joint and config.temporal == "conv":

@@ -14,7 +14,7 @@ from processing.training.config import TrainConfig
 __all__ = [
     "DEFAULT_POST_FILTER", "PERJOINT_POST_FILTER", "NOISE_MIX", "PRESETS", "thesis_model", "default_model",
     "default_train", "scale_model", "scale_train", "perjoint_model", "perjoint_train", "residual_model",
-    "residual_train", "preset",
+    "residual_train", "any_model", "any_train", "preset",
 ]
 
 # The hybrid (thesis 5.2.6): the network's output goes through this filter, chosen on the validation split's
@@ -150,7 +150,33 @@ def scale_train(seed: int = 0, clips: tuple[list[str], list[str]] | None = None)
     return train
 
 
-PRESETS = ("default", "smpl", "conv", "perjoint", "thesis")
+def any_model() -> ModelConfig:
+    """The any-skeleton model (preset ``"any"``): :func:`scale_model` with the joint embedding replaced by each
+    joint's measured geometry (``joints="geometry"``, :mod:`processing.smoothing.lstm.geometry`), so that one
+    network runs on every skeleton."""
+    return ModelConfig.from_dict({**scale_model().to_dict(), "joints": "geometry"})
+
+
+def any_train(seed: int = 0) -> TrainConfig:
+    """Training for :func:`any_model` (:mod:`processing.training.train_any`): the embedded clips' training split
+    and its SMPL retargets (validation: their validation splits), plus the clips of ``train-lstm --clips DIR``
+    (Bandai Namco dataset-2 for the shipped model, split by ``models/any_lstm_split.json``); per epoch 200 of
+    the folder's clips once each, 16 copies of every embedded clip and 8 of every retarget, from
+    :data:`NOISE_MIX` (mirrored, turned; the embedded clips tiled to 6 s and played 0.6 to 1.8 times as fast),
+    windows every 64 frames, one sequence per joint, batches of 64 sequences, Adam from 2e-3 on a cosine over 4
+    epochs; validation: 3 draws of each embedded clip and retarget, one of each folder clip."""
+    from processing.splits import default_split
+    from processing.training.smpl_data import smpl_split
+
+    split, smpl = default_split(), smpl_split()
+    return TrainConfig(noise_mix=[dict(n) for n in NOISE_MIX], fresh_noise=True, noise_copies=16,
+                       validation_copies=3, mirror=True, yaw=True, speed=[0.6, 1.8], tile_seconds=6.0, epochs=4,
+                       patience=4, select="metrics", batch_size=64, lr=2e-3, stride=64, seed=seed,
+                       clips_per_epoch=200, train_clips=[*split["train"], *smpl["train"]],
+                       validation_clips=[*split["validation"], *smpl["validation"]])
+
+
+PRESETS = ("default", "smpl", "any", "conv", "perjoint", "thesis")
 
 
 def preset(name: str) -> tuple[ModelConfig, TrainConfig, dict[str, Any] | None]:
@@ -159,7 +185,8 @@ def preset(name: str) -> tuple[ModelConfig, TrainConfig, dict[str, Any] | None]:
     ``"default"``: the DeepMimic default, the learned run removal (:func:`scale_model`); ``"smpl"``: the SMPL
     default, :func:`default_model` on the embedded clips retargeted to SMPL
     (:mod:`processing.training.smpl_data`; the learned run removal trained so failed on the BEDLAM clip,
-    models/README.md); ``"conv"``: the previous DeepMimic default (:func:`default_model`, a per-joint network
+    models/README.md); ``"any"``: the any-skeleton model (:func:`any_model`), what ``"lstm"`` runs on a skeleton
+    without a default of its own; ``"conv"``: the previous DeepMimic default (:func:`default_model`, a per-joint network
     correcting the pose, which never beat its untrained state); ``"perjoint"``: the one before; ``"thesis"``:
     the thesis's network (3.4).
     """
@@ -170,6 +197,8 @@ def preset(name: str) -> tuple[ModelConfig, TrainConfig, dict[str, Any] | None]:
 
         split = smpl_split()
         return default_model(), default_train(clips=(split["train"], split["validation"])), DEFAULT_POST_FILTER
+    if name == "any":
+        return any_model(), any_train(), DEFAULT_POST_FILTER
     if name == "conv":
         return default_model(), default_train(), DEFAULT_POST_FILTER
     if name == "perjoint":

@@ -16,7 +16,7 @@ from torch import nn
 from processing.smoothing.lstm.descale import INPUTS, LEVEL_CHANNEL, LEVEL_GAIN
 from processing.training.perjoint import EMBEDDING, dilated_stack, run_blocks
 
-__all__ = ["ScaleNet"]
+__all__ = ["ScaleNet", "GeometryScaleNet"]
 
 
 class ScaleNet(nn.Module):
@@ -42,3 +42,28 @@ class ScaleNet(nn.Module):
             # uncertain), which costs MPJPE; smaller corrections than this are dropped at inference.
             correction = torch.where(correction.abs() > self.min_correction, correction, torch.zeros_like(correction))
         return feats[..., LEVEL_CHANNEL] / LEVEL_GAIN + correction
+
+
+class GeometryScaleNet(nn.Module):
+    """The any-skeleton scale network: (M, L, INPUTS + GEOMETRY) sequences, one per window and joint, to (M, L)
+    log-factors.
+
+    :class:`ScaleNet` with its learned joint embedding replaced by the joint's measured geometry
+    (:mod:`processing.smoothing.lstm.geometry`, appended to the joint's features by the pipeline), so nothing in
+    it depends on a skeleton: the number of joints is the batch's business. Same blocks, head, output and
+    ``min_correction`` as :class:`ScaleNet`.
+    """
+
+    def __init__(self, hidden_size: int, num_layers: int, min_correction: float = 0.0) -> None:
+        super().__init__()
+        from processing.smoothing.lstm.geometry import GEOMETRY
+
+        self.min_correction = min_correction
+        self.n_features = INPUTS + GEOMETRY
+        self.inp, self.blocks, self.head = dilated_stack(self.n_features, hidden_size, num_layers, 1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        correction = torch.tanh(self.head(run_blocks(self.blocks, self.inp(x.transpose(1, 2)))))[:, 0]
+        if not self.training and self.min_correction > 0:
+            correction = torch.where(correction.abs() > self.min_correction, correction, torch.zeros_like(correction))
+        return x[..., LEVEL_CHANNEL] / LEVEL_GAIN + correction

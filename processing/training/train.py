@@ -69,6 +69,10 @@ def train(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[EpochR
     one shard. A scale network (``model.target == "scale"``) trains on its own target
     (:mod:`processing.training.train_scale`).
     """
+    if model.any_skeleton:
+        from processing.training.train_any import train_any
+
+        return train_any(model, train_cfg, progress, post_filter)
     if model.target == "scale":
         return train_scale(model, train_cfg, progress, post_filter)
     deterministic(train_cfg.seed, train_cfg.threads)

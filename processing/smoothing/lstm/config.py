@@ -16,11 +16,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from processing.smoothing.lstm.features import width
 
-__all__ = ["ModelConfig", "StrictConfig", "WINDOWS", "check_float", "check_int"]
+__all__ = ["ModelConfig", "StrictConfig", "WINDOWS", "JOINTS", "check_float", "check_int"]
 
 # "causal": the window ends at the predicted frame and only its last frame is used (the thesis, 3.4.2).
 # "centred": every frame of the window is predicted; inference keeps the middle half of overlapping windows.
 WINDOWS = ("causal", "centred")
+# How a scale network tells joints apart: a learned embedding (one skeleton) or measured geometry (any).
+JOINTS = ("embedding", "geometry")
 
 class StrictConfig(BaseModel):
     """Frozen, strict, no unknown keys; plain-dict round trip."""
@@ -106,6 +108,10 @@ class ModelConfig(StrictConfig):
         correction fades linearly to the hand-made factor as the root's angle in the heading frame goes from
         ``low`` to ``high`` (:func:`processing.smoothing.lstm.descale.fade_root`): near pi its rotation vector
         folds, and a clip that turns far from its mean heading (a spin, a cartwheel) gets wrong corrections there.
+    joints : with ``target="scale"``, how the shared network tells joints apart: ``"embedding"`` (a learned
+        vector per joint index: one skeleton only) or ``"geometry"`` (numbers measured on the bones,
+        :mod:`processing.smoothing.lstm.geometry`: any skeleton; the network reads one joint's sequence at a
+        time, so its input is (N * J, L, INPUTS + GEOMETRY) whatever the skeleton).
     """
 
     representation: str = "axis_angle"
@@ -127,6 +133,7 @@ class ModelConfig(StrictConfig):
     target: str = "pose"
     min_correction: float = 0.0
     root_fade: list[float] | None = None
+    joints: str = "embedding"
 
     @model_validator(mode="after")
     def _check(self) -> ModelConfig:
@@ -141,6 +148,10 @@ class ModelConfig(StrictConfig):
         if self.root_fade is not None and (self.target != "scale" or not self.correct_root):
             raise ValueError("root_fade needs target='scale' and correct_root=True (it fades the root's correction); "
                              "with correct_root=False set root_fade to null")
+        if self.joints not in JOINTS:
+            raise ValueError(f"joints must be one of {list(JOINTS)}, got {self.joints!r}")
+        if self.joints == "geometry" and self.target != "scale":
+            raise ValueError("joints='geometry' needs target='scale' (the any-skeleton network is a scale network)")
         if self.target == "scale" and (self.destep is None or self.window != "centred" or self.per_joint):
             raise ValueError("target='scale' needs destep, window='centred' and per_joint=False")
         if self.per_joint and (self.representation == "rot6d" or not self.filters or self.window != "centred"
@@ -183,9 +194,15 @@ class ModelConfig(StrictConfig):
         """Numbers per frame in the network's input for a skeleton of ``n_joints`` joints."""
         if self.target == "scale":
             from processing.smoothing.lstm.descale import INPUTS
+            from processing.smoothing.lstm.geometry import GEOMETRY
 
-            return n_joints * INPUTS
+            return INPUTS + GEOMETRY if self.any_skeleton else n_joints * INPUTS
         return n_joints * self.feature_width * self.input_copies
+
+    @property
+    def any_skeleton(self) -> bool:
+        """The network reads joints by their geometry, so it runs on any skeleton."""
+        return self.joints == "geometry"
 
     @property
     def input_copies(self) -> int:

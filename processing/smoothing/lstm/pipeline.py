@@ -82,8 +82,11 @@ def _descaled(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, moti
     from processing.smoothing.lstm.descale import apply_logscale, bound_logscale, fade_root, scale_input
 
     inp = scale_input(motion, config.destep)
-    windows = np.array(cut(inp.features, config.seq_len, config.window, stride=0), dtype=np.float32)
-    out = np.concatenate([run(windows[i:i + BATCH_WINDOWS]) for i in range(0, len(windows), BATCH_WINDOWS)])
+    if config.any_skeleton:
+        out = _per_joint_run(run, config, motion, inp.features)
+    else:
+        windows = np.array(cut(inp.features, config.seq_len, config.window, stride=0), dtype=np.float32)
+        out = np.concatenate([run(windows[i:i + BATCH_WINDOWS]) for i in range(0, len(windows), BATCH_WINDOWS)])
     # The correction bounded to the factors the noise gives (a guard: on BEDLAM this design made large wrong ones).
     logscale = bound_logscale(stitch(out, motion.n_frames, config.seq_len, config.window), inp.levels)
     keep = kept_mask(motion.skeleton, config)
@@ -97,8 +100,29 @@ def _descaled(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, moti
     return rot.normalise(rot.unroll(smoothed.rotations, axis=0))
 
 
-def check_skeleton(recorded: dict[str, Any], skeleton: Skeleton, path: str, where: str = "motion") -> None:
-    """ValueError unless ``skeleton`` has the joint names and parents a model was trained for (``recorded``)."""
+def _per_joint_run(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, motion: Motion,
+                   features: np.ndarray) -> np.ndarray:
+    """An any-skeleton scale network's (N, L, J) output: each joint's features and geometry
+    (:mod:`processing.smoothing.lstm.geometry`) cut into windows, one sequence per window and joint."""
+    from processing.smoothing.lstm.descale import INPUTS
+    from processing.smoothing.lstm.geometry import GEOMETRY, from_per_joint, joint_geometry, per_joint
+
+    t, j = motion.n_frames, motion.n_joints
+    geometry = np.broadcast_to(joint_geometry(motion.skeleton)[None], (t, j, GEOMETRY))
+    joined = np.concatenate([features.reshape(t, j, INPUTS), geometry], axis=-1).reshape(t, -1)
+    seqs = per_joint(np.asarray(cut(joined, config.seq_len, config.window, stride=0), dtype=np.float32),
+                     INPUTS + GEOMETRY)
+    step = BATCH_WINDOWS * 4
+    out = np.concatenate([run(seqs[i:i + step]) for i in range(0, len(seqs), step)])
+    return from_per_joint(out, j)
+
+
+def check_skeleton(recorded: dict[str, Any], skeleton: Skeleton, path: str, where: str = "motion",
+                   any_skeleton: bool = False) -> None:
+    """ValueError unless ``skeleton`` has the joint names and parents a model was trained for (``recorded``);
+    nothing to check for an ``any_skeleton`` model (:attr:`ModelConfig.any_skeleton`)."""
+    if any_skeleton:
+        return
     names, parents = list(skeleton.joint_names), [int(p) for p in skeleton.parents]
     if names != list(recorded["joint_names"]) or parents != [int(p) for p in recorded["parents"]]:
         raise ValueError(

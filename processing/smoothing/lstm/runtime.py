@@ -38,7 +38,7 @@ class OnnxModel:
     meta: dict[str, Any]
 
     def check_skeleton(self, skeleton: Any, where: str = "motion") -> None:
-        check_skeleton(self.skeleton, skeleton, self.path, where)
+        check_skeleton(self.skeleton, skeleton, self.path, where, self.model.any_skeleton)
 
     def run(self, windows: np.ndarray) -> np.ndarray:
         """(N, L, C * F) float32 windows -> (N, L, F) network outputs."""
