@@ -1,11 +1,16 @@
 """The default learned smoother against its targets: % of the noise's error left, with 95 % CIs, per condition.
 
     python -m research.targets [--skeleton deepmimic_humanoid] [--seeds 20] [--out FILE.md]
+    python -m research.targets --sets --clips DATASET-1/data --tile raw --checkpoint models/any_lstm.onnx \
+        --also thesis=thesis.pt --conditions final "preset 3dpw-spin"
 
 For each clip set (the test split; clips no model, tuning or selection saw: pybullet's five walker clips for
 the DeepMimic humanoid, the BEDLAM fixture when given with ``--bedlam``) and each noise condition (the final
 model, the initial model, lost frames, jitter twice as strong, distortion sd 0.5), every case is one clip and
-one noise seed (looping clips tiled to 5 s, as ``jitterlab evaluate`` does). A method's figure is the
+one noise seed (looping clips tiled to 5 s, as ``jitterlab evaluate`` does, with ``--tile tiled``; as they
+are with ``--tile raw``). ``--clips DIR`` adds every motion file of a folder (a BVH dataset) as a set;
+``--also NAME=CKPT`` adds more learned smoothers, each its own row against the same filters and cases; the
+fitted noise presets are conditions too (``"preset 3dpw-spin"``). A method's figure is the
 frame-weighted % of the noise's MPJPE (and AAE) left over all cases; its 95 % CI is the percentile bootstrap over
 cases (``scipy.stats.bootstrap``, 2000 resamples, seeded), so clips and seeds both vary. "best filter" is, per
 condition and measure, the lowest of the tuned filters (every method and weight of ``models/tune.json``), and
@@ -50,11 +55,14 @@ def _filters(tune_path: Path) -> dict[str, Callable[[Motion], Motion]]:
 
 
 def case_table(clips: Sequence[str], seeds: Sequence[int], methods: dict[str, Callable[[Motion], Motion]],
-               model: str, params: dict[str, float]) -> dict[str, np.ndarray]:
+               model: str, params: dict[str, float], tile_seconds: float | None = None) -> dict[str, np.ndarray]:
     """Per method, an array (cases, 4): its MPJPE and AAE, and the noise's, per case (clip-major)."""
     from processing.evaluation.cases import make_cases, score_motion
 
-    cases = make_cases(list(clips), model, list(seeds), noise_params=params)
+    from processing.evaluation.cases import DEFAULT_TILE_SECONDS
+
+    cases = make_cases(list(clips), model, list(seeds), noise_params=params,
+                       tile_seconds=DEFAULT_TILE_SECONDS if tile_seconds is None else tile_seconds)
     table = {}
     for name, fn in methods.items():
         rows = []
@@ -120,61 +128,92 @@ def summarise(table: dict[str, np.ndarray], learned: str) -> dict[str, dict[str,
     return out
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def _sets(args: argparse.Namespace) -> dict[str, list[str]]:
+    """The clip sets asked for: the skeleton's test split and unseen clips, and ``--clips`` folders."""
+    from processing.splits import dataset_files, default_split
+
+    sets: dict[str, list[str]] = {}
+    if args.skeleton == "deepmimic_humanoid":
+        sets = deepmimic_sets()
+    else:
+        sets = {"test split (retargeted)": ["smpl:" + c for c in default_split()["test"]]}
+        if args.bedlam:
+            sets["unseen (BEDLAM fixture)"] = [str(args.bedlam)]
+    sets = {k: v for k, v in sets.items() if k.split()[0] in args.sets}
+    for spec in args.clips or []:
+        sets[f"clips {Path(spec).name or spec} (every file)"] = dataset_files(spec)
+    return sets
+
+
+def _row(set_name: str, tile: str, cond: str, name: str, s: dict[str, dict[str, Any]]) -> str:
+    lr, ci = s["learned"]["pct"], s["learned"]["ci"]
+    bm, ba = s["best_mpjpe"], s["best_aae"]
+    return (f"| {set_name} | {tile} | {cond} | {name} | {lr[0]:.1f} [{ci[0][0]:.1f}, {ci[0][1]:.1f}] | "
+            f"{lr[1]:.1f} [{ci[1][0]:.1f}, {ci[1][1]:.1f}] | {bm['pct']:.1f} ({bm['method']}) | "
+            f"{bm['diff']:+.1f} [{bm['diff_ci'][0]:+.1f}, {bm['diff_ci'][1]:+.1f}] | "
+            f"{ba['pct']:.1f} ({ba['method']}) | "
+            f"{ba['diff']:+.1f} [{ba['diff_ci'][0]:+.1f}, {ba['diff_ci'][1]:+.1f}] |")
+
+
+def _parser() -> argparse.ArgumentParser:
+    from processing.evaluation.conditions import conditions
+
     parser = argparse.ArgumentParser(prog="python -m research.targets", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--skeleton", default="deepmimic_humanoid", choices=["deepmimic_humanoid", "smpl22"])
     parser.add_argument("--seeds", type=int, default=20, help="noise seeds 0 .. N-1 per clip")
     parser.add_argument("--checkpoint", default="auto", help="the learned smoother (default: the skeleton's)")
+    parser.add_argument("--also", nargs="+", default=[], metavar="NAME=CKPT",
+                        help="more learned smoothers, each a row of its own beside the same filters and cases")
     parser.add_argument("--tune", type=Path, default=resources.packaged("tune.json"))
     parser.add_argument("--bedlam", type=Path, help="a BEDLAM SMPL-X .npz to evaluate the SMPL model on")
-    parser.add_argument("--conditions", nargs="+", default=list(CONDITIONS), choices=list(CONDITIONS))
-    parser.add_argument("--sets", nargs="+", default=["test", "unseen"], choices=["test", "unseen"],
-                        help="clip sets: the test split, clips never seen (walker / BEDLAM)")
+    parser.add_argument("--conditions", nargs="+", default=list(CONDITIONS), choices=list(conditions()))
+    parser.add_argument("--sets", nargs="*", default=["test", "unseen"], choices=["test", "unseen"],
+                        help="clip sets: the test split, clips never seen (walker / BEDLAM); none with --clips only")
+    parser.add_argument("--clips", nargs="+", metavar="DIR_OR_GLOB",
+                        help="also every motion file of these folders or globs (a set each), e.g. a BVH dataset")
+    parser.add_argument("--tile", nargs="+", default=["tiled"], choices=["raw", "tiled"],
+                        help="raw: clips as they are; tiled: looping clips tiled to 5 s (as `jitterlab evaluate`)")
     parser.add_argument("--baseline", help="another checkpoint (.onnx or .pt): adds learned - baseline, paired")
     parser.add_argument("--out", type=Path, help="also write the Markdown table here")
-    args = parser.parse_args(argv)
-    from processing import smooth
-    from processing.splits import default_split
+    return parser
 
-    test = list(default_split()["test"])
-    sets: dict[str, list[str]] = {}
-    if args.skeleton == "deepmimic_humanoid":
-        sets = deepmimic_sets()
-    else:
-        sets = {"test split (retargeted)": ["smpl:" + c for c in test]}
-        if args.bedlam:
-            sets["unseen (BEDLAM fixture)"] = [str(args.bedlam)]
-    sets = {k: v for k, v in sets.items() if k.split()[0] in args.sets}
-    methods = {"learned": lambda m: smooth(m, "lstm", checkpoint=args.checkpoint), **_filters(args.tune)}
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    from processing import smooth
+    from processing.evaluation.cases import DEFAULT_TILE_SECONDS
+    from processing.evaluation.conditions import conditions
+
+    learned = {"learned": args.checkpoint, **dict(a.split("=", 1) for a in args.also)}
+    methods: dict[str, Callable[[Motion], Motion]] = {
+        name: (lambda m, c=ckpt: smooth(m, "lstm", checkpoint=c)) for name, ckpt in learned.items()}
+    methods.update(_filters(args.tune))
     extra = ""
     if args.baseline:
         methods["baseline"] = lambda m: smooth(m, "lstm", checkpoint=args.baseline)
         extra = " learned - baseline, MPJPE [CI] | learned - baseline, AAE [CI] |"
-    lines = ["| clips | noise | learned MPJPE % [95 % CI] | learned AAE % [95 % CI] | best filter MPJPE % | "
-             "learned - best, MPJPE [CI] | best filter AAE % | learned - best, AAE [CI] |" + extra,
-             "|---|---|---:|---:|---:|---:|---:|---:|" + ("---:|---:|" if extra else "")]
+    lines = ["| clips | tiling | noise | model | MPJPE % [95 % CI] | AAE % [95 % CI] | best filter MPJPE % | "
+             "model - best, MPJPE [CI] | best filter AAE % | model - best, AAE [CI] |" + extra,
+             "|---|---|---|---|---:|---:|---:|---:|---:|---:|" + ("---:|---:|" if extra else "")]
     seeds = list(range(args.seeds))
+    every = conditions()
     try:
-        for set_name, names in sets.items():
+        for set_name, names in _sets(args).items():
             clips = _smpl_files(names) if names[0].startswith("smpl:") else names
-            for cond in args.conditions:
-                model, params = CONDITIONS[cond]
-                table = case_table(clips, seeds, methods, model, params)
+            for tile, cond in ((t, c) for t in args.tile for c in args.conditions):
+                model, params = every[cond]
+                table = case_table(clips, seeds, methods, model, params,
+                                   tile_seconds=DEFAULT_TILE_SECONDS if tile == "tiled" else 0.0)
                 baseline = table.pop("baseline", None)
-                s = summarise(table, "learned")
-                lr, ci = s["learned"]["pct"], s["learned"]["ci"]
-                bm, ba = s["best_mpjpe"], s["best_aae"]
-                line = (f"| {set_name} | {cond} | {lr[0]:.1f} [{ci[0][0]:.1f}, {ci[0][1]:.1f}] | "
-                        f"{lr[1]:.1f} [{ci[1][0]:.1f}, {ci[1][1]:.1f}] | {bm['pct']:.1f} ({bm['method']}) | "
-                        f"{bm['diff']:+.1f} [{bm['diff_ci'][0]:+.1f}, {bm['diff_ci'][1]:+.1f}] | "
-                        f"{ba['pct']:.1f} ({ba['method']}) | "
-                        f"{ba['diff']:+.1f} [{ba['diff_ci'][0]:+.1f}, {ba['diff_ci'][1]:+.1f}] |")
-                if baseline is not None:
-                    d, dci = paired_difference(table["learned"], baseline)
-                    line += "".join(f" {d[k]:+.2f} [{dci[k][0]:+.2f}, {dci[k][1]:+.2f}] |" for k in range(2))
-                print(line if len(lines) > 2 else "\n".join([*lines, line]), flush=True)
-                lines.append(line)
+                rows = {name: table.pop(name) for name in learned}
+                for name, cases in rows.items():
+                    line = _row(set_name, tile, cond, name, summarise({**table, "learned": cases}, "learned"))
+                    if baseline is not None and name == "learned":
+                        d, dci = paired_difference(cases, baseline)
+                        line += "".join(f" {d[k]:+.2f} [{dci[k][0]:+.2f}, {dci[k][1]:+.2f}] |" for k in range(2))
+                    print(line if len(lines) > 2 else "\n".join([*lines, line]), flush=True)
+                    lines.append(line)
     except (ValueError, FileNotFoundError) as exc:
         print(f"targets: error: {exc}", file=sys.stderr)
         return 2

@@ -104,3 +104,15 @@ def test_geometry_of_a_chain_by_hand():
     np.testing.assert_allclose(g[:, 3], np.array([2, 1, 0, 0]) / 3)  # children, capped at 3
     np.testing.assert_allclose(g[:, 4], 2.0 * np.array([3, 1, 0, 0]) / 4)  # moving joints under it / J
     np.testing.assert_allclose(g[:, 5], [1, 0, 0, 0])
+
+
+def test_targets_take_a_bvh_folder_raw_and_more_models(any_ckpt, capsys):
+    from research.targets import main
+
+    onnx = str(any_ckpt.with_suffix(".onnx"))
+    code = main(["--seeds", "2", "--sets", "--clips", str(BVH.parent), "--tile", "raw", "--conditions", "final",
+                 "--checkpoint", onnx, "--also", f"again={onnx}"])
+    assert code == 0
+    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| clips bvh")]
+    assert [r[1:4] for r in rows] == [["raw", "final", "learned"], ["raw", "final", "again"]]
+    assert rows[0][4:] == rows[1][4:]  # the same model on the same cases: the same figures and intervals
