@@ -160,19 +160,20 @@ def any_model() -> ModelConfig:
 def any_train(seed: int = 0) -> TrainConfig:
     """Training for :func:`any_model` (:mod:`processing.training.train_any`): the embedded clips' training split
     and its SMPL retargets (validation: their validation splits), plus the clips of ``train-lstm --clips DIR``
-    (Bandai Namco dataset-2 for the shipped model, split by ``models/any_lstm_split.json``); per epoch 200 of
-    the folder's clips once each, 16 copies of every embedded clip and 8 of every retarget, from
+    (Bandai Namco dataset-2 for the shipped model, split by ``models/any_lstm_split.json``); per epoch 100 of
+    the folder's clips once each, 8 copies of every embedded clip and 4 of every retarget, from
     :data:`NOISE_MIX` (mirrored, turned; the embedded clips tiled to 6 s and played 0.6 to 1.8 times as fast),
-    windows every 64 frames, one sequence per joint, batches of 64 sequences, Adam from 2e-3 on a cosine over 4
-    epochs; validation: 3 draws of each embedded clip and retarget, one of each folder clip."""
+    windows every 64 frames, one sequence per joint, batches of 64 sequences, Adam from 2e-3 on a cosine over 2
+    epochs (what the shared 2-core machine allowed: models/README.md); validation: 3 draws of each embedded
+    clip and retarget, one of each folder clip."""
     from processing.splits import default_split
     from processing.training.smpl_data import smpl_split
 
     split, smpl = default_split(), smpl_split()
-    return TrainConfig(noise_mix=[dict(n) for n in NOISE_MIX], fresh_noise=True, noise_copies=16,
-                       validation_copies=3, mirror=True, yaw=True, speed=[0.6, 1.8], tile_seconds=6.0, epochs=4,
-                       patience=4, select="metrics", batch_size=64, lr=2e-3, stride=64, seed=seed,
-                       clips_per_epoch=200, train_clips=[*split["train"], *smpl["train"]],
+    return TrainConfig(noise_mix=[dict(n) for n in NOISE_MIX], fresh_noise=True, noise_copies=8,
+                       validation_copies=3, mirror=True, yaw=True, speed=[0.6, 1.8], tile_seconds=6.0, epochs=2,
+                       patience=2, select="metrics", batch_size=64, lr=2e-3, stride=64, seed=seed,
+                       clips_per_epoch=100, train_clips=[*split["train"], *smpl["train"]],
                        validation_clips=[*split["validation"], *smpl["validation"]])
 
 
