@@ -9,7 +9,9 @@ embedded walk tiled), with 1 and 2 torch threads. The ratio shows what a second 
 
 Then, in the same run, whole smoothers on the same clip, as the stimulus builder calls them: the committed
 default (``processing.smooth(clip, "lstm")``: the scale network through onnxruntime with one thread, run
-removal, Gaussian, Butterworth), the same network through torch, and Butterworth alone, in frames per second.
+removal, Gaussian, Butterworth), the any-skeleton model (``any_lstm.onnx``) on the same clip and on a
+22-joint BVH clip as long (``"lstm"`` on a skeleton with no default of its own), the default's network
+through torch, and Butterworth alone, in frames per second.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import torch
 import processing
 from processing.training.infer import denoise, kept_joints, predict
 from processing.training.model import build_model
-from processing.training.presets import default_model, scale_model, thesis_model
+from processing.training.presets import any_model, default_model, scale_model, thesis_model
 
 
 def _timed(fn, seconds: float) -> float:
@@ -45,6 +47,9 @@ def bench(name: str, config, seconds: float, threads: int, clip: processing.Moti
     scale = config.target == "scale"  # the default: one log-factor per joint, not rotation features
     x = torch.randn(batch, config.seq_len, config.input_width(n_joints))
     y = torch.randn(batch, config.seq_len, n_joints * (1 if scale else config.feature_width))
+    if config.any_skeleton:  # one sequence per window and joint: the same windows, J times as many sequences
+        x, y = torch.randn(batch * n_joints, config.seq_len, config.input_width(n_joints)), \
+            torch.randn(batch * n_joints, config.seq_len)
     fixed = kept_joints(clip.skeleton, config)
 
     def step() -> None:
@@ -68,7 +73,8 @@ def main() -> None:
     clip = processing.noise.apply(processing.load("deepmimic/walk").tile(60.0), "final", seed=0)
     print(f"CPU, torch {torch.__version__}; inference on a {clip.n_frames}-frame clip ({clip.duration:.0f} s)")
     print(f"{'model':8s} {'threads':>7s} {'train windows/s':>16s} {'train frames/s':>15s} {'infer frames/s':>15s}")
-    for name, config in (("thesis", thesis_model()), ("conv", default_model()), ("default", scale_model())):
+    for name, config in (("thesis", thesis_model()), ("conv", default_model()), ("default", scale_model()),
+                         ("any", any_model())):
         rows = [bench(name, config, args.seconds, t, clip) for t in args.threads]
         for r in rows:
             print(f"{name:8s} {r['threads']:7d} {r['train_windows_per_s']:16.0f} {r['train_frames_per_s']:15.0f} "
@@ -95,8 +101,18 @@ def smoothers(clip: processing.Motion, seconds: float) -> None:
         out = clip.replace(rotations=denoise(ckpt.net, ckpt.model, clip))
         return processing.smooth(out, post["method"], **post.get("params", {}))
 
+    from pathlib import Path
+
+    bvh = Path(__file__).resolve().parents[1] / "tests" / "data" / "bvh" / "walk.bvh"
+    # a 22-joint BVH skeleton of no default model; looped only to make a clip as long as the other
+    other = processing.load(str(bvh)).replace(loop=True).tile(clip.duration)
+    other = processing.noise.apply(other, "final", seed=0)
     rates = {
         "default smoother, onnxruntime (the `lstm` method)": _timed(lambda: processing.smooth(clip, "lstm"), seconds),
+        "any-skeleton smoother, onnxruntime, same clip": _timed(
+            lambda: processing.smooth(clip, "lstm", checkpoint="any_lstm.onnx"), seconds),
+        "any-skeleton smoother, onnxruntime, 22-joint BVH clip": _timed(
+            lambda: processing.smooth(other, "lstm"), seconds) * clip.n_frames / other.n_frames,
         "default smoother, torch": _timed(by_torch, seconds),
         f"{post['method']} {post.get('params', {})} alone": _timed(
             lambda: processing.smooth(clip, post["method"], **post.get("params", {})), seconds),

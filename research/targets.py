@@ -132,9 +132,10 @@ def _sets(args: argparse.Namespace) -> dict[str, list[str]]:
 
     sets: dict[str, list[str]] = {}
     if args.skeleton == "deepmimic_humanoid":
-        sets = deepmimic_sets()
+        sets = {**deepmimic_sets(), "validation split": list(default_split()["validation"])}
     else:
-        sets = {"test split (retargeted)": ["smpl:" + c for c in default_split()["test"]]}
+        sets = {"test split (retargeted)": ["smpl:" + c for c in default_split()["test"]],
+                "validation split (retargeted)": ["smpl:" + c for c in default_split()["validation"]]}
         if args.bedlam:
             sets["unseen (BEDLAM fixture)"] = [str(args.bedlam)]
     sets = {k: v for k, v in sets.items() if k.split()[0] in args.sets}
@@ -166,8 +167,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--tune", type=Path, default=resources.packaged("tune.json"))
     parser.add_argument("--bedlam", type=Path, help="a BEDLAM SMPL-X .npz to evaluate the SMPL model on")
     parser.add_argument("--conditions", nargs="+", default=list(CONDITIONS), choices=list(conditions()))
-    parser.add_argument("--sets", nargs="*", default=["test", "unseen"], choices=["test", "unseen"],
-                        help="clip sets: the test split, clips never seen (walker / BEDLAM); none with --clips only")
+    parser.add_argument("--sets", nargs="*", default=["test", "unseen"], choices=["test", "unseen", "validation"],
+                        help="clip sets: the test split, clips never seen (walker / BEDLAM), the validation split "
+                             "(for choices: which model 'auto' picks); none with --clips only")
     parser.add_argument("--clips", nargs="+", metavar="DIR_OR_GLOB",
                         help="also every motion file of these folders or globs (a set each), e.g. a BVH dataset")
     parser.add_argument("--tile", nargs="+", default=["tiled"], choices=["raw", "tiled"],

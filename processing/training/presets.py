@@ -160,8 +160,8 @@ def any_model() -> ModelConfig:
 def any_train(seed: int = 0) -> TrainConfig:
     """Training for :func:`any_model` (:mod:`processing.training.train_any`): the embedded clips' training split
     and its SMPL retargets (validation: their validation splits), plus the clips of ``train-lstm --clips DIR``
-    (Bandai Namco dataset-2 for the shipped model, split by ``models/any_lstm_split.json``); per epoch 100 of
-    the folder's clips once each, 8 copies of every embedded clip and 4 of every retarget, from
+    (Bandai Namco dataset-2 for the shipped model, split by ``research/bandai_dataset2_split.json``); per
+    epoch 100 of the folder's clips once each, 8 copies of every embedded clip and 4 of every retarget, from
     :data:`NOISE_MIX` (mirrored, turned; the embedded clips tiled to 6 s and played 0.6 to 1.8 times as fast),
     windows every 64 frames, one sequence per joint, batches of 64 sequences, Adam from 2e-3 on a cosine over 2
     epochs (what the shared 2-core machine allowed: models/README.md); validation: 3 draws of each embedded

@@ -95,10 +95,10 @@ def test_foreign_onnx_and_missing_files_are_clear_errors(tmp_path):
         runtime.load(bad)
     with pytest.raises(FileNotFoundError, match="no such model file"):
         runtime.load(tmp_path / "none.onnx")
-    with pytest.raises(ValueError, match="no default learned smoother for skeleton 'other'"):
-        from processing.smoothing.lstm.method import resolve_model
+    from processing.smoothing.lstm.method import resolve_model
 
-        resolve_model("auto", "other")
+    # a skeleton without a default of its own gets the any-skeleton model, which ships
+    assert resolve_model("auto", "other").name == "any_lstm.onnx" and resolve_model("auto", "other").is_file()
 
 
 def test_heading_frame_makes_the_smoother_turn_with_the_clip(trained):

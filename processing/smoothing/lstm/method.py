@@ -3,7 +3,8 @@
 A model is an ``.onnx`` file (run with onnxruntime, no torch) or a ``.pt`` checkpoint. A ``.pt`` with an
 ``.onnx`` of the same name beside it (``jitterlab train-lstm`` writes both) runs from the ``.onnx``, so that
 a build gives the same bytes with and without torch installed; only a ``.pt`` alone needs torch.
-``checkpoint="auto"`` picks the default model of the motion's skeleton (:data:`DEFAULT_MODELS`).
+``checkpoint="auto"`` picks the default model of the motion's skeleton (:data:`DEFAULT_MODELS`), and the
+any-skeleton model (:data:`ANY_MODEL`) for every other skeleton.
 """
 
 from __future__ import annotations
@@ -13,11 +14,14 @@ from pathlib import Path
 from processing import resources
 from processing.motion import Motion
 
-__all__ = ["AUTO", "DEFAULT_MODELS", "smooth_with_checkpoint", "find_checkpoint", "resolve_model"]
+__all__ = ["AUTO", "ANY_MODEL", "DEFAULT_MODELS", "smooth_with_checkpoint", "find_checkpoint", "resolve_model"]
 
 AUTO = "auto"
-# The default learned smoother of each built-in skeleton, shipped as package data (processing/models/README.md).
+# The default learned smoother of each built-in skeleton, shipped as package data (processing/models/README.md),
+# kept where it beats the any-skeleton model on that skeleton's validation clips; every other skeleton gets
+# ANY_MODEL.
 DEFAULT_MODELS = {"deepmimic_humanoid": "deepmimic_lstm.onnx", "smpl22": "smpl_lstm.onnx"}
+ANY_MODEL = "any_lstm.onnx"
 
 
 def find_checkpoint(checkpoint: str | Path) -> Path:
@@ -29,10 +33,7 @@ def resolve_model(checkpoint: str | Path, skeleton_name: str) -> Path:
     """The file a ``checkpoint`` parameter names: the skeleton's default for ``"auto"``, the ``.onnx`` beside
     a ``.pt`` where there is one."""
     if str(checkpoint) == AUTO:
-        if skeleton_name not in DEFAULT_MODELS:
-            raise ValueError(f"no default learned smoother for skeleton {skeleton_name!r}; train one with "
-                             "`jitterlab train-lstm` and pass checkpoint=<its .pt or .onnx>")
-        checkpoint = DEFAULT_MODELS[skeleton_name]
+        checkpoint = DEFAULT_MODELS.get(skeleton_name, ANY_MODEL)
     path = find_checkpoint(checkpoint)
     if path.suffix == ".pt" and path.with_suffix(".onnx").is_file():
         return path.with_suffix(".onnx")
