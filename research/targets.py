@@ -181,13 +181,15 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    from functools import partial
+
     from processing import smooth
     from processing.evaluation.cases import DEFAULT_TILE_SECONDS
     from processing.evaluation.conditions import conditions
 
     learned = {"learned": args.checkpoint, **dict(a.split("=", 1) for a in args.also)}
     methods: dict[str, Callable[[Motion], Motion]] = {
-        name: (lambda m, c=ckpt: smooth(m, "lstm", checkpoint=c)) for name, ckpt in learned.items()}
+        name: partial(smooth, method="lstm", checkpoint=ckpt) for name, ckpt in learned.items()}
     methods.update(_filters(args.tune))
     extra = ""
     if args.baseline:
