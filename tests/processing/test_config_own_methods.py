@@ -62,7 +62,7 @@ def test_a_method_beside_the_config_is_found_and_runs(tmp_path):
 
 
 def test_check_catches_what_the_build_would_hit_each_said_once(tmp_path):
-    config = survey(tmp_path, '{name: boom, method: "mymethods:explode"}', "{name: learned, method: lstm}",
+    config = survey(tmp_path, '{name: boom, method: "mymethods:explode"}', "{name: learned, method: lstm, params: {checkpoint: deepmimic_lstm.onnx}}",
                     '{name: gone, method: "nomodule:smooth"}')
     check = jitterlab("build", str(config), "--check", cwd=tmp_path)
     assert check.returncode == 2
@@ -76,11 +76,12 @@ def test_check_catches_what_the_build_would_hit_each_said_once(tmp_path):
     for set_id in ("jitter-1", "jitter-2"):
         assert any(f"variants[4]: set {set_id}: variant 'boom' (method 'mymethods:explode') fails on this set's "
                    "clip: RuntimeError: boom on this clip" in p for p in problems)
-        assert any(f"variants[5]: set {set_id}: variant 'learned' (method 'lstm') fails on this set's clip: no "
-                   "default learned smoother for skeleton 'bvh/walk'" in p for p in problems)
+        # "lstm" itself serves any skeleton (the any-skeleton model); a model for one skeleton does not
+        assert any(f"variants[5]: set {set_id}: variant 'learned' (method 'lstm') fails on this set's clip: " in p
+                   and "trained for skeleton 'deepmimic_humanoid'" in p for p in problems)
 
 
-@pytest.mark.parametrize("variant", ['{name: boom, method: "mymethods:explode"}', "{name: learned, method: lstm}"])
+@pytest.mark.parametrize("variant", ['{name: boom, method: "mymethods:explode"}', "{name: learned, method: lstm, params: {checkpoint: deepmimic_lstm.onnx}}"])
 def test_the_build_itself_says_it_in_one_line(tmp_path, variant):
     config = survey(tmp_path, variant)
     built = jitterlab("build", str(config), "--out", str(tmp_path / "b"), "--quiet", cwd=tmp_path)
