@@ -41,6 +41,10 @@ def survey(tmp_path: Path, *variants: str) -> Path:
     return folder / "survey.yaml"
 
 
+# "lstm" serves any skeleton; a model trained for one skeleton (DeepMimic's) cannot serve the BVH clip's
+FOREIGN_MODEL = "{name: learned, method: lstm, params: {checkpoint: deepmimic_lstm.onnx}}"
+
+
 def jitterlab(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     # run from another folder, with only the project itself importable: mymethods.py is not on any path
     return subprocess.run([sys.executable, "-m", "jitterlab", *args], cwd=cwd, capture_output=True, text=True,
@@ -62,7 +66,7 @@ def test_a_method_beside_the_config_is_found_and_runs(tmp_path):
 
 
 def test_check_catches_what_the_build_would_hit_each_said_once(tmp_path):
-    config = survey(tmp_path, '{name: boom, method: "mymethods:explode"}', "{name: learned, method: lstm, params: {checkpoint: deepmimic_lstm.onnx}}",
+    config = survey(tmp_path, '{name: boom, method: "mymethods:explode"}', FOREIGN_MODEL,
                     '{name: gone, method: "nomodule:smooth"}')
     check = jitterlab("build", str(config), "--check", cwd=tmp_path)
     assert check.returncode == 2
@@ -81,7 +85,7 @@ def test_check_catches_what_the_build_would_hit_each_said_once(tmp_path):
                    and "trained for skeleton 'deepmimic_humanoid'" in p for p in problems)
 
 
-@pytest.mark.parametrize("variant", ['{name: boom, method: "mymethods:explode"}', "{name: learned, method: lstm, params: {checkpoint: deepmimic_lstm.onnx}}"])
+@pytest.mark.parametrize("variant", ['{name: boom, method: "mymethods:explode"}', FOREIGN_MODEL])
 def test_the_build_itself_says_it_in_one_line(tmp_path, variant):
     config = survey(tmp_path, variant)
     built = jitterlab("build", str(config), "--out", str(tmp_path / "b"), "--quiet", cwd=tmp_path)
