@@ -55,7 +55,7 @@ def _filters(tune_path: Path) -> dict[str, Callable[[Motion], Motion]]:
 
 
 def case_table(clips: Sequence[str], seeds: Sequence[int], methods: dict[str, Callable[[Motion], Motion]],
-               model: str, params: dict[str, float], tile_seconds: float | None = None) -> dict[str, np.ndarray]:
+               model: str, params: dict[str, Any], tile_seconds: float | None = None) -> dict[str, np.ndarray]:
     """Per method, an array (cases, 4): its MPJPE and AAE, and the noise's, per case (clip-major)."""
     from processing.evaluation.cases import DEFAULT_TILE_SECONDS, make_cases, score_motion
 
