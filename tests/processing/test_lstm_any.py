@@ -78,7 +78,7 @@ def test_onnx_equals_torch_on_every_skeleton(tmp_path):
 def test_per_skeleton_models_still_refuse_other_skeletons(any_ckpt):
     noisy = noise.apply(processing.load(str(BVH)), "final", seed=0)
     with pytest.raises(ValueError, match="trained for skeleton"):
-        processing.smooth(noisy, "lstm", checkpoint="models/deepmimic_lstm.onnx")
+        processing.smooth(noisy, "lstm", checkpoint="deepmimic_lstm.onnx")
 
 
 def test_geometry_does_not_depend_on_units_or_joint_names():
