@@ -68,9 +68,10 @@ def run(args: argparse.Namespace) -> int:
         args.seeds = list(range(RESULTS_SEEDS))
     clips, dataset = resolve_cases(args, args.clips, args.part)
     tune, tables_spec = _variants(args)
+    unique = {v.key: v for vs in tables_spec.values() for v in vs}
+    clips, short = _fitting(clips, list(unique.values()), args.tile_seconds)
     params = noise_params(args.noise_param)
     cases = CaseSet(tuple(clips), tuple(args.seeds), NoiseSpec.of(args.noise, params, args.tile_seconds))
-    unique = {v.key: v for vs in tables_spec.values() for v in vs}
     skipped: dict[str, str] = {}
     kept: list = []
     progress = Progress("evaluate", len(cases), enabled=not args.no_progress)
@@ -96,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
     config = case_config(args, clips, dataset)
     config["tune"] = None if tune is None else (args.tune or DEFAULT_TUNE)
     config["left_out"] = skipped
+    config["left_out_clips"] = short
     config["other_skeleton"] = other_skeleton
     protocol = _protocol(args, cases)
     config["protocol"] = protocol
@@ -116,6 +118,19 @@ def run(args: argparse.Namespace) -> int:
                                          scale, real), encoding="utf-8")
         print(f"wrote {path}")
     return 0
+
+
+def _fitting(clips: list[str], variants: list[Any], tile_seconds: float) -> tuple[list[str], dict[str, str]]:
+    """The clips every variant can run on (a clip too short for a window is left out of every row, said here)."""
+    from processing.evaluation import fitting_clips
+
+    kept, short = fitting_clips(clips, variants, tile_seconds)
+    for clip, reason in short.items():
+        print(f"jitterlab evaluate: warning: clip {clip} left out (every row covers the same cases): {reason}",
+              file=sys.stderr)
+    if not kept:
+        raise ValueError(f"no clip is long enough for every method ({len(short)} left out)")
+    return kept, short
 
 
 def _variants(args: argparse.Namespace) -> tuple[dict[str, Any] | None, dict[str, list[Any]]]:
@@ -208,7 +223,8 @@ def _real_mocap(args, variants, engine, progress) -> dict:
     clips = sorted(str(f) for f in root.rglob("*.bvh") if REAL_MOCAP_TEST in f.parts)
     if not clips:
         raise ValueError(f"--real-mocap {root}: no BVH files under a folder {REAL_MOCAP_TEST}")
-    out.update(source=str(root), clips=len(clips), seeds=REAL_MOCAP_SEEDS, tables={})
+    clips, short = _fitting(clips, list(variants), 0.0)
+    out.update(source=str(root), clips=len(clips), seeds=REAL_MOCAP_SEEDS, tables={}, left_out_clips=short)
     for name in REAL_MOCAP_CONDITIONS:
         model, params = conditions()[name]
         cs = CaseSet(tuple(clips), tuple(REAL_MOCAP_SEEDS), NoiseSpec.of(model, params, 0.0))

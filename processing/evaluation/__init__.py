@@ -10,10 +10,19 @@ from processing.evaluation.run import (
     table_text,
     with_paired,
 )
-from processing.evaluation.variants import PRIORITY_WEIGHTS, Variant, checkpoints, from_tune, parse_variant, suite
+from processing.evaluation.variants import (
+    PRIORITY_WEIGHTS,
+    Variant,
+    checkpoints,
+    fitting_clips,
+    from_tune,
+    parse_variant,
+    suite,
+)
 
 __all__ = [
     "DEFAULT_TILE_SECONDS", "PRIORITY_WEIGHTS", "Case", "Row", "Score", "Variant", "checkpoints", "evaluate",
+    "fitting_clips",
     "from_tune", "make_cases", "parse_variant", "pooled", "prepare_clip", "score_all", "suite", "table_csv",
     "table_markdown", "table_text", "with_paired",
 ]

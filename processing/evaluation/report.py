@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 from processing.evaluation.run import Row, table_markdown
@@ -144,6 +145,10 @@ def _real_mocap(real: Mapping[str, Any]) -> list[str]:
               f"noise seeds {seeds[0]}-{seeds[-1]}; the filters keep the parameters tuned on the embedded clips, "
               "and learned smoothers trained for other skeletons are left out. \"points\": percentage points of "
               "the noise's error; `*`: the paired 95 % interval excludes zero."]
+    short = real.get("left_out_clips") or {}
+    if short:
+        lines += ["", f"Left out of every row ({len(short)} clips too short for a method's window, so that every "
+                  "row covers the same cases): " + "; ".join(f"`{Path(c).name}` ({r})" for c, r in short.items())]
     for name, c in real["tables"].items():
         params = ", ".join(f"{k}={v}" for k, v in c["params"].items())
         lines += ["", f"### {name}: `{c['model']}` model" + (f" with {params}" if params else ""), "",
@@ -274,6 +279,8 @@ def _setup(tables: Mapping[str, Sequence[Row]], config: Mapping[str, Any], tune:
         ]
     for label, reason in config.get("left_out", {}).items():
         lines.append(f"- Left out: {label}, which failed: {reason}")
+    for clip, reason in (config.get("left_out_clips") or {}).items():
+        lines.append(f"- Left out of every row: clip {clip}, too short: {reason}")
     if config.get("other_skeleton"):
         lines.append(f"- Not applicable: {', '.join(config['other_skeleton'])} (trained for another skeleton than "
                      "these clips').")

@@ -13,7 +13,7 @@ from processing.smoothing.plugins import is_import_path
 from processing.tuning.results import tuned_params, weight_key
 from processing.tuning.thesis import THESIS_PARAMS
 
-__all__ = ["PRIORITY_WEIGHTS", "Variant", "checkpoints", "from_tune", "parse_variant", "suite"]
+__all__ = ["PRIORITY_WEIGHTS", "Variant", "checkpoints", "fitting_clips", "from_tune", "parse_variant", "suite"]
 
 # The weight of MPJPE that stands for each of the thesis's two priorities (its w = 0.75 and 0.25 extremes).
 PRIORITY_WEIGHTS = {"mpjpe": 0.75, "aae": 0.25}
@@ -136,3 +136,35 @@ def suite(tune_result: Mapping[str, Any] | None, lstm_checkpoints: Sequence[Path
                 rows.append(Variant(f"lstm ({ckpt.name})", "lstm", {"checkpoint": str(ckpt)}, "learned"))
         out[priority] = rows
     return out
+
+
+def fitting_clips(clips: Sequence[str], variants: Sequence[Variant],
+                  tile_seconds: float) -> tuple[list[str], dict[str, str]]:
+    """The clips on which every variant's parameters hold, and each other clip with the first that does not.
+
+    Every row of a table must cover the same cases to be comparable, so a clip too short for one method's
+    window (four clips of Bandai Namco's dataset-1 have 20 to 31 frames, the thesis's Savitzky-Golay window is 21)
+    is left out of all rows, by name, rather than ending the evaluation.
+
+    Parameters
+    ----------
+    clips : embedded names or paths, as the cases load them
+    variants : the variants to be scored
+    tile_seconds : as the cases tile looping clips (their length is the tiled one)
+    """
+    from processing.evaluation.cases import prepare_clip
+    from processing.smoothing import resolve
+
+    kept: list[str] = []
+    left_out: dict[str, str] = {}
+    for clip in clips:
+        motion = prepare_clip(clip, tile_seconds)
+        for v in variants:
+            try:
+                resolve(v.method, dict(v.params), n_frames=motion.n_frames, fps=motion.fps)
+            except ValueError as exc:
+                left_out[clip] = f"{v.label}: {exc}"
+                break
+        else:
+            kept.append(clip)
+    return kept, left_out

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,6 +12,8 @@ import pytest
 from jitterlab.cli import main
 from processing.evaluation import evaluate, make_cases, parse_variant, suite
 from processing.tuning.thesis import THESIS_PARAMS
+
+REPO = Path(__file__).resolve().parents[2]
 
 
 def test_parse_variant_reads_numbers_seconds_and_rejects_mistakes() -> None:
@@ -155,3 +158,31 @@ def test_intervals_are_the_t_intervals_of_scipy_for_one_clip_and_combine_clips_a
     assert half == pytest.approx(mean - low)
     assert stats.t.ppf(0.975, 10) * np.sqrt(var) <= half <= stats.t.ppf(0.975, 5) * np.sqrt(var)
     assert np.isnan(stratified_mean_ci(x[:2], ["a", "b"], np.ones(2))[1])
+
+
+def test_a_clip_too_short_for_a_window_is_left_out_of_every_row_by_name(tmp_path, capsys) -> None:
+    # A folder of three BVH clips, one cut to 12 frames: shorter than the 21-frame Savitzky-Golay window.
+    lines = (REPO / "tests" / "data" / "bvh" / "walk.bvh").read_text().splitlines()
+    motion = lines.index("MOTION")
+    (tmp_path / "clips").mkdir()
+    for name in ("walk.bvh", "walk_again.bvh"):
+        (tmp_path / "clips" / name).write_text("\n".join(lines) + "\n")
+    short = lines[:motion + 1] + ["Frames: 12", lines[motion + 2]] + lines[motion + 3:motion + 15]
+    (tmp_path / "clips" / "short.bvh").write_text("\n".join(short) + "\n")
+    out = tmp_path / "ev"
+    code = main(["evaluate", "--clips", str(tmp_path / "clips" / "*.bvh"), "--part", "all", "--seeds", "0", "1",
+                 "--no-progress", "--tile-seconds", "0", "--methods", "savgol:window_length=21,polyorder=4",
+                 "gaussian:sigma=2",
+                 "--out", str(out)])
+    assert code == 0
+    err = capsys.readouterr().err
+    assert "short.bvh left out" in err and "window_length" in err
+    doc = json.loads((out / "evaluate.json").read_text())
+    assert list(doc["config"]["left_out_clips"]) == [str(tmp_path / "clips" / "short.bvh")]
+    rows = doc["tables"]["methods"]
+    assert {c["clip"] for r in rows for c in r["per_case"]} == {str(tmp_path / "clips" / n)
+                                                                for n in ("walk.bvh", "walk_again.bvh")}
+    # With only the short clip, nothing is left to compare: one line, exit 2.
+    assert main(["evaluate", "--clips", str(tmp_path / "clips" / "short.bvh"), "--seeds", "0", "--no-progress",
+                 "--methods", "savgol:window_length=21,polyorder=4", "--out", str(out)]) == 2
+    assert "no clip is long enough for every method" in capsys.readouterr().err
