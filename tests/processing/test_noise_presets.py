@@ -12,12 +12,13 @@ import numpy as np
 import pytest
 
 import processing
-from processing import metrics, noise, noise_presets, rotations
+from processing import noise, noise_presets, rotations
 from processing.datasets import embedded_clips, load
 from processing.evaluation.cases import prepare_clip
 from processing.noise_model import NoiseParams, final_terms
 from processing.stimuli import parse_config
 from processing.stimuli.config import ConfigError
+from research.fit_noise import measure
 from tests.conftest import BEDLAM_FIXTURE
 from tests.processing.bandai_layout import write_bvh
 
@@ -32,16 +33,7 @@ SEEDS = tuple(range(32))
 
 def pooled_error(clips, seeds=SEEDS, **params) -> tuple[float, float]:
     """Root-relative MPJPE and Accel of the final noise, pooled frame by frame over clips and seeds."""
-    err, frames = np.zeros(2), np.zeros(2)
-    for clip in clips:
-        clean = clip.positions()
-        for seed in seeds:
-            noisy = noise.apply(clip, "final", seed, **params).positions()
-            t = clip.n_frames
-            err += [metrics.mpjpe(noisy, clean, root_relative=True) * t,
-                    metrics.acceleration_error(noisy, clean, root_relative=True) * (t - 2)]
-            frames += [t, t - 2]
-    return tuple(err / frames)
+    return measure(list(clips), tuple(seeds), **params)
 
 
 @pytest.fixture(scope="module")
