@@ -19,10 +19,12 @@ from processing.noise_model import NoiseParams, final_terms
 from processing.stimuli import parse_config
 from processing.stimuli.config import ConfigError
 from research.fit_noise import measure
-from tests.conftest import BEDLAM_FIXTURE
 from tests.processing.bandai_layout import write_bvh
 
 REPO = Path(__file__).resolve().parents[2]
+# The licensed BEDLAM file, outside the repository (tests/conftest.py's fixture; importing conftest again as
+# tests.conftest would run it twice, patching the Flask test client twice).
+BEDLAM_FIXTURE = REPO.parent / "shared" / "fixtures" / "bedlam_smplx_animation.npz"
 SMALL = REPO / "tests" / "stimuli" / "small.yaml"
 # SmoothNet README, '3D Keypoint Results', input MPJPE / Accel: typed here from the README, not from the code.
 PUBLISHED = {"3dpw-spin": (87.58, 30.84), "h36m-fcn": (54.55, 19.17), "aistpp-spin": (107.17, 33.19)}
