@@ -47,7 +47,10 @@ def revision(session: Session, survey_id: str, n_boot: int, seed: int) -> str | 
 
 
 def cached(session: Session, survey_id: str) -> ReportCache | None:
-    return session.get(ReportCache, survey_id)
+    """The stored report as the database holds it now. ``populate_existing``: a row already in the session's
+    identity map (kept alive by a caller's reference) is read again, since the worker writes from another process
+    and a rollback with no transaction open expires nothing."""
+    return session.get(ReportCache, survey_id, populate_existing=True)
 
 
 def _aware(when: dt.datetime) -> dt.datetime:

@@ -50,4 +50,8 @@ def test_the_report_is_cached_by_the_answers_revision(app, admin_client, client,
     assert f"computed at\n   {stamp}" in admin_client.get("/admin/surveys/synthetic").get_data(as_text=True)
     again = admin_client.get("/admin/surveys/synthetic/report").get_data(as_text=True)
     assert again.split('data-testid="report-computed">Computed at ')[1][:19] == stamp  # served from the cache
+    synthetic.run_participants(client, "synthetic", key, 1, synthetic.thurstone_ranker(synthetic.THESIS_LIKE),
+                               seed=9)
+    later = admin_client.get("/admin/surveys/synthetic/report").get_data(as_text=True)
+    assert "from the current answers" in later and later.split("Computed at ")[1][:19] != stamp
     assert admin_client.get("/admin/surveys/synthetic/report.zip").data[:2] == b"PK"
