@@ -13,9 +13,12 @@ PORT ?= 5000
 install: system-deps python-deps node-deps
 
 python-deps: $(VENV)/.installed
+# uv resolves and installs the same packages from the same index as pip would, in a fraction of pip's time
+# (pip spent 8-10 of the 40 minutes of a fresh `make test` here); pip only bootstraps it.
 $(VENV)/.installed: pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install -q --disable-pip-version-check -e '.[all,dev]'
+	test -x $(BIN)/uv || $(BIN)/pip install -q --disable-pip-version-check 'uv>=0.4'
+	$(BIN)/uv pip install -q --python $(BIN)/python -e '.[all,dev]'
 	touch $@
 
 node-deps: node_modules/.installed

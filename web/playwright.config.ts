@@ -1,16 +1,18 @@
 // The browser suite: real Debian Chromium (software WebGL) against the real Flask server, which
-// tests/e2e/global-setup.ts starts with a fresh SQLite database and the built demo bundle.
+// tests/e2e/global-setup.ts starts, one per worker, each with a fresh SQLite database and the built demo bundle.
 import { defineConfig } from "@playwright/test";
 import { CHROMIUM, CHROMIUM_ARGS } from "../tests/e2e/harness.mjs";
+import { E2E_WORKERS } from "../tests/e2e/workers.mjs";
 
 export default defineConfig({
   testDir: "../tests/e2e",
   testMatch: "*.spec.ts",
   outputDir: "../test-results/e2e",
   globalSetup: "../tests/e2e/global-setup.ts",
-  // Software rendering on two shared cores: one browser at a time, generous per-test limits.
-  workers: 1,
-  fullyParallel: false,
+  // One browser per core (software rendering), each spec file on one worker with a server of its own
+  // (global-setup.ts); generous per-test limits.
+  workers: E2E_WORKERS,
+  fullyParallel: true,
   retries: 0,
   timeout: 300_000,
   expect: { timeout: 30_000 },

@@ -4,7 +4,7 @@
 // lowest point (feet on the floor) to its highest (the head, arms up) over the loop. The tallest
 // single frame is logged too; a runner in flight or a crouch is shorter than that.
 import { expect, test, type Page } from "@playwright/test";
-import { BASE, SURVEY } from "./helpers";
+import { BASE, DATABASE_URL, SURVEY } from "./helpers";
 import { buildAndPublish } from "./harness.mjs";
 
 const SIZES = [
@@ -35,8 +35,7 @@ const CASES = [
 
 function surveyFor(config: string | null): string {
   if (!config) return SURVEY();
-  const db = process.env.JL_E2E_DATABASE_URL;
-  if (!db) throw new Error("JL_E2E_DATABASE_URL is not set: run the suite through playwright.config.ts");
+  const db = DATABASE_URL();
   return buildAndPublish(config, db);
 }
 

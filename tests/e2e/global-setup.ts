@@ -1,10 +1,18 @@
-// Starts one server for the whole suite; Playwright passes environment set here to the workers.
-import { startServer } from "./harness.mjs";
+// Starts one server per Playwright worker, each with its own fresh database (a spec that pauses the demo
+// survey or publishes its own must not disturb a spec running beside it); the test app is built once. A
+// worker finds its server by its parallel index (helpers.ts). Playwright passes environment set here on.
+import { buildTestApp, startServer } from "./harness.mjs";
+import { E2E_WORKERS } from "./workers.mjs";
 
 export default async function globalSetup(): Promise<() => Promise<void>> {
-  const server = await startServer();
-  process.env.JL_E2E_BASE_URL = server.baseURL;
-  process.env.JL_E2E_SURVEY = server.surveyId;
-  process.env.JL_E2E_DATABASE_URL = server.databaseUrl;
-  return server.stop;
+  const webDist = buildTestApp();
+  const servers = await Promise.all(Array.from({ length: E2E_WORKERS }, () => startServer({ webDist })));
+  servers.forEach((server, i) => {
+    process.env[`JL_E2E_BASE_URL_${i}`] = server.baseURL;
+    process.env[`JL_E2E_DATABASE_URL_${i}`] = server.databaseUrl;
+  });
+  process.env.JL_E2E_SURVEY = servers[0].surveyId;
+  return async () => {
+    await Promise.all(servers.map((s) => s.stop()));
+  };
 }

@@ -2,7 +2,8 @@ export const REPO: string;
 export const ADMIN: { username: string; password: string };
 export const CHROMIUM: string;
 export const CHROMIUM_ARGS: string[];
-export function startServer(opts?: { bundle?: string; surveyId?: string }): Promise<{
+export function buildTestApp(): string;
+export function startServer(opts?: { bundle?: string; surveyId?: string; webDist?: string }): Promise<{
   baseURL: string;
   databaseUrl: string;
   surveyId: string;

@@ -66,10 +66,6 @@ async function waitFor(url, child, timeoutMs) {
   throw new Error(`the server did not answer ${url} within ${timeoutMs} ms (${last})`);
 }
 
-/**
- * @param {{ bundle?: string, surveyId?: string }} [opts]
- * @returns {Promise<{ baseURL: string, databaseUrl: string, surveyId: string, stop: () => Promise<void> }>}
- */
 export function bundlePath(bundle) {
   return resolve(REPO, bundle ?? process.env.JITTERLAB_E2E_BUNDLE ?? "build/demo");
 }
@@ -88,12 +84,17 @@ export function buildTestApp() {
   return out;
 }
 
+/**
+ * @param {{ bundle?: string, surveyId?: string, webDist?: string }} [opts] webDist: an app already built by
+ *   buildTestApp (several servers share one build)
+ * @returns {Promise<{ baseURL: string, databaseUrl: string, surveyId: string, stop: () => Promise<void> }>}
+ */
 export async function startServer(opts = {}) {
   const bundle = bundlePath(opts.bundle);
   if (!existsSync(join(bundle, "manifest.json"))) {
     throw new Error(`${bundle}/manifest.json is missing: run \`make bundle\` (jitterlab build survey_configs/demo.yaml --out build/demo)`);
   }
-  const webDist = buildTestApp();
+  const webDist = opts.webDist ?? buildTestApp();
   const dir = mkdtempSync(join(tmpdir(), "jitterlab-e2e-"));
   const databaseUrl = `sqlite:///${join(dir, "e2e.sqlite3")}`;
   const env = { ...process.env, DATABASE_URL: databaseUrl, JITTERLAB_SECRET_KEY: "e2e-only-secret", JITTERLAB_WEB_DIST: webDist };

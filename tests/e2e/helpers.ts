@@ -6,11 +6,17 @@ import { join } from "node:path";
 import { ADMIN, bundlePath } from "./harness.mjs";
 import { consentAndBegin } from "./participant";
 
-export const BASE = () => {
-  const b = process.env.JL_E2E_BASE_URL;
-  if (!b) throw new Error("JL_E2E_BASE_URL is not set: run the suite through playwright.config.ts");
-  return b;
-};
+/** What global-setup.ts set for this worker's own server (Playwright numbers its workers from 0). */
+function perWorker(name: string): string {
+  const key = `${name}_${process.env.TEST_PARALLEL_INDEX ?? "0"}`;
+  const value = process.env[key];
+  if (!value) throw new Error(`${key} is not set: run the suite through playwright.config.ts`);
+  return value;
+}
+
+export const BASE = () => perWorker("JL_E2E_BASE_URL");
+/** This worker's database, for specs that publish surveys of their own. */
+export const DATABASE_URL = () => perWorker("JL_E2E_DATABASE_URL");
 export const SURVEY = () => process.env.JL_E2E_SURVEY ?? "demo";
 
 export interface Manifest {

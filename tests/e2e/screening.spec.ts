@@ -1,7 +1,7 @@
 // Before consent: a browser that cannot show the study as meant is told so in plain words, and the
 // server records why the person stopped (POST .../screenouts, answered 201).
 import { chromium, expect, test, type Page } from "@playwright/test";
-import { BASE, SURVEY } from "./helpers";
+import { BASE, DATABASE_URL, SURVEY } from "./helpers";
 import { buildAndPublish, CHROMIUM, CHROMIUM_ARGS } from "./harness.mjs";
 
 async function expectScreenout(page: Page, url: string, reason: string, words: RegExp): Promise<void> {
@@ -22,8 +22,7 @@ test("a phone-sized window is told the screen is too small, and the server recor
 });
 
 test("a machine below the study's min_fps is told playback is not smooth enough", async ({ page }) => {
-  const db = process.env.JL_E2E_DATABASE_URL;
-  if (!db) throw new Error("JL_E2E_DATABASE_URL is not set: run the suite through playwright.config.ts");
+  const db = DATABASE_URL();
   const survey = buildAndPublish("tests/e2e/configs/slow.yaml", db);
   await expectScreenout(page, `${BASE()}/s/${survey}?PROLIFIC_PID=screen-test`, "low_fps", /cannot play the animations smoothly/);
 });
