@@ -7,7 +7,7 @@ DEMO_CONFIG := survey_configs/demo.yaml
 DEMO_BUNDLE := build/demo
 PORT ?= 5000
 
-.PHONY: install python-deps node-deps system-deps web models bundle demo test test-python test-web test-e2e test-install lint \
+.PHONY: install python-deps node-deps system-deps web models bundle demo test test-python test-pytest test-alone test-web test-e2e test-install lint \
 	lint-python lint-web bench results
 
 install: system-deps python-deps node-deps
@@ -53,14 +53,15 @@ demo: install web bundle
 	$(BIN)/jitterlab serve --port $(PORT)
 
 # Steps that do not need each other run two at a time (two cores): the Python and npm installs (network and disk),
-# the web build beside the demo bundle, mypy beside eslint, vitest beside the role installs. pytest and Playwright
-# each use both cores and run alone. `-o web -o bundle`: built once above, not again for each later step.
+# the web build beside the demo bundle, mypy beside eslint. pytest's shared part and Playwright each keep both cores
+# busy and run by themselves. The timed tests (`alone`) keep about one core busy (their load is paced), so vitest
+# and the role installs run beside them. `-o web -o bundle`: built once above, not again for each later step.
 SUBMAKE := $(MAKE) --no-print-directory
 test: system-deps
 	$(SUBMAKE) -j2 --output-sync=target python-deps node-deps
 	$(SUBMAKE) -j2 --output-sync=target web bundle lint-python lint-web
-	$(SUBMAKE) -o web -o bundle test-python
-	$(SUBMAKE) -j2 --output-sync=target -o web -o bundle test-web test-install
+	$(SUBMAKE) -o web -o bundle test-pytest
+	$(SUBMAKE) -j3 --output-sync=target -o web -o bundle test-alone test-web test-install
 	$(SUBMAKE) -o web -o bundle test-e2e
 
 lint: lint-python lint-web
@@ -75,11 +76,15 @@ lint-web: node-deps
 
 # Two workers (pytest-xdist): a module's tests, and all the modules that share a session artefact, stay on one
 # worker (tests/conftest.py), so each trained model and built bundle is made once. The 20 slowest tests are listed.
-# Tests marked `alone` compare a throughput or a latency against a bound: they run afterwards, with both cores.
+# Tests marked `alone` compare a throughput or a latency against a bound: they run afterwards, in one process.
 PYTEST_WORKERS ?= 2
-test-python: python-deps
+test-python: test-pytest test-alone
+
+test-pytest: python-deps
 	$(BIN)/pytest -q -n $(PYTEST_WORKERS) --dist loadgroup --durations=20 -m "not alone"
-	$(BIN)/pytest -q -m alone
+
+test-alone: python-deps
+	$(BIN)/pytest -q -m alone --durations=10
 
 test-web: node-deps
 	npm test --workspace web
