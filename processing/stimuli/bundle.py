@@ -195,6 +195,18 @@ def _fixed(x: float) -> float:
     return float(f"{x:.6f}")
 
 
+def _read_with(s: SetPlan) -> dict[str, Any]:
+    """The clip's read options as the key records them: ``{"bvh": ...}`` or ``{"amc": ...}``, an ASF by its file
+    name and digest (not its absolute path, which differs between machines)."""
+    opts = dict(s.load_options)
+    if not s.source.lower().endswith(".amc"):
+        return {"bvh": opts}
+    if "asf" in opts:
+        asf = opts.pop("asf")
+        opts["asf"], opts["asf_sha256"] = Path(asf).name, file_digest(asf)
+    return {"amc": opts}
+
+
 def _set_key(s: SetPlan) -> dict[str, Any]:
     key = {"section_id": s.section_id, "clip": s.clip, "priority": s.priority,
            "noise": {"model": s.noise_model, "seed": s.noise_seed, "params": s.noise_params},
@@ -204,7 +216,7 @@ def _set_key(s: SetPlan) -> dict[str, Any]:
         key["noise"] = {"source": info["file"], "sha256": file_digest(info["source"]), "offset": info["offset"],
                         "fps": info["fps"], "resampled": info["resampled"]}
     if s.load_options:
-        key["bvh"] = s.load_options  # how the clip was read
+        key.update(_read_with(s))  # how the clip was read
     if not s.has_truth:
         key["ground_truth"] = False
         key["metrics"] = "none: real noise without a clip has no ground truth, so no variant is measured"
@@ -258,7 +270,7 @@ def _cache_key(s: SetPlan, v: VariantPlan) -> str:
     if v.source is not None:
         parts["source"] = file_digest(v.source)
     if s.load_options:
-        parts["load"] = s.load_options
+        parts["load"] = _read_with(s)
     if isinstance(v.params.get("checkpoint"), str) and v.params["checkpoint"] != "auto":
         from processing.resources import resolve
 

@@ -203,14 +203,30 @@ class _Resolver:
                 raise self.fail(path, f"cannot load clip {clip!r}: {exc.problem}") from None
         return self._clips[key]
 
+    def _load_options(self, spec: SetSpec, path: str) -> dict[str, Any]:
+        """``processing.load``'s options from the set's ``bvh:`` or ``amc:`` block (the ASF path made absolute,
+        relative to the config), each refused on a clip of another format."""
+        for key, kind, block in (("bvh", "a BVH", spec.bvh), ("amc", "an AMC", spec.amc)):
+            if block is not None and not spec.clip_key.lower().endswith(f".{key}"):
+                raise self.fail(f"{path}.{key}", f"belongs to {kind} clip; {spec.clip_key!r} is not a .{key} file")
+        if spec.bvh is not None:
+            return spec.bvh.model_dump()
+        if spec.amc is None:
+            return {}
+        options = spec.amc.model_dump(exclude_none=True)
+        if "asf" in options:
+            asf = (self.base_dir / options["asf"]).resolve()
+            if not asf.is_file():
+                raise self.fail(f"{path}.amc.asf", f"no such skeleton file: {asf}")
+            options["asf"] = str(asf)
+        return options
+
     def _set(self, spec: SetSpec, path: str, set_id: str, section_id: str | None,
              priority: str | None) -> SetPlan | None:
         """The set's plan; None when collecting and one of its checks failed (the mistakes are noted)."""
         has_truth = spec.clip is not None
         clip_path = f"{path}.clip" if has_truth else f"{path}.noisy.source"
-        options = spec.bvh.model_dump() if spec.bvh is not None else {}
-        if options and not spec.clip_key.lower().endswith(".bvh"):
-            raise self.fail(f"{path}.bvh", f"belongs to a BVH clip; {spec.clip_key!r} is not a .bvh file")
+        options = self._load_options(spec, path)
         source, motion = self._clip(spec.clip_key, clip_path, options)
         cut = self._cut(spec, motion, path)
         n_frames = cut[2] - cut[1] if cut[0] == "slice" else cut[1]

@@ -11,7 +11,7 @@ from typing import Annotated, Any, Literal
 from pydantic import AwareDatetime, BaseModel, ConfigDict, Field, model_validator
 
 __all__ = [
-    "AnalysisSpec", "AttentionCheckSpec", "BrokenSpec", "BvhSpec", "CompletionSpec", "CounterbalanceSpec",
+    "AmcSpec", "AnalysisSpec", "AttentionCheckSpec", "BrokenSpec", "BvhSpec", "CompletionSpec", "CounterbalanceSpec",
     "FeedbackQuestion", "LimitsSpec", "NoiseSpec", "NoisySourceSpec", "SectionSpec", "SetSpec", "StudySpec",
     "SurveyConfig", "TextsSpec",
     "TuneSpec", "VariantSpec", "PRIORITIES", "SPECIAL_METHODS", "THESIS_VARIANTS",
@@ -101,6 +101,15 @@ class BvhSpec(_Strict):
     up: Literal["y", "z"] = "y"
 
 
+class AmcSpec(_Strict):
+    """How to read an Acclaim AMC clip when the defaults do not hold: its skeleton file (``asf``, relative to the
+    config; default: the subject's ``.asf`` beside the clip, or the only one there) and its frame rate (``fps``;
+    AMC files do not state it, and CMU's are 120)."""
+
+    asf: str | None = None
+    fps: Annotated[float, Field(gt=0.0, le=1000.0)] | None = None
+
+
 class NoisySourceSpec(_Strict):
     """Real noisy input: an estimator's output (a motion file, relative to the config). Frame ``offset`` of the
     file (counted at its own fps) shows the clip's frame 0; a different fps is resampled by slerp."""
@@ -126,6 +135,7 @@ class SetSpec(_Strict):
     variants: list[VariantSpec] | None = None
     noisy: NoisySourceSpec | None = None
     bvh: BvhSpec | None = None  # how to read the clip when it is a BVH file
+    amc: AmcSpec | None = None  # how to read the clip when it is an Acclaim AMC file
 
     @property
     def clip_key(self) -> str:
