@@ -54,7 +54,7 @@ demo: install web bundle
 
 # Steps that do not need each other run two at a time (two cores): the Python and npm installs (network and disk),
 # the web build beside the demo bundle, mypy beside eslint. pytest's shared part keeps both cores busy and runs
-# by itself, Playwright too (one worker by default, JL_E2E_WORKERS=2 for two). The timed tests (`alone`) keep about one core busy (their load is paced), so vitest
+# by itself, Playwright too (two workers, each with its own server; JL_E2E_WORKERS=1 for one). The timed tests (`alone`) keep about one core busy (their load is paced), so vitest
 # and the role installs run beside them. `-o web -o bundle`: built once above, not again for each later step.
 SUBMAKE := $(MAKE) --no-print-directory
 test: system-deps

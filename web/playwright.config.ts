@@ -9,7 +9,7 @@ export default defineConfig({
   testMatch: "*.spec.ts",
   outputDir: "../test-results/e2e",
   globalSetup: "../tests/e2e/global-setup.ts",
-  // JL_E2E_WORKERS browsers at once (default 1: tests/e2e/workers.mjs), each worker with a server of its own
+  // JL_E2E_WORKERS browsers at once (default 2: tests/e2e/workers.mjs), each worker with a server of its own
   // (global-setup.ts), tests spread one by one; generous per-test limits.
   workers: E2E_WORKERS,
   fullyParallel: true,

@@ -2,7 +2,7 @@ import { describe, expect, it } from "vitest";
 import { ApiError } from "../../lib/api";
 import { MemoryStorage } from "../../lib/memoryStorage";
 import { RetryQueue } from "../../lib/queue";
-import type { StoredSession } from "../../lib/session";
+import { rankingKey, type StoredSession } from "../../lib/session";
 import { firstView, resumeView } from "./resume";
 import { ASSIGNMENT, survey } from "./testing";
 
@@ -30,5 +30,17 @@ describe("resumeView", () => {
   it("goes on from the stored assignment when offline", async () => {
     const offline = () => Promise.reject(new ApiError(0, "offline"));
     expect(await resumeView(stored, survey(), queue(), offline)).toEqual({ kind: "set", index: 0 });
+  });
+  it("counts an answer delivered while the server's record was being read", async () => {
+    // The reopened tab's flusher sends the queued answer after the server read the record without it.
+    const q = queue();
+    const item = { key: rankingKey("p1", "j1"), method: "PUT" as const, url: "/r", token: "t", body: { ranking: ["A"] } };
+    q.enqueue(item);
+    const deliveredMeanwhile = async () => {
+      const before = await server({})();
+      await q.flush(() => Promise.resolve({ status: 200 }));
+      return before;
+    };
+    expect(await resumeView(stored, survey(), q, deliveredMeanwhile)).toEqual({ kind: "set", index: 1 });
   });
 });

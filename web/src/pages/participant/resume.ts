@@ -14,6 +14,9 @@ export async function resumeView(
   queue: RetryQueue,
   fetchParticipant: FetchParticipant = api.participant,
 ): Promise<View> {
+  // The queue is read before the server: the flusher may deliver an item while the request is out, and
+  // an item read after its delivery but beside a record from before it would be lost from both.
+  const queued = queue.pending();
   let server: ParticipantState | null = null;
   try {
     server = await fetchParticipant(s.participantId, s.token);
@@ -24,7 +27,7 @@ export async function resumeView(
   }
   const assignment = server?.assignment ?? s.assignment;
   const current = { ...s, assignment };
-  return resumeStage(flattenAssignment(assignment), server, queue.pending(), current, info.feedback.length > 0);
+  return resumeStage(flattenAssignment(assignment), server, queued, current, info.feedback.length > 0);
 }
 
 /** The first view of a page load: a stored session resumes (also on a closed survey: who is in may
