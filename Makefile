@@ -7,8 +7,9 @@ DEMO_CONFIG := survey_configs/demo.yaml
 DEMO_BUNDLE := build/demo
 PORT ?= 5000
 # Python may cache compiled modules: this machine's environment sets PYTHONDONTWRITEBYTECODE, which made every
-# process of a test run (the CLI calls, gunicorn workers, report workers, browser-test servers) compile the
-# project from source again. The caches are ignored by git.
+# process of a test run (the CLI calls, gunicorn workers, report workers, browser-test servers) compile numpy,
+# scipy, pandas and the project from source again (their imports took 10-12 s instead of 4.4). The caches
+# (__pycache__) are ignored by git.
 unexport PYTHONDONTWRITEBYTECODE
 
 .PHONY: install python-deps node-deps system-deps web models bundle demo test test-python test-pytest test-alone test-web test-e2e test-install lint \
@@ -18,12 +19,13 @@ install: system-deps python-deps node-deps
 
 python-deps: $(VENV)/.installed
 # uv resolves and installs the same packages from the same index as pip would, in a fraction of pip's time
-# (pip spent 8-10 of the 40 minutes of a fresh `make test` here); pip only bootstraps it. --compile-bytecode, as
-# pip does by default: without it each new process compiled numpy, scipy, pandas... again (imports 10 s, not 4.4).
+# (pip spent 8-10 of the 40 minutes of a fresh `make test` here); pip only bootstraps it. uv compiles no
+# bytecode (pip does): the first process that imports a module writes its cache (see PYTHONDONTWRITEBYTECODE
+# above), which costs less than compiling every file of torch and scipy up front (uv --compile-bytecode).
 $(VENV)/.installed: pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	test -x $(BIN)/uv || $(BIN)/pip install -q --disable-pip-version-check 'uv>=0.4'
-	$(BIN)/uv pip install -q --compile-bytecode --python $(BIN)/python -e '.[all,dev]'
+	$(BIN)/uv pip install -q --python $(BIN)/python -e '.[all,dev]'
 	touch $@
 
 node-deps: node_modules/.installed

@@ -94,12 +94,30 @@ def small_bundle(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Pat
 # every module that uses one runs on the same worker, so the artefact is built once per run, not once per worker.
 _SHARED_ARTEFACTS = ("small_bundle",)
 
+# The longest groups (CPU seconds of a whole run, from `pytest --junitxml`) are sent to the workers first, so that
+# no long one starts last while the other worker idles (the end of a run took 200 s for its last 10 % of tests
+# with the heaviest modules collected last). The rest follow in collection order.
+_LONGEST_FIRST = (
+    "small_bundle",                                   # 78 s: the small bundle and the modules that read it
+    "tests/server/test_server_report.py",             # 76 s
+    "tests/server/test_power.py",                     # 67 s -> 40 s
+    "tests/server/test_server_report_exclusions.py",  # 62 s
+    "tests/processing/test_noise_presets.py",         # 45 s
+    "tests/reliability/test_load.py",                 # 40 s
+    "tests/server/test_server_report_design.py",      # 36 s
+    "tests/test_mocap_folder_cli.py",                 # 34 s
+    "tests/server/test_server_backup.py",             # 33 s
+    "tests/server/test_server_publish.py",            # 32 s
+    "tests/reliability/test_production_recipe.py",    # 30 s
+    "tests/processing/test_scale.py",                 # 25 s
+)
+
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Give each test an ``xdist_group``: its module's, or the shared artefact's that a test of its module uses.
 
     A module's tests stay on one worker (its module-scoped fixtures, trained models and built bundles among them,
-    are made once); the modules are spread over the workers.
+    are made once); the modules are spread over the workers, the longest groups first (``_LONGEST_FIRST``).
     """
     groups: dict[str, str] = {}
     for item in items:
@@ -109,3 +127,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
             groups[module] = shared or groups.get(module, module)
     for item in items:
         item.add_marker(pytest.mark.xdist_group(groups[item.nodeid.split("::", 1)[0]]))
+    first = {name: i for i, name in enumerate(_LONGEST_FIRST)}
+    order = {id(item): (first.get(groups[item.nodeid.split("::", 1)[0]], len(first)), i)
+             for i, item in enumerate(items)}
+    items.sort(key=lambda item: order[id(item)])

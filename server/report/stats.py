@@ -3,7 +3,8 @@
 A panel's unit of analysis is the participant: their ranks are averaged over their sets in the panel first
 (a participant who saw four jitter/MPJPE sets is one block of the Friedman test, not four), which keeps the
 blocks independent. The tests are library calls: ``scipy.stats.friedmanchisquare``, scikit-posthocs'
-Nemenyi, scipy's Wilcoxon signed-rank test with statsmodels' Holm step-down, ``scipy.stats.bootstrap``.
+Nemenyi, scipy's Wilcoxon signed-rank test with Holm's step-down (checked against statsmodels'),
+``scipy.stats.bootstrap``.
 """
 
 from __future__ import annotations
@@ -15,9 +16,9 @@ import numpy as np
 import pandas as pd
 import scikit_posthocs as sp
 from scipy import stats
-from statsmodels.stats.multitest import multipletests
 
 from server.report.design import PanelSpec
+from server.report.power import holm
 
 VARIANT_ORDER = ("ground_truth", "noisy", "bspline", "savgol", "des", "lstm")
 
@@ -177,8 +178,10 @@ def wilcoxon_holm(matrix: np.ndarray, methods: Sequence[str]) -> pd.DataFrame:
     """Pairwise Wilcoxon signed-rank tests between the columns of an (n, k) matrix, Holm-corrected.
 
     The raw p-values come from ``signed_rank_p`` (scipy's test), the Holm step-down over the family of the
-    k (k - 1) / 2 pairs from ``statsmodels`` (as scikit-posthocs' ``p_adjust="holm"`` does). Returns a (k, k)
-    DataFrame of adjusted p-values (1 on the diagonal).
+    k (k - 1) / 2 pairs from ``server.report.power.holm`` (equal to statsmodels' ``multipletests(method="holm")``,
+    which scikit-posthocs' ``p_adjust="holm"`` calls, to 1e-12: tests/server/test_power.py; statsmodels' runs a
+    full garbage collection on every call, a tenth of a second in a large process). Returns a (k, k) DataFrame of
+    adjusted p-values (1 on the diagonal).
     """
     matrix = np.asarray(matrix, dtype=float)
     k = matrix.shape[1]
@@ -188,7 +191,7 @@ def wilcoxon_holm(matrix: np.ndarray, methods: Sequence[str]) -> pd.DataFrame:
     adjusted = np.ones((k, k))
     if upper[0].size:
         raw = signed_rank_p((matrix[:, upper[0]] - matrix[:, upper[1]]).T)
-        adjusted[upper] = multipletests(raw, method="holm")[1]
+        adjusted[upper] = holm(raw)
     adjusted.T[upper] = adjusted[upper]
     return pd.DataFrame(adjusted, index=list(methods), columns=list(methods))
 

@@ -3,7 +3,7 @@
 import AxeBuilder from "@axe-core/playwright";
 import { expect, test, type Page } from "@playwright/test";
 import { ADMIN } from "./harness.mjs";
-import { BASE, orderFor, participantUrl, SURVEY, totalSets, waitForSet } from "./helpers";
+import { assignedSets, BASE, participantUrl, rankThroughApi, SURVEY, totalSets, waitForSet } from "./helpers";
 import { answerByClicks, consentAndBegin } from "./participant";
 
 async function expectNoViolations(page: Page, where: string): Promise<void> {
@@ -41,22 +41,20 @@ test("every participant page passes axe", async ({ page }) => {
 });
 
 test("the section intro, feedback and completion pages pass axe", async ({ page }) => {
-  const total = totalSets();
+  // The sets before each page are ranked through the API and the page reloaded (the app resumes there):
+  // survey.spec.ts ranks every set in the app, by mouse and by keyboard.
   await page.goto(participantUrl(`axe-late-${Date.now()}`));
   await consentAndBegin(page);
-  let introChecked = false;
-  for (let i = 0; i < total; i++) {
-    const intro = page.getByRole("button", { name: "Continue to the next section" });
-    await expect(page.getByRole("progressbar", { name: `Set ${i + 1} of ${total}` }).or(intro)).toBeVisible({ timeout: 60_000 });
-    if (await intro.isVisible()) {
-      await expectNoViolations(page, "the section intro");
-      introChecked = true;
-    }
-    await waitForSet(page, i + 1, total);
-    await answerByClicks(page, orderFor(i));
-  }
-  expect(introChecked, "a later section is announced").toBe(true);
-  await expect(page.getByRole("button", { name: "Submit" })).toBeVisible();
+  await waitForSet(page, 1, totalSets());
+  const sections = await assignedSets(page);
+  expect(sections.length, "a later section is announced").toBeGreaterThan(1);
+  await rankThroughApi(page, sections[0]);
+  await page.reload();
+  await expect(page.getByRole("button", { name: "Continue to the next section" })).toBeVisible({ timeout: 60_000 });
+  await expectNoViolations(page, "the section intro");
+  await rankThroughApi(page, sections.slice(1).flat());
+  await page.reload();
+  await expect(page.getByRole("button", { name: "Submit" })).toBeVisible({ timeout: 60_000 });
   await expectNoViolations(page, "the feedback page");
   await page.getByRole("button", { name: "Submit" }).click();
   await expect(page.getByTestId("completion-code")).toBeVisible({ timeout: 60_000 });

@@ -122,6 +122,29 @@ export async function serverAnswers(page: Page): Promise<Record<string, string[]
   return ((await r.json()) as { answered: Record<string, string[]> }).answered;
 }
 
+/** The participant's sets as assigned (section by section, in the order shown), from the server. */
+export async function assignedSets(page: Page): Promise<string[][]> {
+  const s = await session(page);
+  const r = await page.request.get(`${BASE()}/api/v1/participants/${s.participantId}`, {
+    headers: { Authorization: `Bearer ${s.token}` },
+  });
+  expect(r.status()).toBe(200);
+  const { assignment } = (await r.json()) as { assignment: { sections: { sets: { set_id: string }[] }[] } };
+  return assignment.sections.map((section) => section.sets.map((set) => set.set_id));
+}
+
+/** Rank `setIds` through the API as the app sends a ranking (for specs about the pages after them). */
+export async function rankThroughApi(page: Page, setIds: string[]): Promise<void> {
+  const s = await session(page);
+  for (const [i, setId] of setIds.entries()) {
+    const r = await page.request.put(`${BASE()}/api/v1/participants/${s.participantId}/rankings/${setId}`, {
+      headers: { Authorization: `Bearer ${s.token}` },
+      data: { ranking: orderFor(i) },
+    });
+    expect(r.status(), `ranking of ${setId}`).toBe(200);
+  }
+}
+
 /** Log in as the suite's researcher. */
 export async function logIn(page: Page): Promise<void> {
   await page.goto(`${BASE()}/admin/login`);

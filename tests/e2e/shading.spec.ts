@@ -7,9 +7,10 @@ import { pausedOnFirstSet } from "./helpers";
 
 type Mode = "normal" | "perpixel" | "unlit";
 
-/** RGBA bytes of the canvas drawn in `mode` (read in the task that drew it, before it is composited). */
-async function pixels(page: Page, mode: Mode, visible = true): Promise<number[]> {
-  return page.evaluate(
+/** RGBA bytes of the canvas drawn in `mode` (read in the task that drew it, before it is composited). They
+ * travel as base64: a 1280 x 720 frame as an array of numbers took seconds to serialise on software GL's CPU. */
+async function pixels(page: Page, mode: Mode, visible = true): Promise<Uint8Array> {
+  const encoded = await page.evaluate(
     ([m, v]) => {
       const j = window.__jitterlab;
       const canvas = document.querySelector("canvas");
@@ -23,14 +24,20 @@ async function pixels(page: Page, mode: Mode, visible = true): Promise<number[]>
       const g = copy.getContext("2d");
       if (!g) throw new Error("no 2D canvas");
       g.drawImage(canvas, 0, 0);
-      return Array.from(g.getImageData(0, 0, copy.width, copy.height).data);
+      const bytes = g.getImageData(0, 0, copy.width, copy.height).data;
+      let binary = "";
+      for (let i = 0; i < bytes.length; i += 0x8000) {
+        binary += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
+      }
+      return btoa(binary);
     },
     [mode, visible] as const,
   );
+  return new Uint8Array(Buffer.from(encoded, "base64"));
 }
 
 /** Over the pixels where `mask` differs from `bare`: mean absolute channel difference of a and b, and the share above 24 levels. */
-function compare(a: number[], b: number[], mask: number[], bare: number[]): { pixels: number; mean: number; over: number } {
+function compare(a: Uint8Array, b: Uint8Array, mask: Uint8Array, bare: Uint8Array): { pixels: number; mean: number; over: number } {
   let n = 0;
   let sum = 0;
   let over = 0;

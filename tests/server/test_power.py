@@ -24,7 +24,9 @@ def test_wilcoxon_matches_scipy_in_each_of_its_methods(n):
     # Continuous data (scipy: exact up to 50), half-rank steps with ties and zeros (sign-flip distribution up
     # to 13, then the normal approximation) and rounded data.
     rng = np.random.default_rng(n)
-    rows = 4 if n <= 13 else 20  # scipy's own sign-flip test runs its statistic in a Python loop: slow
+    # scipy's own sign-flip test (ties or zeros, n <= 13) runs its statistic in a Python loop over the 2**n flips:
+    # two rows of each kind at n = 13 (about 3 s each), where the largest such distribution is reached.
+    rows = 20 if n > 13 else 2 if n == 13 else 4
     d = np.concatenate([rng.standard_normal((rows, n)), rng.integers(-4, 5, size=(rows, n)) / 2,
                         np.round(rng.standard_normal((rows, n)), 1), np.zeros((1, n))])
     np.testing.assert_allclose(pw.wilcoxon_p(d), [_scipy_wilcoxon(x) for x in d], rtol=1e-9, atol=1e-15)
@@ -35,7 +37,8 @@ def test_friedman_and_holm_match_scipy_and_statsmodels():
     for k in (3, 5, 8):
         m = rng.integers(1, 2 * k, size=(30, 12, k)) / 2  # ties within blocks
         np.testing.assert_allclose(pw.friedman_p(m), [stats.friedmanchisquare(*x.T).pvalue for x in m], rtol=1e-9)
-    p = rng.uniform(0, 0.2, size=(50, 15))
+    p = rng.uniform(0, 0.2, size=(12, 15))  # statsmodels' holm collects garbage on every call: 0.1-0.2 s each
+    p[0, 3:6] = p[0, 2]  # tied p-values keep their order
     np.testing.assert_allclose(pw.holm(p), [multipletests(x, method="holm")[1] for x in p], rtol=1e-12)
 
 
