@@ -7,11 +7,11 @@ and jitterlab's DeepMimic default (the per-joint scale network; a window holds o
 it times Adam steps on random windows of the real input width, and ``denoise`` on a 60 s noisy clip (the
 embedded walk tiled), with 1 and 2 torch threads. The ratio shows what a second thread buys on this machine.
 
-Then, in the same run, whole smoothers on the same clip, as the stimulus builder calls them: the committed
-default (``processing.smooth(clip, "lstm")``: the scale network through onnxruntime with one thread, run
-removal, Gaussian, Butterworth), the any-skeleton model (``any_lstm.onnx``) on the same clip and on a
-22-joint BVH clip as long (``"lstm"`` on a skeleton with no default of its own), the default's network
-through torch, and Butterworth alone, in frames per second.
+Then, in the same run, for each thread count, whole smoothers on the same clip, as the stimulus builder calls
+them (``JITTERLAB_ONNX_THREADS`` set to it): the committed default (``processing.smooth(clip, "lstm")``: the
+scale network through onnxruntime, run removal, Gaussian, Butterworth), the any-skeleton model
+(``any_lstm.onnx``) on the same clip and on a 22-joint BVH clip as long (``"lstm"`` on a skeleton with no
+default of its own), the default's network through torch, and Butterworth alone, in frames per second.
 """
 
 from __future__ import annotations
@@ -85,15 +85,22 @@ def main() -> None:
                   f"{rows[-1]['infer_frames_per_s'] / rows[0]['infer_frames_per_s']:.2f}x")
 
 
-    smoothers(clip, args.seconds)
+    for threads in args.threads:
+        smoothers(clip, args.seconds, threads)
 
 
-def smoothers(clip: processing.Motion, seconds: float) -> None:
-    """Frames per second of whole smoothers on ``clip``, one thread each, measured one after the other."""
+def smoothers(clip: processing.Motion, seconds: float, threads: int = 1) -> None:
+    """Frames per second of whole smoothers on ``clip``, measured one after the other: onnxruntime (and torch)
+    on ``threads`` intra-op threads (``JITTERLAB_ONNX_THREADS``), Butterworth on one."""
+    import os
+
+    from processing.smoothing.lstm import runtime
     from processing.smoothing.lstm.method import resolve_model
     from processing.training.checkpoint import load
 
-    torch.set_num_threads(1)
+    os.environ[runtime.THREADS_ENV] = str(threads)
+    runtime.load_cached.cache_clear()  # type: ignore[attr-defined]
+    torch.set_num_threads(threads)
     ckpt = load(resolve_model("auto", clip.skeleton.name).with_suffix(".pt"))
     post = ckpt.post_filter or {"method": "butterworth", "params": {}}
 
@@ -117,7 +124,7 @@ def smoothers(clip: processing.Motion, seconds: float) -> None:
         f"{post['method']} {post.get('params', {})} alone": _timed(
             lambda: processing.smooth(clip, post["method"], **post.get("params", {})), seconds),
     }
-    print(f"\nwhole smoothers on the same {clip.n_frames}-frame clip, one thread, same run:")
+    print(f"\nwhole smoothers on the same {clip.n_frames}-frame clip, {threads} onnxruntime/torch thread(s), same run:")
     base = list(rates.values())[-1]
     for name, rate in rates.items():
         print(f"{name:58s} {rate * clip.n_frames:12.0f} frames/s  ({rate / base:.3f} x Butterworth)")

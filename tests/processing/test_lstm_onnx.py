@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -128,3 +129,21 @@ def test_aligned_rotvec_recovers_after_a_flipped_frame_and_keeps_a_scale_past_pi
     # A joint at 2.7 rad scaled by 1.3 (a distortion run) is 3.51 rad: continuous, not flipped.
     r = np.stack([2.7 * axis, 2.7 * axis, 3.51 * axis, 3.51 * axis, 2.5 * axis])[:, None, :]
     np.testing.assert_allclose(encode(rot.rotvec_to_quat(r), "rotvec_aligned").reshape(5, 3), r[:, 0], atol=1e-5)
+
+
+def test_two_onnxruntime_threads_give_the_same_bits_and_a_bad_count_is_named(monkeypatch):
+    # The shipped any-skeleton model on a 22-joint BVH clip: JITTERLAB_ONNX_THREADS=2 changes the speed only.
+    from processing.resources import packaged
+
+    walk = Path(__file__).resolve().parents[1] / "data" / "bvh" / "walk.bvh"
+    clip = processing.noise.apply(processing.load(str(walk)), "final", seed=3)
+    path = packaged("any_lstm.onnx")
+    one, two = (runtime.denoise(runtime.load(path, threads=n), clip) for n in (1, 2))
+    assert np.array_equal(one, two)
+    monkeypatch.setenv(runtime.THREADS_ENV, "2")
+    assert runtime.threads_from_env() == 2
+    monkeypatch.setenv(runtime.THREADS_ENV, "two")
+    with pytest.raises(ValueError, match="JITTERLAB_ONNX_THREADS must be a positive integer, got 'two'"):
+        runtime.load(path)
+    with pytest.raises(ValueError, match="threads must be a positive integer, got 0"):
+        runtime.load(path, threads=0)

@@ -147,4 +147,5 @@ def cached_loader(load: Callable[[str], T], what: str) -> Callable[[str | Path],
         st = p.stat()
         return cached(str(p.resolve()), st.st_mtime_ns, st.st_size)
 
+    load_cached.cache_clear = cached.cache_clear  # type: ignore[attr-defined]
     return load_cached

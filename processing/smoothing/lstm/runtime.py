@@ -10,6 +10,7 @@ stimuli needs only this file, numpy, scipy and onnxruntime. Its output equals th
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,10 +21,12 @@ from processing.motion import Motion
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.pipeline import cached_loader, check_skeleton, denoise_with
 
-__all__ = ["FORMAT", "META_KEY", "OnnxModel", "load", "load_cached", "denoise"]
+__all__ = ["FORMAT", "META_KEY", "THREADS_ENV", "OnnxModel", "load", "load_cached", "threads_from_env", "denoise"]
 
 FORMAT = "jitterlab-smoother-onnx/1"
 META_KEY = "jitterlab"
+# onnxruntime's intra-op threads when ``load`` is not told: one unless this variable says more (a positive integer).
+THREADS_ENV = "JITTERLAB_ONNX_THREADS"
 
 
 @dataclass(frozen=True)
@@ -45,11 +48,24 @@ class OnnxModel:
         return self.session.run(None, {"x": np.ascontiguousarray(windows, dtype=np.float32)})[0]
 
 
-def load(path: str | Path) -> OnnxModel:
+def threads_from_env() -> int:
+    """The intra-op thread count :data:`THREADS_ENV` asks for, 1 when it is unset."""
+    raw = os.environ.get(THREADS_ENV, "1").strip()
+    if not raw.isdigit() or int(raw) < 1:
+        raise ValueError(f"{THREADS_ENV} must be a positive integer, got {raw!r}")
+    return int(raw)
+
+
+def load(path: str | Path, threads: int | None = None) -> OnnxModel:
     """Read an exported smoother; a missing, corrupt or foreign file is an error naming it.
 
-    One intra-op and one inter-op thread: deterministic, and polite on a shared machine.
+    ``threads``: onnxruntime's intra-op threads (default :func:`threads_from_env`, i.e. one: polite beside the
+    builder's own worker processes). The output does not depend on it: the LSTM kernels split the batch, not
+    a sum, so 1 and 2 threads give the same bits (tests/processing/test_lstm_onnx.py). One inter-op thread.
     """
+    threads = threads_from_env() if threads is None else threads
+    if not isinstance(threads, int) or isinstance(threads, bool) or threads < 1:
+        raise ValueError(f"threads must be a positive integer, got {threads!r}")
     try:
         import onnxruntime as ort
     except ImportError:
@@ -59,7 +75,7 @@ def load(path: str | Path) -> OnnxModel:
     if not path.is_file():
         raise FileNotFoundError(f"{where}: no such model file")
     options = ort.SessionOptions()
-    options.intra_op_num_threads = 1
+    options.intra_op_num_threads = threads
     options.inter_op_num_threads = 1
     options.log_severity_level = 3
     try:
@@ -78,7 +94,8 @@ def load(path: str | Path) -> OnnxModel:
 
 
 load_cached = cached_loader(load, "model")
-""":func:`load`, remembering the last few files; a file changed on disk is read again."""
+""":func:`load` (threads from :data:`THREADS_ENV`), remembering the last few files; a file changed on disk is read
+again; ``load_cached.cache_clear()`` forgets them (after a change of the variable)."""
 
 
 def denoise(model: OnnxModel, motion: Motion) -> np.ndarray:
