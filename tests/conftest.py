@@ -94,13 +94,14 @@ def small_bundle(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Pat
 # every module that uses one runs on the same worker, so the artefact is built once per run, not once per worker.
 _SHARED_ARTEFACTS = ("small_bundle",)
 
-# The longest groups (CPU seconds of a whole run, from `pytest --junitxml`) are sent to the workers first, so that
-# no long one starts last while the other worker idles (the end of a run took 200 s for its last 10 % of tests
-# with the heaviest modules collected last). The rest follow in collection order.
+# The longest groups (seconds of a whole run, from `pytest --junitxml`, before test_power was made smaller) are
+# sent to the workers first, so that none of them starts last while the other worker has nothing left; the rest
+# follow in collection order (the heaviest server modules would otherwise come last). A `-v` run shows both
+# workers busy to the end (24 Dec 05:31 UTC: their last tests ended at 514 s and 525 s).
 _LONGEST_FIRST = (
     "small_bundle",                                   # 78 s: the small bundle and the modules that read it
     "tests/server/test_server_report.py",             # 76 s
-    "tests/server/test_power.py",                     # 67 s -> 40 s
+    "tests/server/test_power.py",                     # 67 s (22 s since)
     "tests/server/test_server_report_exclusions.py",  # 62 s
     "tests/processing/test_noise_presets.py",         # 45 s
     "tests/reliability/test_load.py",                 # 40 s
