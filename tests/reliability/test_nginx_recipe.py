@@ -167,8 +167,14 @@ def test_half_sent_requests_wait_in_nginx_not_in_gunicorn(recipe: Recipe):
     slow = _half_sent(recipe.server.port, HALF_SENT)
     try:
         time.sleep(1.0)
+        # The kernel hands the connections to the four workers unevenly: one of them may keep a free thread and
+        # serve a participant (seen once in four runs). Of up to 8 participants, one must stall.
+        served = 0
         with pytest.raises(requests.Timeout):
-            _normal_requests(recipe.server.base, recipe.survey_id, timeout=3)
+            for _ in range(8):
+                _normal_requests(recipe.server.base, recipe.survey_id, timeout=3)
+                served += 1
+        print(f"gunicorn alone: {served} participants served before one stalled behind {HALF_SENT} half-sent")
     finally:
         for s in slow:
             s.close()
