@@ -136,7 +136,8 @@ def test_two_onnxruntime_threads_give_the_same_bits_and_a_bad_count_is_named(mon
     from processing.resources import packaged
 
     walk = Path(__file__).resolve().parents[1] / "data" / "bvh" / "walk.bvh"
-    clip = processing.noise.apply(processing.load(str(walk)), "final", seed=3)
+    # Looped to 20 s: hundreds of joint sequences in one call, so that onnxruntime does split the batch.
+    clip = processing.noise.apply(processing.load(str(walk)).replace(loop=True).tile(20.0), "final", seed=3)
     path = packaged("any_lstm.onnx")
     one, two = (runtime.denoise(runtime.load(path, threads=n), clip) for n in (1, 2))
     assert np.array_equal(one, two)
