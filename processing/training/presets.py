@@ -153,26 +153,30 @@ def scale_train(seed: int = 0, clips: tuple[list[str], list[str]] | None = None)
 def any_model() -> ModelConfig:
     """The any-skeleton model (preset ``"any"``): :func:`scale_model` with the joint embedding replaced by each
     joint's measured geometry (``joints="geometry"``, :mod:`processing.smoothing.lstm.geometry`), so that one
-    network runs on every skeleton."""
-    return ModelConfig.from_dict({**scale_model().to_dict(), "joints": "geometry"})
+    network runs on every skeleton, and corrections applied from 0.4 (not 0.2): chosen on the validation
+    criterion among 0.2 to 0.5 with the weights of a training run (models/README.md), as a smaller correction
+    gained a little on the motion-capture clips and lost more on the other skeletons."""
+    return ModelConfig.from_dict({**scale_model().to_dict(), "joints": "geometry", "min_correction": 0.4})
 
 
 def any_train(seed: int = 0) -> TrainConfig:
     """Training for :func:`any_model` (:mod:`processing.training.train_any`): the embedded clips' training split
     and its SMPL retargets (validation: their validation splits), plus the clips of ``train-lstm --clips DIR``
     (Bandai Namco dataset-2 for the shipped model, split by ``research/bandai_dataset2_split.json``); per
-    epoch 100 of the folder's clips once each, 8 copies of every embedded clip and 4 of every retarget, from
+    epoch 100 of the folder's clips once each, 32 copies of every embedded clip and 16 of every retarget, from
     :data:`NOISE_MIX` (mirrored, turned; the embedded clips tiled to 6 s and played 0.6 to 1.8 times as fast),
-    windows every 64 frames, one sequence per joint, batches of 64 sequences, Adam from 2e-3 on a cosine over 2
-    epochs (what the shared 2-core machine allowed: models/README.md); validation: 3 draws of each embedded
-    clip and retarget, one of each folder clip."""
+    windows every 64 frames, one sequence per joint, batches of 64 sequences, Adam from 5e-4 on a cosine over 8
+    epochs; validation: 3 draws of each embedded clip and retarget, one of each folder clip. The embedded
+    clips' 32 copies (16 per retarget) and the learning rate are what kept the folder's clips from pulling the
+    network away from the other skeletons (models/README.md: with 8 copies and 2e-3 no epoch beat the untrained
+    network)."""
     from processing.splits import default_split
     from processing.training.smpl_data import smpl_split
 
     split, smpl = default_split(), smpl_split()
-    return TrainConfig(noise_mix=[dict(n) for n in NOISE_MIX], fresh_noise=True, noise_copies=8,
-                       validation_copies=3, mirror=True, yaw=True, speed=[0.6, 1.8], tile_seconds=6.0, epochs=2,
-                       patience=2, select="metrics", batch_size=64, lr=2e-3, stride=64, seed=seed,
+    return TrainConfig(noise_mix=[dict(n) for n in NOISE_MIX], fresh_noise=True, noise_copies=32,
+                       validation_copies=3, mirror=True, yaw=True, speed=[0.6, 1.8], tile_seconds=6.0, epochs=8,
+                       patience=8, select="metrics", batch_size=64, lr=5e-4, stride=64, seed=seed,
                        clips_per_epoch=100, train_clips=[*split["train"], *smpl["train"]],
                        validation_clips=[*split["validation"], *smpl["validation"]])
 
