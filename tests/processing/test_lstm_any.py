@@ -116,3 +116,22 @@ def test_targets_take_a_bvh_folder_raw_and_more_models(any_ckpt, capsys):
     rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| clips bvh")]
     assert [r[1:4] for r in rows] == [["raw", "final", "learned"], ["raw", "final", "again"]]
     assert rows[0][4:] == rows[1][4:]  # the same model on the same cases: the same figures and intervals
+
+
+def test_auto_picks_the_model_trained_on_a_files_joints_and_the_any_skeleton_model_elsewhere(tmp_path):
+    from processing.smoothing.lstm.method import resolve_model
+    from tests.processing.bandai_layout import write_bvh
+
+    # a file in the Bandai Namco dataset's layout (joint names and hierarchy of its files): the model trained on
+    # dataset-2; the test's own BVH skeleton (other joints): the any-skeleton model
+    bandai = processing.load(str(write_bvh(tmp_path / "b.bvh", processing.load("deepmimic/walk").tile(5.0))))
+    other = processing.load(str(BVH))
+    assert resolve_model("auto", bandai.skeleton.name, bandai.skeleton).name == "bandai_lstm.onnx"
+    assert resolve_model("auto", other.skeleton.name, other.skeleton).name == "any_lstm.onnx"
+    noisy = noise.apply(bandai, "final", seed=0)
+    auto = processing.smooth(noisy, "lstm")
+    np.testing.assert_array_equal(auto.rotations, processing.smooth(noisy, "lstm", checkpoint="bandai_lstm.onnx")
+                                  .rotations)
+    # the trained network corrects where the untrained one does not: the files differ in what they do
+    untrained = processing.smooth(noisy, "lstm", checkpoint="any_lstm.onnx")
+    assert np.abs(auto.rotations - untrained.rotations).max() > 1e-3

@@ -3,18 +3,22 @@
 A model is an ``.onnx`` file (run with onnxruntime, no torch) or a ``.pt`` checkpoint. A ``.pt`` with an
 ``.onnx`` of the same name beside it (``jitterlab train-lstm`` writes both) runs from the ``.onnx``, so that
 a build gives the same bytes with and without torch installed; only a ``.pt`` alone needs torch.
-``checkpoint="auto"`` picks the default model of the motion's skeleton (:data:`DEFAULT_MODELS`), and the
-any-skeleton model (:data:`ANY_MODEL`) for every other skeleton.
+``checkpoint="auto"`` picks the default model of the motion's skeleton (:data:`DEFAULT_MODELS`), a model
+trained on the motion's joints (:data:`SKELETON_MODELS`), and the any-skeleton model (:data:`ANY_MODEL`) for
+every other skeleton.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from processing import resources
 from processing.motion import Motion
+from processing.skeletons import Skeleton
 
-__all__ = ["AUTO", "ANY_MODEL", "DEFAULT_MODELS", "smooth_with_checkpoint", "find_checkpoint", "resolve_model"]
+__all__ = ["AUTO", "ANY_MODEL", "DEFAULT_MODELS", "SKELETON_MODELS", "smooth_with_checkpoint", "find_checkpoint",
+           "resolve_model"]
 
 AUTO = "auto"
 # The default learned smoother of each built-in skeleton, shipped as package data (processing/models/README.md),
@@ -22,6 +26,10 @@ AUTO = "auto"
 # ANY_MODEL.
 DEFAULT_MODELS = {"deepmimic_humanoid": "deepmimic_lstm.onnx", "smpl22": "smpl_lstm.onnx"}
 ANY_MODEL = "any_lstm.onnx"
+# Any-skeleton networks trained on one file skeleton, which "auto" picks for a motion whose joint names and
+# parents are the ones the model records (a BVH file's skeleton has no name of its own): trained, they beat
+# ANY_MODEL on that skeleton and lose to it on others (models/README.md).
+SKELETON_MODELS = ("bandai_lstm.onnx",)
 
 
 def find_checkpoint(checkpoint: str | Path) -> Path:
@@ -29,11 +37,29 @@ def find_checkpoint(checkpoint: str | Path) -> Path:
     return resources.resolve(checkpoint)
 
 
-def resolve_model(checkpoint: str | Path, skeleton_name: str) -> Path:
-    """The file a ``checkpoint`` parameter names: the skeleton's default for ``"auto"``, the ``.onnx`` beside
-    a ``.pt`` where there is one."""
+def _structure(joint_names: Any, parents: Any) -> tuple[tuple[str, ...], tuple[int, ...]]:
+    return tuple(str(n) for n in joint_names), tuple(int(p) for p in parents)
+
+
+def _skeleton_model(skeleton: Skeleton) -> str | None:
+    """The first of :data:`SKELETON_MODELS` that records ``skeleton``'s joint names and parents, or None."""
+    from processing.smoothing.lstm import runtime
+
+    wanted = _structure(skeleton.joint_names, skeleton.parents)
+    for name in SKELETON_MODELS:
+        recorded = runtime.load_cached(find_checkpoint(name)).skeleton
+        if _structure(recorded["joint_names"], recorded["parents"]) == wanted:
+            return name
+    return None
+
+
+def resolve_model(checkpoint: str | Path, skeleton_name: str, skeleton: Skeleton | None = None) -> Path:
+    """The file a ``checkpoint`` parameter names, the ``.onnx`` beside a ``.pt`` where there is one. For
+    ``"auto"``: the default of the skeleton named ``skeleton_name``, else (given ``skeleton``) a model of
+    :data:`SKELETON_MODELS` trained on the same joints, else :data:`ANY_MODEL`."""
     if str(checkpoint) == AUTO:
-        checkpoint = DEFAULT_MODELS.get(skeleton_name, ANY_MODEL)
+        found = DEFAULT_MODELS.get(skeleton_name) or (_skeleton_model(skeleton) if skeleton is not None else None)
+        checkpoint = found or ANY_MODEL
     path = find_checkpoint(checkpoint)
     if path.suffix == ".pt" and path.with_suffix(".onnx").is_file():
         return path.with_suffix(".onnx")
@@ -57,7 +83,7 @@ def smooth_with_checkpoint(motion: Motion, checkpoint: str | Path = AUTO) -> Mot
     FileNotFoundError : no such model file; ValueError : corrupt file, or one for another skeleton;
     ImportError : a ``.pt`` without its ``.onnx`` where torch is not installed.
     """
-    path = resolve_model(checkpoint, motion.skeleton.name)
+    path = resolve_model(checkpoint, motion.skeleton.name, motion.skeleton)
     where = f"motion {motion.clip or motion.source or ''}".rstrip()
     if path.suffix == ".onnx":
         from processing.smoothing.lstm import runtime
