@@ -1,7 +1,7 @@
 """The default learned smoother against its targets: % of the noise's error left, with 95 % CIs, per condition.
 
     python -m research.targets [--skeleton deepmimic_humanoid] [--seeds 20] [--out FILE.md]
-    python -m research.targets --sets --clips DATASET-1/data --tile raw --checkpoint models/any_lstm.onnx \
+    python -m research.targets --sets --clips DATASET-1/data --tile raw --checkpoint bandai_lstm.onnx \
         --also thesis=thesis.pt --conditions final "preset 3dpw-spin"
 
 For each clip set (the test split; clips no model, tuning or selection saw: pybullet's five walker clips for
