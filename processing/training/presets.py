@@ -162,14 +162,15 @@ def any_model() -> ModelConfig:
 def any_train(seed: int = 0) -> TrainConfig:
     """Training for :func:`any_model` (:mod:`processing.training.train_any`): the embedded clips' training split
     and its SMPL retargets (validation: their validation splits), plus the clips of ``train-lstm --clips DIR``
-    (Bandai Namco dataset-2 for the shipped model, split by ``research/bandai_dataset2_split.json``); per
+    (Bandai Namco dataset-2 for ``bandai_lstm``, split by ``research/bandai_dataset2_split.json``); per
     epoch 100 of the folder's clips once each, 32 copies of every embedded clip and 16 of every retarget, from
     :data:`NOISE_MIX` (mirrored, turned; the embedded clips tiled to 6 s and played 0.6 to 1.8 times as fast),
     windows every 64 frames, one sequence per joint, batches of 64 sequences, Adam from 5e-4 on a cosine over 8
     epochs; validation: 3 draws of each embedded clip and retarget, one of each folder clip. The embedded
     clips' 32 copies (16 per retarget) and the learning rate are what kept the folder's clips from pulling the
-    network away from the other skeletons (models/README.md: with 8 copies and 2e-3 no epoch beat the untrained
-    network)."""
+    network away from the DeepMimic and SMPL validation clips (with 8 copies no epoch beat the untrained
+    network); on a skeleton it never saw it still does worse than untrained (models/README.md), so the network
+    this trains ships as ``bandai_lstm``, for the folder's skeleton."""
     from processing.splits import default_split
     from processing.training.smpl_data import smpl_split
 
