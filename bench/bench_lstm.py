@@ -101,7 +101,7 @@ def smoothers(clip: processing.Motion, seconds: float, threads: int = 1) -> None
     os.environ[runtime.THREADS_ENV] = str(threads)
     runtime.load_cached.cache_clear()  # type: ignore[attr-defined]
     torch.set_num_threads(threads)
-    ckpt = load(resolve_model("auto", clip.skeleton.name).with_suffix(".pt"))
+    ckpt = load(resolve_model("auto", clip.skeleton).with_suffix(".pt"))
     post = ckpt.post_filter or {"method": "butterworth", "params": {}}
 
     def by_torch() -> processing.Motion:

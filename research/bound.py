@@ -87,7 +87,7 @@ def bound_rows(clips: Sequence[str], seeds: Sequence[int], params: dict[str, Any
     params = dict(params or {})
     full = make_cases(list(clips), "final", list(seeds), noise_params=params)
     jitter = make_cases(list(clips), "final", list(seeds), noise_params=jitter_only(params))
-    model = runtime.load_cached(resolve_model(checkpoint, full[0].clean.skeleton.name))
+    model = runtime.load_cached(resolve_model(checkpoint, full[0].clean.skeleton))
     if model.model.target != "scale":
         raise ValueError(f"{model.path}: the bound takes a run-removal (scale) smoother apart; this one is "
                          f"{model.model.target!r}")

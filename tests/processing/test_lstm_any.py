@@ -126,8 +126,8 @@ def test_auto_picks_the_model_trained_on_a_files_joints_and_the_any_skeleton_mod
     # dataset-2; the test's own BVH skeleton (other joints): the any-skeleton model
     bandai = processing.load(str(write_bvh(tmp_path / "b.bvh", processing.load("deepmimic/walk").tile(5.0))))
     other = processing.load(str(BVH))
-    assert resolve_model("auto", bandai.skeleton.name, bandai.skeleton).name == "bandai_lstm.onnx"
-    assert resolve_model("auto", other.skeleton.name, other.skeleton).name == "any_lstm.onnx"
+    assert resolve_model("auto", bandai.skeleton).name == "bandai_lstm.onnx"
+    assert resolve_model("auto", other.skeleton).name == "any_lstm.onnx"
     noisy = noise.apply(bandai, "final", seed=0)
     auto = processing.smooth(noisy, "lstm")
     np.testing.assert_array_equal(auto.rotations, processing.smooth(noisy, "lstm", checkpoint="bandai_lstm.onnx")

@@ -11,7 +11,6 @@ every other skeleton.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 from processing import resources
 from processing.motion import Motion
@@ -37,28 +36,24 @@ def find_checkpoint(checkpoint: str | Path) -> Path:
     return resources.resolve(checkpoint)
 
 
-def _structure(joint_names: Any, parents: Any) -> tuple[tuple[str, ...], tuple[int, ...]]:
-    return tuple(str(n) for n in joint_names), tuple(int(p) for p in parents)
-
-
 def _skeleton_model(skeleton: Skeleton) -> str | None:
     """The first of :data:`SKELETON_MODELS` that records ``skeleton``'s joint names and parents, or None."""
     from processing.smoothing.lstm import runtime
+    from processing.smoothing.lstm.pipeline import trained_for
 
-    wanted = _structure(skeleton.joint_names, skeleton.parents)
     for name in SKELETON_MODELS:
-        recorded = runtime.load_cached(find_checkpoint(name)).skeleton
-        if _structure(recorded["joint_names"], recorded["parents"]) == wanted:
+        if trained_for(runtime.load_cached(find_checkpoint(name)).skeleton, skeleton):
             return name
     return None
 
 
-def resolve_model(checkpoint: str | Path, skeleton_name: str, skeleton: Skeleton | None = None) -> Path:
+def resolve_model(checkpoint: str | Path, skeleton: Skeleton | str) -> Path:
     """The file a ``checkpoint`` parameter names, the ``.onnx`` beside a ``.pt`` where there is one. For
-    ``"auto"``: the default of the skeleton named ``skeleton_name``, else (given ``skeleton``) a model of
-    :data:`SKELETON_MODELS` trained on the same joints, else :data:`ANY_MODEL`."""
+    ``"auto"``: the default of the skeleton's name (:data:`DEFAULT_MODELS`), else, given a Skeleton and not
+    only its name, a model of :data:`SKELETON_MODELS` trained on the same joints, else :data:`ANY_MODEL`."""
     if str(checkpoint) == AUTO:
-        found = DEFAULT_MODELS.get(skeleton_name) or (_skeleton_model(skeleton) if skeleton is not None else None)
+        name = skeleton if isinstance(skeleton, str) else skeleton.name
+        found = DEFAULT_MODELS.get(name) or (None if isinstance(skeleton, str) else _skeleton_model(skeleton))
         checkpoint = found or ANY_MODEL
     path = find_checkpoint(checkpoint)
     if path.suffix == ".pt" and path.with_suffix(".onnx").is_file():
@@ -83,7 +78,7 @@ def smooth_with_checkpoint(motion: Motion, checkpoint: str | Path = AUTO) -> Mot
     FileNotFoundError : no such model file; ValueError : corrupt file, or one for another skeleton;
     ImportError : a ``.pt`` without its ``.onnx`` where torch is not installed.
     """
-    path = resolve_model(checkpoint, motion.skeleton.name, motion.skeleton)
+    path = resolve_model(checkpoint, motion.skeleton)
     where = f"motion {motion.clip or motion.source or ''}".rstrip()
     if path.suffix == ".onnx":
         from processing.smoothing.lstm import runtime

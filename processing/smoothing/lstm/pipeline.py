@@ -23,7 +23,7 @@ from processing.smoothing.lstm.features import decode_quats
 from processing.smoothing.lstm.inputs import heading_of, network_input, turned_root
 from processing.smoothing.lstm.windows import cut, stitch
 
-__all__ = ["BATCH_WINDOWS", "kept_mask", "denoise_with", "check_skeleton", "cached_loader"]
+__all__ = ["BATCH_WINDOWS", "kept_mask", "denoise_with", "trained_for", "check_skeleton", "cached_loader"]
 
 T = TypeVar("T")
 
@@ -117,14 +117,20 @@ def _per_joint_run(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig,
     return from_per_joint(out, j)
 
 
+def trained_for(recorded: dict[str, Any], skeleton: Skeleton) -> bool:
+    """Whether ``skeleton`` has the joint names and parents a model records (its metadata's ``skeleton``)."""
+    return (list(skeleton.joint_names) == list(recorded["joint_names"])
+            and [int(p) for p in skeleton.parents] == [int(p) for p in recorded["parents"]])
+
+
 def check_skeleton(recorded: dict[str, Any], skeleton: Skeleton, path: str, where: str = "motion",
                    any_skeleton: bool = False) -> None:
     """ValueError unless ``skeleton`` has the joint names and parents a model was trained for (``recorded``);
     nothing to check for an ``any_skeleton`` model (:attr:`ModelConfig.any_skeleton`)."""
     if any_skeleton:
         return
-    names, parents = list(skeleton.joint_names), [int(p) for p in skeleton.parents]
-    if names != list(recorded["joint_names"]) or parents != [int(p) for p in recorded["parents"]]:
+    if not trained_for(recorded, skeleton):
+        names = skeleton.joint_names
         raise ValueError(
             f"{path}: checkpoint was trained for skeleton {recorded['name']!r} "
             f"({len(recorded['joint_names'])} joints) but the {where} uses skeleton "
