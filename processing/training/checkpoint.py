@@ -33,7 +33,7 @@ from processing.smoothing.lstm.pipeline import cached_loader, check_skeleton
 from processing.training.config import TrainConfig
 from processing.training.model import Net, build_model
 
-__all__ = ["FORMAT", "Checkpoint", "save", "load", "load_cached"]
+__all__ = ["FORMAT", "Checkpoint", "save", "load", "load_cached", "export_again"]
 
 FORMAT = "jitterlab-lstm/1"
 _KEYS = ("format", "weights", "model", "train", "skeleton", "split", "metrics", "history", "post_filter")
@@ -94,12 +94,28 @@ def save(path: str | Path, result: Any, post_filter: dict[str, Any] | None = Non
         if os.path.exists(tmp):
             os.unlink(tmp)
     if onnx:
-        from processing.training.export import export_onnx
-
-        n_inputs = result.model.input_width(result.skeleton.n_joints)
-        meta = {k: payload[k] for k in ("model", "train", "skeleton", "split", "metrics", "post_filter")}
-        export_onnx(result.net, n_inputs, result.model.seq_len, path.with_suffix(".onnx"), meta)
+        meta = {k: payload[k] for k in _ONNX_KEYS}
+        _export(result.net, result.model, result.skeleton.n_joints, path, meta)
     return path
+
+
+# What the .onnx beside a checkpoint records (runtime.OnnxModel reads it), and how it is written.
+_ONNX_KEYS = ("model", "train", "skeleton", "split", "metrics", "post_filter")
+
+
+def _export(net: Net, model: ModelConfig, n_joints: int, path: Path, meta: dict[str, Any]) -> Path:
+    from processing.training.export import export_onnx
+
+    return export_onnx(net, model.input_width(n_joints), model.seq_len, path.with_suffix(".onnx"), meta)
+
+
+def export_again(path: str | Path) -> Path:
+    """Write the ``.onnx`` beside the checkpoint ``path`` again from its weights and metadata, and return its path:
+    brings a file exported with a fixed window length (before round 12, CHANGELOG) to a dynamic time axis."""
+    ckpt = load(path)
+    meta = {"model": ckpt.model.to_dict(), "train": ckpt.train.to_dict(), "skeleton": ckpt.skeleton,
+            "split": ckpt.split, "metrics": ckpt.metrics, "post_filter": ckpt.post_filter}
+    return _export(ckpt.net, ckpt.model, len(ckpt.skeleton["joint_names"]), Path(path), meta)
 
 
 def load(path: str | Path) -> Checkpoint:

@@ -23,8 +23,10 @@ OPSET = 17
 def export_onnx(net: torch.nn.Module, n_inputs: int, seq_len: int, path: str | Path, meta: dict[str, Any]) -> Path:
     """Write ``net`` (eval mode) as ONNX to ``path``: input ``x`` (N, seq_len, n_inputs) float32, output ``y``.
 
-    The batch axis is dynamic. ``meta`` (plain JSON types) is stored under the metadata key ``"jitterlab"``
-    with ``"format"`` added. Written to a temporary file and renamed, like the checkpoint.
+    The batch and time axes are dynamic (a convolutional network is run on long windows,
+    :func:`processing.smoothing.lstm.windows.cut_context`; :func:`processing.training.checkpoint.export_again`
+    brings an older file to that). ``meta`` (plain JSON types) is stored under the
+    metadata key ``"jitterlab"`` with ``"format"`` added. Written to a temporary file and renamed, like the checkpoint.
     """
     import onnx
 
@@ -38,7 +40,8 @@ def export_onnx(net: torch.nn.Module, n_inputs: int, seq_len: int, path: str | P
         warnings.simplefilter("ignore")
         # torch types `f` as a path, but writes to a binary file object just as well
         torch.onnx.export(net, (example,), buffer, input_names=["x"], output_names=["y"],  # type: ignore[arg-type]
-                          dynamic_axes={"x": {0: "n"}, "y": {0: "n"}}, opset_version=OPSET, dynamo=False)
+                          dynamic_axes={"x": {0: "n", 1: "length"}, "y": {0: "n", 1: "length"}},
+                          opset_version=OPSET, dynamo=False)
     proto = onnx.load_from_string(buffer.getvalue())
     entry = proto.metadata_props.add()
     entry.key, entry.value = META_KEY, json.dumps({"format": FORMAT, **meta}, sort_keys=True)
@@ -52,3 +55,4 @@ def export_onnx(net: torch.nn.Module, n_inputs: int, seq_len: int, path: str | P
         if os.path.exists(tmp):
             os.unlink(tmp)
     return path
+

@@ -25,12 +25,12 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from processing.smoothing.lstm.config import KERNEL
+
 __all__ = ["PerJointNet", "PerJointConvNet", "EMBEDDING", "TEMPORAL", "dilated_stack", "run_blocks"]
 
 # How a joint's sequence is read: a bidirectional LSTM, or a stack of dilated 1-D convolutions.
 TEMPORAL = ("lstm", "conv")
-# Kernel width of the convolutions; with dilations 1, 2, 4, ... the receptive field of n blocks is 1 + 4 (2^n - 1).
-KERNEL = 5
 
 # Width of the learned joint embedding: a joint's typical range of motion (a knee bends one way) in a few numbers.
 EMBEDDING = 4

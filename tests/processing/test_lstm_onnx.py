@@ -6,6 +6,7 @@ heading frame, and the SMPL training motions retargeted from the embedded clips.
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -19,6 +20,7 @@ from processing import rotations as rot
 from processing.smoothing.lstm import runtime
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.features import encode
+from processing.smoothing.lstm.pipeline import denoise_with
 from processing.training import checkpoint
 from processing.training.config import TrainConfig
 from processing.training.data import turned_root
@@ -59,6 +61,32 @@ def test_onnx_output_equals_torch_within_tolerance(trained):
     by_onnx = runtime.denoise(runtime.load(path.with_suffix(".onnx")), noisy)
     assert np.abs(by_torch - noisy.rotations).max() > 1e-3  # the network does change the pose
     np.testing.assert_allclose(by_onnx, by_torch, atol=TOLERANCE)
+
+
+def test_an_onnx_file_of_a_fixed_window_length_runs_in_windows_of_that_length(trained, tmp_path):
+    # Exports before round 12 fixed the time axis at the training window; such a file still runs, as it did.
+    import onnx
+
+    result, path = trained
+    proto = onnx.load(str(path.with_suffix(".onnx")))
+    for value in (proto.graph.input[0], proto.graph.output[0]):
+        value.type.tensor_type.shape.dim[1].dim_value = result.model.seq_len
+    fixed = tmp_path / "fixed.onnx"
+    onnx.save(proto, str(fixed))
+    old, new = runtime.load(fixed), runtime.load(path.with_suffix(".onnx"))
+    assert not old.any_length and new.any_length
+    noisy = processing.noise.apply(processing.load("deepmimic/spinkick"), "final", seed=2)
+    windowed = denoise_with(lambda w: result.net(torch.from_numpy(w)).detach().numpy(), result.model, noisy,
+                            any_length=False)
+    np.testing.assert_allclose(runtime.denoise(old, noisy), windowed, atol=TOLERANCE)
+    # The new file runs a convolutional network on long windows instead; this one's 32-frame windows already keep
+    # 8 frames each side, more than its reach of 7, so both ways give the same poses.
+    assert result.model.context in (None, 7) and result.model.seq_len // 4 == 8
+    np.testing.assert_allclose(runtime.denoise(new, noisy), windowed, atol=TOLERANCE)
+    # Exporting again from the checkpoint beside it gives the dynamic axis back, and the new file's bytes.
+    shutil.copy(path, tmp_path / "fixed.pt")
+    assert checkpoint.export_again(tmp_path / "fixed.pt") == fixed and runtime.load(fixed).any_length
+    assert fixed.read_bytes() == path.with_suffix(".onnx").read_bytes()
 
 
 def test_method_runs_the_onnx_beside_a_pt_with_its_post_filter(trained):
@@ -136,7 +164,7 @@ def test_two_onnxruntime_threads_give_the_same_bits_and_a_bad_count_is_named(mon
     from processing.resources import packaged
 
     walk = Path(__file__).resolve().parents[1] / "data" / "bvh" / "walk.bvh"
-    # Looped to 20 s: hundreds of joint sequences in one call, so that onnxruntime does split the batch.
+    # Looped to 20 s: 22 joint sequences of 600 frames and more in one call, work that onnxruntime splits.
     clip = processing.noise.apply(processing.load(str(walk)).replace(loop=True).tile(20.0), "final", seed=3)
     path = packaged("any_lstm.onnx")
     one, two = (runtime.denoise(runtime.load(path, threads=n), clip) for n in (1, 2))

@@ -16,13 +16,17 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from processing.smoothing.lstm.features import width
 
-__all__ = ["ModelConfig", "StrictConfig", "WINDOWS", "JOINTS", "check_float", "check_int"]
+__all__ = ["ModelConfig", "StrictConfig", "WINDOWS", "JOINTS", "KERNEL", "check_float", "check_int"]
 
 # "causal": the window ends at the predicted frame and only its last frame is used (the thesis, 3.4.2).
-# "centred": every frame of the window is predicted; inference keeps the middle half of overlapping windows.
+# "centred": every frame of the window is predicted; inference keeps the middle half of overlapping windows (for
+# a convolutional network, the middle of long windows with its reach as margin: ModelConfig.context).
 WINDOWS = ("causal", "centred")
 # How a scale network tells joints apart: a learned embedding (one skeleton) or measured geometry (any).
 JOINTS = ("embedding", "geometry")
+# Kernel width of the dilated convolutions (processing.training.perjoint): here, torch-free, because inference
+# cuts a convolutional network's windows by its receptive field (ModelConfig.context).
+KERNEL = 5
 
 class StrictConfig(BaseModel):
     """Frozen, strict, no unknown keys; plain-dict round trip."""
@@ -198,6 +202,19 @@ class ModelConfig(StrictConfig):
 
             return INPUTS + GEOMETRY if self.any_skeleton else n_joints * INPUTS
         return n_joints * self.feature_width * self.input_copies
+
+    @property
+    def context(self) -> int | None:
+        """Frames each side of a frame that a convolutional network's output there can depend on, None for an LSTM.
+
+        The dilated stack (kernel :data:`KERNEL`, dilations 1, 2, 4, ...) reaches ``(KERNEL // 2) (2^n - 1)``
+        frames each way; one more because the per-joint network's frame-to-frame step reads the frame before.
+        Inference gives such a network long windows with this margin (:func:`windows.cut_context`), so that
+        each prediction is the one of the whole clip in one sequence: no window edge inside its reach.
+        """
+        if self.target == "scale" or (self.per_joint and self.temporal == "conv"):
+            return (KERNEL // 2) * (2 ** self.num_layers - 1) + 1
+        return None
 
     @property
     def any_skeleton(self) -> bool:

@@ -21,14 +21,17 @@ from processing.skeletons import Skeleton
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.features import decode_quats
 from processing.smoothing.lstm.inputs import heading_of, network_input, turned_root
-from processing.smoothing.lstm.windows import cut, stitch
+from processing.smoothing.lstm.windows import cut, cut_context, stitch, stitch_context
 
-__all__ = ["BATCH_WINDOWS", "kept_mask", "denoise_with", "trained_for", "check_skeleton", "cached_loader"]
+__all__ = ["BATCH_WINDOWS", "BATCH_FRAMES", "kept_mask", "denoise_with", "trained_for", "check_skeleton",
+           "cached_loader"]
 
 T = TypeVar("T")
 
-# Windows per network call: bounds memory on long clips (a causal window per frame) without a per-frame loop.
+# Windows per network call, and frames: bound memory on long clips (a causal window per frame, or a few long
+# windows of a convolutional network) without a per-frame loop.
 BATCH_WINDOWS = 4096
+BATCH_FRAMES = 4096 * 128
 
 
 def kept_mask(skeleton: Skeleton, config: ModelConfig) -> np.ndarray:
@@ -43,7 +46,8 @@ def kept_mask(skeleton: Skeleton, config: ModelConfig) -> np.ndarray:
     return keep
 
 
-def denoise_with(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, motion: Motion) -> np.ndarray:
+def denoise_with(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, motion: Motion,
+                 any_length: bool = True) -> np.ndarray:
     """Smoothed local rotations of ``motion``.
 
     Parameters
@@ -51,24 +55,25 @@ def denoise_with(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, m
     run : the network: (N, L, C * F) float32 windows -> (N, L, F) outputs
     config : its ModelConfig
     motion : Motion with rotations (T, J, 4); any T >= 1 (see :mod:`windows` for the padding)
+    any_length : ``run`` takes windows of any length L. Then a convolutional network
+        (:attr:`ModelConfig.context`) gets long windows with a margin of its receptive field
+        (:func:`windows.cut_context`); otherwise, and for an LSTM, windows of ``config.seq_len`` frames.
 
     Returns
     -------
     ndarray, shape (T, J, 4): unit quaternions, unrolled in time.
     """
     if config.target == "scale":
-        return _descaled(run, config, motion)
+        return _descaled(run, config, motion, any_length)
     q = rot.unroll(motion.rotations, axis=0)
     heading = heading_of(motion, config)
     feats = network_input(turned_root(motion, rot.quat_conjugate(heading)), config)
-    stride = 1 if config.window == "causal" else 0
-    # A copy: one window of a short clip is a read-only view of the features, which torch warns about.
-    windows = np.array(cut(feats, config.seq_len, config.window, stride=stride), dtype=np.float32)
+    windows, back = _windows(config, feats, any_length)
     n_features = motion.n_joints * config.feature_width
-    out = np.concatenate([run(windows[i:i + BATCH_WINDOWS]) for i in range(0, len(windows), BATCH_WINDOWS)])
+    out = _batched(run, windows)
     keep = np.repeat(kept_mask(motion.skeleton, config), config.feature_width)
     out = np.where(keep, windows[..., -n_features:], out)
-    smoothed = decode_quats(stitch(out, motion.n_frames, config.seq_len, config.window), config.representation)
+    smoothed = decode_quats(back(out), config.representation)
     smoothed[:, 0] = rot.quat_multiply(heading, smoothed[:, 0])
     # Fixed joints are copied exactly, not round-tripped through the features.
     fixed = np.asarray(motion.skeleton.fixed)
@@ -76,19 +81,40 @@ def denoise_with(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, m
     return rot.normalise(rot.unroll(smoothed, axis=0))
 
 
-def _descaled(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, motion: Motion) -> np.ndarray:
+def _windows(config: ModelConfig, x: np.ndarray,
+             any_length: bool) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]:
+    """The inference windows (N, L, F) float32 of the features ``x`` (T, F), and the function that puts the
+    network's outputs on them (N, L, G) back together into (T, G)."""
+    n_frames = len(x)
+    margin = config.context
+    # Copies: one window of a short clip is a read-only view of the features, which torch warns about.
+    if margin is not None and any_length:
+        return np.array(cut_context(x, margin), dtype=np.float32), lambda out: stitch_context(out, n_frames, margin)
+    windows = cut(x, config.seq_len, config.window, stride=1 if config.window == "causal" else 0)
+    return np.array(windows, dtype=np.float32), lambda out: stitch(out, n_frames, config.seq_len, config.window)
+
+
+def _batched(run: Callable[[np.ndarray], np.ndarray], x: np.ndarray, scale: int = 1) -> np.ndarray:
+    """``run`` on the sequences ``x`` (N, L, F), in calls of at most ``scale`` x :data:`BATCH_WINDOWS`
+    sequences and ``scale`` x :data:`BATCH_FRAMES` frames."""
+    step = scale * max(1, min(BATCH_WINDOWS, BATCH_FRAMES // x.shape[1]))
+    return np.concatenate([run(x[i:i + step]) for i in range(0, len(x), step)])
+
+
+def _descaled(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, motion: Motion,
+              any_length: bool) -> np.ndarray:
     """:func:`denoise_with` for a scale network: the log-factors it predicts divided out, then the filters."""
     from processing.smoothing import smooth
     from processing.smoothing.lstm.descale import apply_logscale, bound_logscale, fade_root, scale_input
 
     inp = scale_input(motion, config.destep)
     if config.any_skeleton:
-        out = _per_joint_run(run, config, motion, inp.features)
+        logscale = _per_joint_run(run, config, motion, inp.features, any_length)
     else:
-        windows = np.array(cut(inp.features, config.seq_len, config.window, stride=0), dtype=np.float32)
-        out = np.concatenate([run(windows[i:i + BATCH_WINDOWS]) for i in range(0, len(windows), BATCH_WINDOWS)])
+        windows, back = _windows(config, inp.features, any_length)
+        logscale = back(_batched(run, windows))
     # The correction bounded to the factors the noise gives (a guard: on BEDLAM this design made large wrong ones).
-    logscale = bound_logscale(stitch(out, motion.n_frames, config.seq_len, config.window), inp.levels)
+    logscale = bound_logscale(logscale, inp.levels)
     keep = kept_mask(motion.skeleton, config)
     logscale = np.where(keep, inp.levels, logscale)
     if config.root_fade is not None:  # only with correct_root (ModelConfig checks)
@@ -101,8 +127,8 @@ def _descaled(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, moti
 
 
 def _per_joint_run(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, motion: Motion,
-                   features: np.ndarray) -> np.ndarray:
-    """An any-skeleton scale network's (N, L, J) output: each joint's features and geometry
+                   features: np.ndarray, any_length: bool) -> np.ndarray:
+    """An any-skeleton scale network's log-factors (T, J): each joint's features and geometry
     (:mod:`processing.smoothing.lstm.geometry`) cut into windows, one sequence per window and joint."""
     from processing.smoothing.lstm.descale import INPUTS
     from processing.smoothing.lstm.geometry import GEOMETRY, from_per_joint, joint_geometry, per_joint
@@ -110,11 +136,9 @@ def _per_joint_run(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig,
     t, j = motion.n_frames, motion.n_joints
     geometry = np.broadcast_to(joint_geometry(motion.skeleton)[None], (t, j, GEOMETRY))
     joined = np.concatenate([features.reshape(t, j, INPUTS), geometry], axis=-1).reshape(t, -1)
-    seqs = per_joint(np.asarray(cut(joined, config.seq_len, config.window, stride=0), dtype=np.float32),
-                     INPUTS + GEOMETRY)
-    step = BATCH_WINDOWS * 4
-    out = np.concatenate([run(seqs[i:i + step]) for i in range(0, len(seqs), step)])
-    return from_per_joint(out, j)
+    windows, back = _windows(config, joined, any_length)
+    # Four times the windows of a whole-skeleton call: a sequence here holds one joint's numbers, not all.
+    return back(from_per_joint(_batched(run, per_joint(windows, INPUTS + GEOMETRY), scale=4), j))
 
 
 def trained_for(recorded: dict[str, Any], skeleton: Skeleton) -> bool:

@@ -40,6 +40,12 @@ class OnnxModel:
     post_filter: dict[str, Any] | None
     meta: dict[str, Any]
 
+    @property
+    def any_length(self) -> bool:
+        """Whether the graph takes windows of any length. Older exports (CHANGELOG, round 12) fixed it at the
+        training window's; such a file is run in windows of that length, as before."""
+        return not isinstance(self.session.get_inputs()[0].shape[1], int)
+
     def check_skeleton(self, skeleton: Any, where: str = "motion") -> None:
         check_skeleton(self.skeleton, skeleton, self.path, where, self.model.any_skeleton)
 
@@ -100,4 +106,4 @@ again; ``load_cached.cache_clear()`` forgets them (after a change of the variabl
 
 def denoise(model: OnnxModel, motion: Motion) -> np.ndarray:
     """Smoothed local rotations (T, J, 4) of ``motion`` by the exported network."""
-    return denoise_with(model.run, model.model, motion)
+    return denoise_with(model.run, model.model, motion, any_length=model.any_length)

@@ -10,6 +10,11 @@ window before frame 0 padded with frame 0. Every frame gets one window.
 ``centred``: windows of L frames start every H = L - 2 Q frames, Q = L // 4; each window contributes its middle
 H frames, so every prediction sees at least Q frames on each side. The clip is padded with Q frames in front and
 enough at the end to fill the last window.
+
+``cut_context`` (a convolutional network, whose output at a frame depends on at most ``margin`` frames each
+side, :attr:`ModelConfig.context`): as few windows as :data:`CONTEXT_FRAMES` allows, each predicting ``hop``
+frames with ``margin`` frames of context on both sides, so that every prediction is the one of the whole clip,
+edge-padded by ``margin``, in one sequence, and each frame is computed about once instead of twice.
 """
 
 from __future__ import annotations
@@ -17,7 +22,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-__all__ = ["edge_pad", "cut", "stitch"]
+__all__ = ["CONTEXT_FRAMES", "edge_pad", "cut", "stitch", "cut_context", "stitch_context"]
+
+# Most frames one window of ``cut_context`` predicts: bounds a network call's memory on long clips; the
+# margins cost 2 margin / hop more frames.
+CONTEXT_FRAMES = 2048
 
 
 def edge_pad(x: np.ndarray, before: int, after: int) -> np.ndarray:
@@ -80,3 +89,38 @@ def stitch(windows: np.ndarray, n_frames: int, seq_len: int, window: str) -> np.
     margin, hop, _ = _centred_geometry(n_frames, seq_len)
     middle = windows[:, margin:margin + hop]
     return middle.reshape(-1, windows.shape[-1])[:n_frames]
+
+
+def cut_context(x: np.ndarray, margin: int, longest: int = CONTEXT_FRAMES) -> np.ndarray:
+    """Windows of ``x`` for a network whose output at a frame depends on ``margin`` frames each side at most.
+
+    Parameters
+    ----------
+    x : ndarray, shape (T, F), T >= 1
+    margin : int >= 0, frames of context each side (:attr:`ModelConfig.context`)
+    longest : int >= 1, most frames a window predicts
+
+    Returns
+    -------
+    ndarray, shape (N, H + 2 margin, F), a view: N = ceil(T / longest) windows predicting H = ceil(T / N)
+    frames each, every ``H`` frames, of ``x`` edge-padded by ``margin`` in front and at least ``margin`` behind.
+    """
+    if x.ndim != 2 or x.shape[0] < 1:
+        raise ValueError(f"x must have shape (T, F) with T >= 1, got {x.shape}")
+    if not isinstance(margin, int) or margin < 0:
+        raise ValueError(f"margin must be an integer >= 0, got {margin!r}")
+    if not isinstance(longest, int) or longest < 1:
+        raise ValueError(f"longest must be an integer >= 1, got {longest!r}")
+    n_windows = -(-x.shape[0] // longest)
+    hop = -(-x.shape[0] // n_windows)
+    padded = edge_pad(x, margin, n_windows * hop + margin - x.shape[0])
+    return sliding_window_view(padded, hop + 2 * margin, axis=0)[::hop].transpose(0, 2, 1)
+
+
+def stitch_context(windows: np.ndarray, n_frames: int, margin: int) -> np.ndarray:
+    """The per-frame predictions (T, F) from a network's outputs (N, H + 2 margin, F) on :func:`cut_context`'s
+    windows: each window's middle H frames, in order."""
+    hop = windows.shape[1] - 2 * margin
+    if hop < 1:
+        raise ValueError(f"windows of {windows.shape[1]} frames hold no prediction inside margins of {margin}")
+    return windows[:, margin:margin + hop].reshape(-1, windows.shape[-1])[:n_frames]
