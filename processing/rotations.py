@@ -32,9 +32,19 @@ def _flat(a: np.ndarray, width: int, name: str) -> tuple[np.ndarray, tuple[int, 
 
 
 def quat_to_rotvec(q: np.ndarray) -> np.ndarray:
-    """Quaternions ``(..., 4)`` to rotation vectors (axis times angle in radians) ``(..., 3)``."""
+    """Quaternions ``(..., 4)`` to rotation vectors (axis times angle in radians, the angle in [0, pi]) ``(..., 3)``.
+
+    Through scipy's modified Rodrigues parameters ``p = axis tan(angle / 4)``, the shorter of the two
+    (``|p| <= 1``), so ``angle = 4 arctan |p|``: scipy 1.17's ``as_rotvec`` costs about 1 us a rotation and
+    ``as_mrp`` a hundredth of that, and the learned smoothers convert every joint of every frame (models/README.md,
+    "Speed"). Equal to ``as_rotvec`` to about 1e-15 (tests/processing/test_rotations.py).
+    """
     flat, lead = _flat(q, 4, "q")
-    return Rotation.from_quat(flat).as_rotvec().reshape(*lead, 3)
+    p = Rotation.from_quat(flat).as_mrp()
+    n = np.linalg.norm(p, axis=-1, keepdims=True)
+    # 4 arctan(n) / n tends to 4 at the identity (n = 0), where the division is left out.
+    factor = np.divide(4.0 * np.arctan(n), n, out=np.full_like(n, 4.0), where=n > 0)
+    return (p * factor).reshape(*lead, 3)
 
 
 def rotvec_to_quat(r: np.ndarray) -> np.ndarray:
