@@ -37,7 +37,7 @@ def quat_to_rotvec(q: np.ndarray) -> np.ndarray:
     Through scipy's modified Rodrigues parameters ``p = axis tan(angle / 4)``, the shorter of the two
     (``|p| <= 1``), so ``angle = 4 arctan |p|``: scipy 1.17's ``as_rotvec`` costs about 1 us a rotation and
     ``as_mrp`` a hundredth of that, and the learned smoothers convert every joint of every frame (models/README.md,
-    "Speed"). Equal to ``as_rotvec`` to about 1e-15 (tests/processing/test_rotations.py).
+    "Speed"). Equal to ``as_rotvec`` to 1e-12 (tests/processing/test_rotations.py; about 1e-15 in practice).
     """
     flat, lead = _flat(q, 4, "q")
     p = Rotation.from_quat(flat).as_mrp()

@@ -37,6 +37,8 @@ __all__ = ["FORMAT", "Checkpoint", "save", "load", "load_cached", "export_again"
 
 FORMAT = "jitterlab-lstm/1"
 _KEYS = ("format", "weights", "model", "train", "skeleton", "split", "metrics", "history", "post_filter")
+# What the .onnx beside a checkpoint records (runtime.OnnxModel reads it).
+_ONNX_KEYS = ("model", "train", "skeleton", "split", "metrics", "post_filter")
 
 
 @dataclass(frozen=True)
@@ -97,10 +99,6 @@ def save(path: str | Path, result: Any, post_filter: dict[str, Any] | None = Non
         meta = {k: payload[k] for k in _ONNX_KEYS}
         _export(result.net, result.model, result.skeleton.n_joints, path, meta)
     return path
-
-
-# What the .onnx beside a checkpoint records (runtime.OnnxModel reads it), and how it is written.
-_ONNX_KEYS = ("model", "train", "skeleton", "split", "metrics", "post_filter")
 
 
 def _export(net: Net, model: ModelConfig, n_joints: int, path: Path, meta: dict[str, Any]) -> Path:

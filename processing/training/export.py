@@ -25,8 +25,8 @@ def export_onnx(net: torch.nn.Module, n_inputs: int, seq_len: int, path: str | P
 
     The batch and time axes are dynamic (a convolutional network is run on long windows,
     :func:`processing.smoothing.lstm.windows.cut_context`; :func:`processing.training.checkpoint.export_again`
-    brings an older file to that). ``meta`` (plain JSON types) is stored under the
-    metadata key ``"jitterlab"`` with ``"format"`` added. Written to a temporary file and renamed, like the checkpoint.
+    brings an older file to that). ``meta`` (plain JSON types) is stored under the metadata key ``"jitterlab"``
+    with ``"format"`` added. Written to a temporary file and renamed, like the checkpoint.
     """
     import onnx
 
@@ -55,4 +55,3 @@ def export_onnx(net: torch.nn.Module, n_inputs: int, seq_len: int, path: str | P
         if os.path.exists(tmp):
             os.unlink(tmp)
     return path
-
