@@ -111,8 +111,8 @@ def export_again(path: str | Path) -> Path:
     """Write the ``.onnx`` beside the checkpoint ``path`` again from its weights and metadata, and return its path:
     brings a file exported with a fixed window length (before round 12, CHANGELOG) to a dynamic time axis."""
     ckpt = load(path)
-    meta = {"model": ckpt.model.to_dict(), "train": ckpt.train.to_dict(), "skeleton": ckpt.skeleton,
-            "split": ckpt.split, "metrics": ckpt.metrics, "post_filter": ckpt.post_filter}
+    as_saved = {"model": ckpt.model.to_dict(), "train": ckpt.train.to_dict()}  # the configs in plain types
+    meta = {k: as_saved[k] if k in as_saved else getattr(ckpt, k) for k in _ONNX_KEYS}
     return _export(ckpt.net, ckpt.model, len(ckpt.skeleton["joint_names"]), Path(path), meta)
 
 

@@ -61,15 +61,17 @@ def cut(x: np.ndarray, seq_len: int, window: str, stride: int = 1) -> np.ndarray
     if x.ndim != 2 or x.shape[0] < 1:
         raise ValueError(f"x must have shape (T, F) with T >= 1, got {x.shape}")
     if window == "causal":
-        padded = edge_pad(x, seq_len - 1, 0)
-        return sliding_window_view(padded, seq_len, axis=0)[::stride].transpose(0, 2, 1)
+        return _slide(edge_pad(x, seq_len - 1, 0), seq_len, stride)
     if window != "centred":
         raise ValueError(f"window must be 'causal' or 'centred', got {window!r}")
     margin, hop, n_windows = _centred_geometry(x.shape[0], seq_len)
-    step = hop if stride == 0 else stride
     after = max(n_windows * hop + 2 * margin - x.shape[0] - margin, 0)
-    padded = edge_pad(x, margin, after)
-    return sliding_window_view(padded, seq_len, axis=0)[::step].transpose(0, 2, 1)
+    return _slide(edge_pad(x, margin, after), seq_len, hop if stride == 0 else stride)
+
+
+def _slide(padded: np.ndarray, length: int, step: int) -> np.ndarray:
+    """(N, length, F) views of ``padded`` (T', F), one every ``step`` frames from its first."""
+    return sliding_window_view(padded, length, axis=0)[::step].transpose(0, 2, 1)
 
 
 def stitch(windows: np.ndarray, n_frames: int, seq_len: int, window: str) -> np.ndarray:
@@ -86,9 +88,7 @@ def stitch(windows: np.ndarray, n_frames: int, seq_len: int, window: str) -> np.
     """
     if window == "causal":
         return windows[:, -1]
-    margin, hop, _ = _centred_geometry(n_frames, seq_len)
-    middle = windows[:, margin:margin + hop]
-    return middle.reshape(-1, windows.shape[-1])[:n_frames]
+    return stitch_context(windows, n_frames, seq_len // 4)  # the middle H = L - 2 Q frames of each
 
 
 def cut_context(x: np.ndarray, margin: int, longest: int = CONTEXT_FRAMES) -> np.ndarray:
@@ -113,8 +113,7 @@ def cut_context(x: np.ndarray, margin: int, longest: int = CONTEXT_FRAMES) -> np
         raise ValueError(f"longest must be an integer >= 1, got {longest!r}")
     n_windows = -(-x.shape[0] // longest)
     hop = -(-x.shape[0] // n_windows)
-    padded = edge_pad(x, margin, n_windows * hop + margin - x.shape[0])
-    return sliding_window_view(padded, hop + 2 * margin, axis=0)[::hop].transpose(0, 2, 1)
+    return _slide(edge_pad(x, margin, n_windows * hop + margin - x.shape[0]), hop + 2 * margin, hop)
 
 
 def stitch_context(windows: np.ndarray, n_frames: int, margin: int) -> np.ndarray:
