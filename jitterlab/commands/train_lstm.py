@@ -38,6 +38,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--acc-weight", type=float, help="weight of the acceleration term of the loss")
     parser.add_argument("--hidden-size", type=int, help="LSTM hidden size")
     parser.add_argument("--noise", help="noise model for training pairs (initial, final, dropout)")
+    parser.add_argument("--init", metavar="CKPT",
+                        help="start from this checkpoint's weights (.pt of the same network), e.g. to train the "
+                             "any-skeleton model further on your own skeleton's clips")
     parser.add_argument("--threads", type=int,
                         help="torch CPU threads (default 1: faster than 2 on a shared 2-core machine)")
     parser.add_argument("--post-filter", metavar="METHOD",
@@ -86,7 +89,7 @@ def resolve_configs(args: argparse.Namespace) -> tuple[Any, Any, dict[str, Any] 
     post = file.get("post_filter", post)
     options = {"train_clips": args.train_clips, "validation_clips": args.validation_clips, "seed": args.seed,
                "epochs": args.epochs, "patience": args.patience, "acc_weight": args.acc_weight,
-               "threads": args.threads}
+               "threads": args.threads, "init": args.init}
     train_d.update({k: v for k, v in options.items() if v is not None})
     if args.clips is not None:  # a dataset folder or glob: its split's train and validation parts
         if args.train_clips or args.validation_clips:

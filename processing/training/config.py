@@ -43,6 +43,9 @@ class TrainConfig(StrictConfig):
     clips_per_epoch : for an any-skeleton model (:mod:`processing.training.train_any`), how many of the
         training clips that are files (not embedded or SMPL-retargeted clips) each epoch draws, one noisy copy
         each; 0 takes them all.
+    init : a checkpoint (``.pt``) whose weights the network starts from instead of its initialisation (a
+        fine-tune: e.g. the any-skeleton network trained on motion capture, trained further on one skeleton's
+        clips); its model config must build the same network. Empty: start from the initialisation.
     threads : torch CPU threads. 1 by default: on a shared 2-core machine two threads that each wait for the
         other run several times slower than one (measured by bench/bench_lstm.py).
     """
@@ -71,6 +74,7 @@ class TrainConfig(StrictConfig):
     seed: int = 0
     threads: int = 1
     clips_per_epoch: int = 0
+    init: str = ""
 
     @model_validator(mode="after")
     def _check(self) -> TrainConfig:
@@ -98,6 +102,8 @@ class TrainConfig(StrictConfig):
         check_float("lr", self.lr, 1e-7, 1.0)
         if self.position_loss not in ("squared", "euclidean"):
             raise ValueError(f"position_loss must be 'squared' or 'euclidean', got {self.position_loss!r}")
+        if not isinstance(self.init, str) or (self.init and not self.init.endswith(".pt")):
+            raise ValueError(f"init must be a checkpoint path ending in .pt (or empty), got {self.init!r}")
         if self.select not in ("loss", "metrics"):
             raise ValueError(f"select must be 'loss' or 'metrics', got {self.select!r}")
         for name, low in (("noise_copies", 1), ("validation_copies", 1), ("epochs", 1), ("patience", 1),

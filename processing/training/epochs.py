@@ -23,7 +23,7 @@ from processing.training.model import Net
 STREAM_TRAIN, STREAM_VALIDATION = 0, 1
 
 __all__ = ["STREAM_TRAIN", "STREAM_VALIDATION", "EpochReport", "TrainResult", "Keeper", "deterministic",
-           "resolve_split", "score"]
+           "resolve_split", "score", "start_from"]
 
 
 @dataclass(frozen=True)
@@ -71,6 +71,28 @@ def deterministic(seed: int, threads: int) -> None:
     torch.manual_seed(seed)
     torch.set_num_threads(threads)
     torch.use_deterministic_algorithms(True)
+
+
+def start_from(net: Net, model: ModelConfig, train: TrainConfig) -> None:
+    """Load ``train.init``'s weights into ``net`` (built for ``model``), when it names a checkpoint.
+
+    Raises
+    ------
+    FileNotFoundError, ValueError : the checkpoint is missing or unreadable, or its network is not ``model``'s
+    """
+    if not train.init:
+        return
+    from processing.training import checkpoint
+
+    source = checkpoint.load(train.init)
+    if (source.model.target, source.model.joints) != (model.target, model.joints):
+        raise ValueError(f"init {train.init}: a {source.model.target!r} network with joints={source.model.joints!r}; "
+                         f"this model is {model.target!r} with joints={model.joints!r}")
+    try:
+        net.load_state_dict(source.net.state_dict())
+    except RuntimeError as exc:
+        first = str(exc).strip().splitlines()[0]
+        raise ValueError(f"init {train.init}: its weights do not fit this model ({first})") from None
 
 
 def score(net: Net, model: ModelConfig, pairs: list[tuple[Motion, Motion]],

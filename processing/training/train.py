@@ -21,6 +21,7 @@ from processing.training.epochs import (
     deterministic,
     resolve_split,
     score,
+    start_from,
 )
 from processing.training.infer import kept_joints, predict
 from processing.training.loss import LossSpec, window_loss
@@ -89,6 +90,7 @@ def train(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[EpochR
     validation = make_windows(validation_pairs, model, stride=max(model.seq_len // 2, 1))
 
     net = build_model(model, skeleton.n_joints)
+    start_from(net, model, train_cfg)
     optimiser = torch.optim.Adam(net.parameters(), lr=train_cfg.lr)
     spec = _loss_spec(model, train_cfg, skeleton)
     fixed = kept_joints(skeleton, model)

@@ -123,7 +123,15 @@ def _validation(clips: list[Motion], copies: int, train: TrainConfig) -> list[tu
 def train_any(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[Any], None] | None = None,
               post_filter: dict[str, Any] | None = None) -> Any:
     """Train an any-skeleton scale network as the module docstring says; returns a ``TrainResult``."""
-    from processing.training.epochs import STREAM_TRAIN, Keeper, TrainResult, deterministic, resolve_split, score
+    from processing.training.epochs import (
+        STREAM_TRAIN,
+        Keeper,
+        TrainResult,
+        deterministic,
+        resolve_split,
+        score,
+        start_from,
+    )
     from processing.training.model import build_model
 
     if not model.any_skeleton:
@@ -142,6 +150,7 @@ def train_any(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[An
         raise ValueError("no validation clips")
     first = next(c for g in _GROUPS for c in clips[g])
     net = build_model(model, first.n_joints)
+    start_from(net, model, train_cfg)
     optimiser = torch.optim.Adam(net.parameters(), lr=train_cfg.lr)
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, train_cfg.epochs)
     order = torch.Generator().manual_seed(train_cfg.seed)

@@ -35,6 +35,7 @@ from processing.training.epochs import (
     deterministic,
     resolve_split,
     score,
+    start_from,
 )
 from processing.training.model import build_model
 from processing.training.scale_targets import lever, true_logscale
@@ -92,6 +93,7 @@ def train_scale(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[
     validation_pairs, (vx, vy, vw) = scale_windows(
         validation_clips, model, train_cfg, np.random.default_rng([train_cfg.seed, STREAM_VALIDATION]), False)
     net = build_model(model, skeleton.n_joints)
+    start_from(net, model, train_cfg)
     optimiser = torch.optim.Adam(net.parameters(), lr=train_cfg.lr)
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, train_cfg.epochs)
     order = torch.Generator().manual_seed(train_cfg.seed)

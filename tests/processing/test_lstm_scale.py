@@ -18,6 +18,8 @@ from processing.smoothing.lstm.descale import (
 )
 from processing.smoothing.lstm.destep import destep
 from processing.training import checkpoint
+from processing.training.config import TrainConfig
+from processing.training.epochs import start_from
 from processing.training.infer import denoise
 from processing.training.model import build_model
 from processing.training.presets import scale_model, scale_train
@@ -84,6 +86,29 @@ def test_training_records_the_untrained_network_as_a_candidate(trained):
     result, _ = trained
     assert result.metrics["best_criterion"] <= result.metrics["initial_criterion"]
     assert np.isfinite(result.history[0]["train_loss"]) and result.history[0]["train_loss"] > 0
+
+
+def test_training_starts_from_a_checkpoints_weights_and_refuses_another_network(trained):
+    result, path = trained
+    model, cfg = _tiny(), scale_train().replace(init=str(path))
+    net = build_model(model, 15)
+    start_from(net, model, cfg)
+    for name, value in result.net.state_dict().items():
+        assert torch.equal(net.state_dict()[name], value), name
+    # Training from those weights at a negligible rate keeps them (epoch 0, the start, is a candidate too).
+    again = train(model, cfg.replace(epochs=1, lr=1e-7, train_clips=["deepmimic/walk"],
+                                     validation_clips=["deepmimic/kick"], noise_copies=1, validation_copies=1,
+                                     stride=16, seed=1), post_filter=POST)
+    for name, value in result.net.state_dict().items():
+        torch.testing.assert_close(again.net.state_dict()[name], value, atol=1e-4, rtol=0)
+    wider = ModelConfig.from_dict({**model.to_dict(), "hidden_size": 12})
+    with pytest.raises(ValueError, match=r"init .*tiny\.pt: its weights do not fit"):
+        start_from(build_model(wider, 15), wider, cfg)
+    geometry = ModelConfig.from_dict({**model.to_dict(), "joints": "geometry"})
+    with pytest.raises(ValueError, match="joints='embedding'"):
+        start_from(build_model(geometry, 15), geometry, cfg)
+    with pytest.raises(ValueError, match="init must be a checkpoint path ending in .pt"):
+        TrainConfig(init="model.onnx")
 
 
 def test_scale_onnx_equals_torch_and_the_method_runs_it(trained):
