@@ -123,24 +123,16 @@ def _validation(clips: list[Motion], copies: int, train: TrainConfig) -> list[tu
 def train_any(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[Any], None] | None = None,
               post_filter: dict[str, Any] | None = None) -> Any:
     """Train an any-skeleton scale network as the module docstring says; returns a ``TrainResult``."""
-    from processing.training.epochs import (
-        STREAM_TRAIN,
-        Keeper,
-        TrainResult,
-        deterministic,
-        resolve_split,
-        score,
-        start_from,
-    )
+    from processing.training import epochs as ep
     from processing.training.model import build_model
 
     if not model.any_skeleton:
         raise ValueError("train_any trains an any-skeleton model (model.joints='geometry')")
-    split = resolve_split(train_cfg)
+    split = ep.resolve_split(train_cfg)
     names, val_names = groups_of(split["train"]), groups_of(split["validation"])
     clips = {g: _load(names[g]) for g in _GROUPS}
     val_clips = {g: _load(val_names[g]) for g in _GROUPS}
-    deterministic(train_cfg.seed, train_cfg.threads)
+    ep.deterministic(train_cfg.seed, train_cfg.threads)
     speed = (train_cfg.speed[0], train_cfg.speed[1]) if train_cfg.speed else None
     fixed_groups = [(clips["embedded"], train_cfg.noise_copies, train_cfg.tile_seconds, speed),
                     (clips["smpl"], max(train_cfg.noise_copies // 2, 1), train_cfg.tile_seconds, speed)]
@@ -150,22 +142,22 @@ def train_any(model: ModelConfig, train_cfg: TrainConfig, progress: Callable[[An
         raise ValueError("no validation clips")
     first = next(c for g in _GROUPS for c in clips[g])
     net = build_model(model, first.n_joints)
-    start_from(net, model, train_cfg)
+    ep.start_from(net, model, train_cfg)
     optimiser = torch.optim.Adam(net.parameters(), lr=train_cfg.lr)
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, train_cfg.epochs)
     order = torch.Generator().manual_seed(train_cfg.seed)
-    rng = np.random.default_rng([train_cfg.seed, STREAM_TRAIN])
+    rng = np.random.default_rng([train_cfg.seed, ep.STREAM_TRAIN])
     # The first training clip's skeleton is recorded for the checkpoint's metadata; an any-skeleton model's
     # check ignores it (ModelConfig.any_skeleton).
-    result = TrainResult(net, model, train_cfg, first.skeleton, split)
+    result = ep.TrainResult(net, model, train_cfg, first.skeleton, split)
 
     def evaluate() -> tuple[float, dict[str, float]]:
-        found = {g: score(net, model, pairs, post_filter) for g, pairs in val_sets.items()}
+        found = {g: ep.score(net, model, pairs, post_filter) for g, pairs in val_sets.items()}
         extra = {f"{g}_{k}": s[k] for g, s in found.items() for k in ("mpjpe_left_pct", "aae_left_pct")}
         return float(np.mean([s["mpjpe_left_pct"] + s["aae_left_pct"] for s in found.values()])), extra
 
     initial, _ = evaluate()
-    keeper = Keeper(result, initial, initial)
+    keeper = ep.Keeper(result, initial, initial)
     files = clips["files"]
     for epoch in range(1, train_cfg.epochs + 1):
         n = min(train_cfg.clips_per_epoch or len(files), len(files))
