@@ -84,7 +84,10 @@ def start_from(net: Net, model: ModelConfig, train: TrainConfig) -> None:
         return
     from processing.training import checkpoint
 
-    source = checkpoint.load(train.init)
+    try:
+        source = checkpoint.load(train.init)
+    except FileNotFoundError:
+        raise FileNotFoundError(f"init {train.init}: no such checkpoint file") from None
     if (source.model.target, source.model.joints) != (model.target, model.joints):
         raise ValueError(f"init {train.init}: a {source.model.target!r} network with joints={source.model.joints!r}; "
                          f"this model is {model.target!r} with joints={model.joints!r}")

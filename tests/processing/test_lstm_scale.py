@@ -107,6 +107,8 @@ def test_training_starts_from_a_checkpoints_weights_and_refuses_another_network(
     geometry = ModelConfig.from_dict({**model.to_dict(), "joints": "geometry"})
     with pytest.raises(ValueError, match="joints='embedding'"):
         start_from(build_model(geometry, 15), geometry, cfg)
+    with pytest.raises(FileNotFoundError, match=r"init .*missing\.pt: no such checkpoint file"):
+        start_from(build_model(model, 15), model, cfg.replace(init=str(path.with_name("missing.pt"))))
     with pytest.raises(ValueError, match="init must be a checkpoint path ending in .pt"):
         TrainConfig(init="model.onnx")
 
