@@ -15,7 +15,7 @@ import numpy as np
 from processing import rotations as rot
 from processing.skeletons import Skeleton
 
-__all__ = ["FK_BLOCK_FRAMES", "Motion", "forward_kinematics", "forward_kinematics_batch"]
+__all__ = ["FK_BLOCK_FRAMES", "Motion", "forward_kinematics", "forward_kinematics_batch", "world_rotations"]
 
 _UNIT_TOLERANCE = 1e-6
 
@@ -120,6 +120,17 @@ def forward_kinematics(skeleton: Skeleton, rotations: np.ndarray, translation: n
         positions[k:k + FK_BLOCK_FRAMES] = _fk_block(skeleton, rotations[k:k + FK_BLOCK_FRAMES],
                                                      translation[k:k + FK_BLOCK_FRAMES])
     return positions
+
+
+def world_rotations(skeleton: Skeleton, rotations: np.ndarray) -> np.ndarray:
+    """World rotations (T, J, 4) from local ones (T, J, 4), scalar-last: a joint's is its parent's times its own.
+
+    Parents precede children, so one step per joint, each vectorised over the frames.
+    """
+    world = np.empty_like(rotations)
+    for j, p in enumerate(skeleton.parents):
+        world[:, j] = rotations[:, j] if p < 0 else rot.quat_multiply(world[:, p], rotations[:, j])
+    return world
 
 
 def forward_kinematics_batch(skeleton: Skeleton, rotations: np.ndarray, translation: np.ndarray) -> np.ndarray:

@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from processing import rotations as rot
-from processing.motion import Motion
+from processing.motion import Motion, world_rotations
 from processing.skeletons import DEEPMIMIC_HUMANOID, SMPL_BODY, Skeleton
 
 __all__ = ["PREFIX", "JOINT_MAP", "retarget", "load_smpl", "smpl_split"]
@@ -57,14 +57,6 @@ JOINT_MAP: dict[str, tuple[str, str | None]] = {
 _A = rot.rotvec_to_quat(np.array([0.0, -np.pi / 2, 0.0]))
 _ARM = {"left": rot.rotvec_to_quat(np.array([0.0, 0.0, -np.pi / 2])),
         "right": rot.rotvec_to_quat(np.array([0.0, 0.0, np.pi / 2]))}
-
-
-def _world(skeleton: Skeleton, local: np.ndarray) -> np.ndarray:
-    """World rotations (T, J, 4) from local ones; parents precede children, one step per joint (J <= 22)."""
-    world = np.empty_like(local)
-    for j, p in enumerate(skeleton.parents):
-        world[:, j] = local[:, j] if p < 0 else rot.quat_multiply(world[:, p], local[:, j])
-    return world
 
 
 def _root_height(skeleton: Skeleton) -> float:
@@ -91,7 +83,7 @@ def retarget(motion: Motion) -> Motion:
         raise ValueError(f"{motion.clip or motion.source}: retargeting to SMPL needs a deepmimic_humanoid motion, "
                          f"got skeleton {motion.skeleton.name!r}")
     dm = DEEPMIMIC_HUMANOID
-    world_dm = _world(dm, motion.rotations)
+    world_dm = world_rotations(dm, motion.rotations)
     # A W A^-1: the DeepMimic world rotation expressed in SMPL's axes.
     conj = rot.quat_multiply(rot.quat_multiply(_A, world_dm), rot.quat_conjugate(_A))
     sk = SMPL_BODY

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from processing.motion import Motion
+from processing.motion import Motion, world_rotations
 from processing.skeletons import DEEPMIMIC_HUMANOID
 
 # name, parent, offset (cm), DeepMimic joint followed, DeepMimic bone direction of each child (rest, world).
@@ -78,12 +78,9 @@ def write_bvh(path: Path, motion: Motion) -> Path:
     """Write DeepMimic ``motion`` retargeted onto the Bandai Namco skeleton to ``path`` in the dataset's layout."""
     if not motion.skeleton.same_as(DEEPMIMIC_HUMANOID):
         raise ValueError("write_bvh takes a clip on the DeepMimic humanoid")
-    from processing import rotations as rot
 
     t = motion.n_frames
-    world_dm = motion.rotations.copy()
-    for j in range(1, DEEPMIMIC_HUMANOID.n_joints):  # parents precede children
-        world_dm[:, j] = rot.quat_multiply(world_dm[:, DEEPMIMIC_HUMANOID.parents[j]], motion.rotations[:, j])
+    world_dm = world_rotations(DEEPMIMIC_HUMANOID, motion.rotations)
     corrections = _corrections()
     world = [Rotation.from_quat(world_dm[:, DEEPMIMIC_HUMANOID.index(k)]) * c
              for (_, _, _, k), c in zip(JOINTS, corrections, strict=True)]

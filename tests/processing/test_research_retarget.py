@@ -14,6 +14,7 @@ import pytest
 
 import processing
 from processing import rotations as rot
+from processing.motion import world_rotations
 from research.retarget import FOOT_PITCH, retarget
 from tests.processing.bandai_layout import write_bvh
 
@@ -36,11 +37,6 @@ def trio(tmp_path_factory):
     return clip, source, retarget(source)
 
 
-@pytest.fixture(scope="module")
-def pair(trio):
-    return trio[0], trio[2]
-
-
 def _direction(m, a, b):
     p = m.positions()
     d = p[:, m.skeleton.index(b)] - p[:, m.skeleton.index(a)]
@@ -55,8 +51,8 @@ def test_every_bone_points_where_the_source_bone_points(trio):
         assert np.degrees(np.arccos(np.clip(cos, -1, 1))).max() < degrees, ours
 
 
-def test_knees_and_elbows_are_hinges_that_bend_as_the_original(pair):
-    clip, back = pair
+def test_knees_and_elbows_are_hinges_that_bend_as_the_original(trio):
+    clip, _, back = trio
     for joint in ("right_knee", "left_knee", "right_elbow", "left_elbow"):
         j = clip.skeleton.index(joint)
         ours, theirs = rot.quat_to_rotvec(back.rotations[:, j]), rot.quat_to_rotvec(clip.rotations[:, j])
@@ -66,23 +62,16 @@ def test_knees_and_elbows_are_hinges_that_bend_as_the_original(pair):
         np.testing.assert_allclose(np.abs(back.rotations[:, clip.skeleton.index(joint), 3]), 1.0, atol=1e-12)
 
 
-def test_the_foot_is_the_original_lifted_by_the_foot_pitch(pair):
-    clip, back = pair
+def test_the_foot_is_the_original_lifted_by_the_foot_pitch(trio):
+    clip, _, back = trio
     # The tests' writer levels Bandai Namco's toe line where DeepMimic's foot is level, so the foot comes back
     # turned up by FOOT_PITCH about its hinge axis: the angle between the two feet's forward axes (within the
     # twist a nearly straight leg hands down to its foot).
     for ankle in ("right_ankle", "left_ankle"):
         j = clip.skeleton.index(ankle)
-        forward = [rot.quat_to_matrix(world_rotations(m)[:, j])[..., 0] for m in (clip, back)]
+        forward = [rot.quat_to_matrix(world_rotations(m.skeleton, m.rotations)[:, j])[..., 0] for m in (clip, back)]
         angle = np.degrees(np.arccos(np.clip(np.sum(forward[0] * forward[1], -1), -1, 1)))
         np.testing.assert_allclose(angle, np.degrees(FOOT_PITCH), atol=2.0, err_msg=ankle)
-
-
-def world_rotations(m):
-    q = m.rotations.copy()
-    for j in range(1, m.skeleton.n_joints):
-        q[:, j] = rot.quat_multiply(q[:, m.skeleton.parents[j]], m.rotations[:, j])
-    return q
 
 
 def test_a_file_without_the_joints_is_refused_by_name():
