@@ -3,21 +3,13 @@ bundle (docs/contracts.md section 3 layout) and a logged-in researcher client.""
 
 from __future__ import annotations
 
-import sqlite3
-from contextlib import closing
-
 import pytest
 from pg_cluster import Cluster, PostgresUnavailable
-from server_helpers import csrf_token
-from sqlalchemy import create_engine, text
+from server_helpers import copy_sqlite, csrf_token, emptied_postgres
 
 from server import create_app, synthetic
 from server.bundle import publish, read_bundle
 from server.db import get_session, make_engine, upgrade
-
-TABLES = ("report_cache", "rankings", "stimulus_fetches", "rate_limits", "screenouts", "participants", "stimuli",
-          "surveys",
-          "researchers")
 
 
 @pytest.fixture(scope="session")
@@ -41,22 +33,11 @@ def migrated_sqlite(tmp_path_factory):
 
 @pytest.fixture(params=["sqlite", "postgres"])
 def database_url(request, tmp_path, migrated_sqlite):
+    """A fresh database of each kind. Tests of what is computed from the stored rows, whatever stored them, take
+    SQLite alone (``SQLITE_ONLY``); test_server_report_sources.py shows that both give the report the same rows."""
     if request.param == "sqlite":
-        # A copy of the migrated template per test (SQLite's backup API: the WAL's pages included), so each test
-        # starts on its own database at head; create_app's upgrade then finds nothing to do.
-        path = tmp_path / "test.sqlite3"
-        with closing(sqlite3.connect(migrated_sqlite)) as src, closing(sqlite3.connect(path)) as dst:
-            src.backup(dst)
-        return f"sqlite:///{path}"
-    url = request.getfixturevalue("postgres_url")
-    # One migrated database for the session, emptied before each test: much faster than a database per test.
-    engine = create_engine(url)
-    with engine.begin() as conn:
-        exists = conn.execute(text("SELECT to_regclass('public.rankings')")).scalar()
-        if exists:
-            conn.execute(text(f"TRUNCATE {', '.join(TABLES)} RESTART IDENTITY CASCADE"))
-    engine.dispose()
-    return url
+        return copy_sqlite(migrated_sqlite, tmp_path / "test.sqlite3")
+    return emptied_postgres(request.getfixturevalue("postgres_url"))
 
 
 @pytest.fixture

@@ -4,7 +4,39 @@ from __future__ import annotations
 
 import contextlib
 import re
+import sqlite3
 from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+# For tests of what is computed from the stored rows (the report's statistics, figures and exclusions; pages that
+# read no answers): SQLite alone. test_server_report_sources.py shows both databases give the report the same rows.
+SQLITE_ONLY = pytest.mark.parametrize("database_url", ["sqlite"], indirect=True)
+
+TABLES = ("report_cache", "rankings", "stimulus_fetches", "rate_limits", "screenouts", "participants", "stimuli",
+          "surveys", "researchers")
+
+
+def copy_sqlite(template: Path, path: Path) -> str:
+    """A copy of the migrated SQLite ``template`` at ``path`` (SQLite's backup API: the WAL's pages included); its
+    URL. Each test starts on its own database at head; create_app's upgrade then finds nothing to do."""
+    with contextlib.closing(sqlite3.connect(template)) as src, contextlib.closing(sqlite3.connect(path)) as dst:
+        src.backup(dst)
+    return f"sqlite:///{path}"
+
+
+def emptied_postgres(url: str) -> str:
+    """``url`` with every table of the session's one migrated database emptied (much faster than a database per
+    test)."""
+    from sqlalchemy import create_engine, text
+
+    engine = create_engine(url)
+    with engine.begin() as conn:
+        if conn.execute(text("SELECT to_regclass('public.rankings')")).scalar():
+            conn.execute(text(f"TRUNCATE {', '.join(TABLES)} RESTART IDENTITY CASCADE"))
+    engine.dispose()
+    return url
 
 
 def csrf_token(html: str) -> str:

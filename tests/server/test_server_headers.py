@@ -6,7 +6,7 @@ from __future__ import annotations
 import re
 
 import pytest
-from server_helpers import start
+from server_helpers import SQLITE_ONLY, start
 
 from server import create_app
 from server.db import get_engine
@@ -57,6 +57,7 @@ def test_frame_ancestors_and_hsts_follow_the_settings(database_url, web_dist, an
 INLINE = re.compile(r"<script(?![^>]*\bsrc=)[^>]*>|<style\b|\sstyle=|\son[a-z]+=", re.I)
 
 
+@SQLITE_ONLY
 def test_researcher_pages_have_no_inline_script_or_style(admin_client, client, published):
     from server import synthetic
 

@@ -7,6 +7,7 @@ import zipfile
 
 import numpy as np
 import pytest
+from server_helpers import SQLITE_ONLY
 
 from server import synthetic
 from server.db import get_session
@@ -41,6 +42,7 @@ def _random_ranker(rng, criterion, shown):
     return labels
 
 
+@SQLITE_ONLY
 def test_method_always_ranked_first_comes_out_first(app, client, published):
     _, key = published
     synthetic.run_participants(client, "synthetic", key, 20, _always_first("bspline"), seed=3)
@@ -60,6 +62,7 @@ def test_method_always_ranked_first_comes_out_first(app, client, published):
     assert list(rep.panels) == ["jitter/mpjpe", "jitter/aae", "naturalness/mpjpe", "naturalness/aae"]
 
 
+@SQLITE_ONLY
 def test_no_effect_gives_no_significant_difference(app, client, published):
     _, key = published
     synthetic.run_participants(client, "synthetic", key, 30, _random_ranker, seed=11)
@@ -74,6 +77,7 @@ def test_no_effect_gives_no_significant_difference(app, client, published):
     assert rep.position[0]["p"] > 0.01
 
 
+@SQLITE_ONLY
 def test_position_bias_is_detected(app, client, published):
     _, key = published
 
@@ -89,6 +93,7 @@ def test_position_bias_is_detected(app, client, published):
         assert np.all(np.abs(result.mean_rank - 3.5) < 1.5)
 
 
+@SQLITE_ONLY
 def test_metrics_predict_perception_when_people_see_the_error(app, client, published):
     """Rank by the stimulus's own MPJPE (plus noise): Spearman rho must be strongly positive."""
     _, key = published
@@ -112,6 +117,7 @@ def test_metrics_predict_perception_when_people_see_the_error(app, client, publi
         assert c["n_stimuli"] == 24 and c["spearman_rho"] > 0.7 and c["p"] < 0.001
 
 
+@SQLITE_ONLY
 def test_csv_round_trip_gives_the_same_report(app, client, admin_client, published):
     _, key = published
     synthetic.run_participants(client, "synthetic", key, 8, synthetic.thurstone_ranker(synthetic.THESIS_LIKE))
@@ -153,6 +159,7 @@ def test_report_page_and_zip(admin_client, client, published):
         assert f"synthetic-report/{name}" in names
 
 
+@SQLITE_ONLY
 def test_report_with_no_answers(app, published):
     rep = _report(app, n_boot=10)
     assert rep.n_participants == 0 and len(rep.panels) == 4 and all(r is None for r in rep.panels.values())
@@ -160,6 +167,7 @@ def test_report_with_no_answers(app, published):
     assert rep.figures["panels.png"].startswith(b"\x89PNG")
 
 
+@SQLITE_ONLY
 def test_attention_checks_are_counted_and_kept_out_of_the_statistics(app, client, make_bundle):
     from server.bundle import publish, read_bundle
     path, _, key = make_bundle(survey_id="checked", attention_check=True)

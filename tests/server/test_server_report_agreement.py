@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from server_helpers import SQLITE_ONLY
 
 from server import synthetic
 from server.bundle import publish, read_bundle
@@ -34,6 +35,7 @@ def _published_with_a_repeat(app, make_bundle):
     return key
 
 
+@SQLITE_ONLY
 def test_unjudgeable_set_and_random_participants_become_visible(app, client, make_bundle):
     key = _published_with_a_repeat(app, make_bundle)
     careful = synthetic.thurstone_ranker(synthetic.THESIS_LIKE, noise_sd=0.3)

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from server_helpers import SQLITE_ONLY
 
 from server import synthetic
 from server.bundle import publish, read_bundle
@@ -57,6 +58,7 @@ def _prefer(order):
     return rank
 
 
+@SQLITE_ONLY
 def test_three_sections_four_variants_through_the_api(app, client, admin_client, built):
     manifest, key = _publish(app, built)
     assert manifest["labels"] == ["A", "B", "C", "D"]
@@ -93,6 +95,7 @@ def test_three_sections_four_variants_through_the_api(app, client, admin_client,
     assert rep.figures["panels.png"].startswith(b"\x89PNG")
 
 
+@SQLITE_ONLY
 def test_criterion_id_pools_sections_and_is_never_guessed(app, client, make_bundle):
     """Two sections with the criterion_id "smooth" are one panel; a section id containing "jitter" is not."""
     path, manifest, key = make_bundle(survey_id="pooled", sections=(("jitter-a", "A"), ("other", "B"),
@@ -107,6 +110,7 @@ def test_criterion_id_pools_sections_and_is_never_guessed(app, client, make_bund
     assert {r["criterion_id"] for r in rows if r["section_id"] == "jitter-a"} == {"smooth"}
 
 
+@SQLITE_ONLY
 def test_two_variants_and_one_participant_are_said_not_hidden(app, client, make_bundle):
     path, _, key = make_bundle(survey_id="pair", variants=("noisy", "savgol"), priorities=(None,),
                                sections=(("smoothness", "Smoothness"),))

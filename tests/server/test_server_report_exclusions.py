@@ -8,6 +8,7 @@ import io
 import zipfile
 
 import pytest
+from server_helpers import SQLITE_ONLY
 
 from server import synthetic
 from server.bundle import publish, read_bundle
@@ -38,6 +39,7 @@ def _ranker():
     return synthetic.thurstone_ranker(synthetic.THESIS_LIKE)
 
 
+@SQLITE_ONLY
 def test_sets_below_min_fps_are_left_out_and_the_record_is_in_the_csv(app, client, admin_client, make_bundle):
     analysis = {"alpha": 0.05, "power": 0.8, "effect": 0.5, "min_fps": 30, "exclude_flagged": False}
     key = _publish(app, make_bundle, "fps", analysis)
@@ -70,6 +72,7 @@ def test_sets_below_min_fps_are_left_out_and_the_record_is_in_the_csv(app, clien
     assert "below 30 frames per second" in html and "below_min_fps" in html
 
 
+@SQLITE_ONLY
 def test_attention_check_answers_are_not_counted_as_judgements(app, client, admin_client, make_bundle):
     key = _publish(app, make_bundle, "checks", attention_check=True)
     synthetic.run_participants(client, "checks", key, 4, _ranker(), seed=2)
@@ -82,6 +85,7 @@ def test_attention_check_answers_are_not_counted_as_judgements(app, client, admi
     assert f"{4 * 8 * 6} judgements in the statistics" in html
 
 
+@SQLITE_ONLY
 @pytest.mark.parametrize("exclude", [True, False])
 def test_flagged_participants_are_left_out_only_when_the_analysis_says_so(app, client, make_bundle, exclude):
     analysis = {"alpha": 0.05, "power": 0.8, "effect": 0.5, "min_fps": 0, "exclude_flagged": exclude}
@@ -104,6 +108,7 @@ def test_flagged_participants_are_left_out_only_when_the_analysis_says_so(app, c
     assert from_csv(to_csv(rows)) == rows
 
 
+@SQLITE_ONLY
 def test_formula_cells_are_neutralised_in_every_csv(app, client, admin_client, make_bundle):
     key = _publish(app, make_bundle, "inject", attention_check=True)
     nasty = ["=HYPERLINK(\"http://x\")", "+1+1", "-2", "@SUM(A1)", "'=already quoted", "plain"]

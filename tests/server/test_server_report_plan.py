@@ -7,6 +7,7 @@ import shutil
 from pathlib import Path
 
 import pytest
+from server_helpers import SQLITE_ONLY
 
 from server import synthetic
 from server.bundle import publish, read_bundle
@@ -38,6 +39,7 @@ def _report(app, client, path: Path, survey_id: str):
     return build.compute(survey_id, rows, n_boot=200, seed=0, design=design, with_figures=False)
 
 
+@SQLITE_ONLY
 def test_report_of_a_recorded_bundle_ran_the_recorded_analysis(app, client, built):
     rep = _report(app, client, built, "small")
     items = {r["item"]: r for r in rep.tables["plan_check"]}
@@ -56,6 +58,7 @@ def test_report_of_a_recorded_bundle_ran_the_recorded_analysis(app, client, buil
                f"{line['detectable_ranks']:.2f} ranks" == line["sentence"]
 
 
+@SQLITE_ONLY
 def test_every_deviation_from_the_record_is_listed(app, client, built, tmp_path):
     edited = tmp_path / "edited"
     shutil.copytree(built, edited)
@@ -87,6 +90,7 @@ def test_bundle_without_record_says_so_and_stimuli_are_checked(built):
         "stimuli whose method or parameters differ from the record: jitter-1/savgol"]
 
 
+@SQLITE_ONLY
 def test_publish_keeps_the_record_and_refuses_one_that_differs(app, built, tmp_path):
     from server.bundle import BundleError
     from server.models import Survey
