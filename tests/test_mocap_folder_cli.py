@@ -84,8 +84,11 @@ def test_train_lstm_takes_a_folder_of_amc_files_and_refuses_mixed_skeletons_in_o
     for k in (4, 5):
         shutil.copy(folder / "07_01.amc", one / f"07_0{k}.amc")
     out = tmp_path / "m.pt"
-    trained = jitterlab("train-lstm", "--clips", str(one), "--epochs", "1", "--hidden-size", "8", "--seq-len", "8",
-                        "--quiet", "--out", str(out), timeout=600)
+    # Four noisy copies a clip, not the default's 64: what is shown is that the folder trains, not the model.
+    tiny = tmp_path / "tiny.yaml"
+    tiny.write_text("train:\n  noise_copies: 4\n  validation_copies: 1\n")
+    trained = jitterlab("train-lstm", "--clips", str(one), "--config", str(tiny), "--epochs", "1", "--hidden-size",
+                        "8", "--seq-len", "8", "--quiet", "--out", str(out), timeout=600)
     assert trained.returncode == 0, trained.stderr
     assert out.is_file() and "validation MPJPE" in trained.stdout
     mixed = jitterlab("train-lstm", "--clips", str(folder), "--epochs", "1", "--hidden-size", "8", "--seq-len", "8",
