@@ -60,13 +60,14 @@ demo: install web bundle
 	$(BIN)/jitterlab serve --port $(PORT)
 
 # Steps that do not need each other run two at a time (two cores): the Python and npm installs (network and disk),
-# the web build beside the demo bundle, mypy beside eslint. pytest's shared part keeps both cores busy and runs
-# by itself, Playwright too (two workers, each with its own server; JL_E2E_WORKERS=1 for one). The timed tests (`alone`) keep about one core busy (their load is paced), so vitest
-# and the role installs run beside them. `-o web -o bundle`: built once above, not again for each later step.
+# then mypy (the longest: 60-90 s without its cache, so first) beside the web build, the demo bundle and eslint.
+# pytest's shared part keeps both cores busy and runs by itself, Playwright too (two workers, each with its own
+# server; JL_E2E_WORKERS=1 for one). The timed tests (`alone`) keep about one core busy (their load is paced), so
+# vitest and the role installs run beside them. `-o web -o bundle`: built once above, not again for each later step.
 SUBMAKE := $(MAKE) --no-print-directory
 test: system-deps
 	$(SUBMAKE) -j2 --output-sync=target python-deps node-deps
-	$(SUBMAKE) -j2 --output-sync=target web bundle lint-python lint-web
+	$(SUBMAKE) -j2 --output-sync=target lint-python web bundle lint-web
 	$(SUBMAKE) -o web -o bundle test-pytest
 	$(SUBMAKE) -j3 --output-sync=target -o web -o bundle test-alone test-web test-install
 	$(SUBMAKE) -o web -o bundle test-e2e
