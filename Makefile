@@ -77,7 +77,7 @@ lint: lint-python lint-web
 
 lint-python: python-deps
 	$(BIN)/ruff check .
-	$(BIN)/mypy --num-workers auto
+	$(BIN)/mypy --num-workers auto  # mypy >= 2.5: a worker per core
 	$(BIN)/lint-imports
 
 lint-web: node-deps
