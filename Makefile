@@ -60,8 +60,7 @@ demo: install web bundle
 	$(BIN)/jitterlab serve --port $(PORT)
 
 # Steps that do not need each other run two at a time (two cores): the Python and npm installs (network and disk),
-# then mypy (the longest: 80 s without its cache on one core, 64 s on two: first, and with a worker per core)
-# beside the web build, the demo bundle and eslint.
+# then mypy (the longest: 60-90 s without its cache, so first) beside the web build, the demo bundle and eslint.
 # pytest's shared part keeps both cores busy and runs by itself, Playwright too (two workers, each with its own
 # server; JL_E2E_WORKERS=1 for one). The timed tests (`alone`) keep about one core busy (their load is paced), so
 # vitest and the role installs run beside them. `-o web -o bundle`: built once above, not again for each later step.
@@ -77,7 +76,7 @@ lint: lint-python lint-web
 
 lint-python: python-deps
 	$(BIN)/ruff check .
-	$(BIN)/mypy --num-workers auto  # mypy >= 2.5: a worker per core
+	$(BIN)/mypy
 	$(BIN)/lint-imports
 
 lint-web: node-deps
