@@ -125,11 +125,12 @@ def forward_kinematics(skeleton: Skeleton, rotations: np.ndarray, translation: n
 def world_rotations(skeleton: Skeleton, rotations: np.ndarray) -> np.ndarray:
     """World rotations (T, J, 4) from local ones (T, J, 4), scalar-last: a joint's is its parent's times its own.
 
-    Parents precede children, so one step per joint, each vectorised over the frames.
+    Depth by depth, as the forward kinematics (:func:`_fk_plan`): one product over all frames and all joints of a
+    depth each step, the roots' world rotations being their own.
     """
-    world = np.empty_like(rotations)
-    for j, p in enumerate(skeleton.parents):
-        world[:, j] = rotations[:, j] if p < 0 else rot.quat_multiply(world[:, p], rotations[:, j])
+    world = np.array(rotations, copy=True)
+    for js, ps, *_ in _fk_plan(skeleton)[2]:
+        world[:, js] = rot.quat_multiply(world[:, ps], rotations[:, js])
     return world
 
 

@@ -94,26 +94,24 @@ def small_bundle(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Pat
 # every module that uses one runs on the same worker, so the artefact is built once per run, not once per worker.
 _SHARED_ARTEFACTS = ("small_bundle",)
 
-# The longest groups (seconds of a whole run, from `pytest --durations=0`, 24 Dec 17:25 UTC; the report modules
-# halved since, their statistics on SQLite alone) are sent to the workers first, so that none of them starts last
-# while the other worker has nothing left; the rest follow in collection order (the heaviest server modules would
-# otherwise come last). A `-v` run shows both workers busy to the end (24 Dec 05:31 UTC: their last tests ended at
-# 514 s and 525 s).
+# The longest groups (seconds of a whole run, from `pytest --durations=0`, 24 Dec 18:46 UTC, the report's statistics
+# on SQLite alone) are sent to the workers first, so that none of them starts last while the other worker has
+# nothing left; the rest follow in collection order (the heaviest server modules would otherwise come last).
 _LONGEST_FIRST = (
     "small_bundle",                                   # the small bundle and the modules that read it
-    "tests/reliability/test_load.py",                 # 64 s
-    "tests/server/test_server_backup.py",             # 61 s
-    "tests/processing/test_noise_presets.py",         # 52 s
+    "tests/reliability/test_load.py",                 # 58 s
+    "tests/server/test_server_report.py",             # 58 s
+    "tests/server/test_server_backup.py",             # 54 s
+    "tests/processing/test_noise_presets.py",         # 50 s
     "tests/server/test_server_publish.py",            # 41 s
-    "tests/server/test_server_report.py",             # 65 s before, about 40 now
-    "tests/test_mocap_folder_cli.py",                 # 39 s
+    "tests/test_mocap_folder_cli.py",                 # 37 s
+    "tests/server/test_server_report_exclusions.py",  # 37 s
     "tests/reliability/test_production_recipe.py",    # 36 s
-    "tests/server/test_server_report_exclusions.py",  # 66 s before, about 33 now
-    "tests/reliability/test_nginx_recipe.py",         # 32 s
-    "tests/processing/test_plugins.py",               # 29 s
-    "tests/server/test_power.py",                     # 27 s
-    "tests/test_architecture.py",                     # 26 s
-    "tests/server/test_server_report_design.py",      # 45 s before, about 23 now
+    "tests/reliability/test_nginx_recipe.py",         # 35 s
+    "tests/test_architecture.py",                     # 30 s
+    "tests/processing/test_plugins.py",               # 26 s
+    "tests/server/test_power.py",                     # 22 s
+    "tests/server/test_server_report_design.py",      # 21 s
 )
 
 

@@ -8,7 +8,7 @@ from scipy.spatial.transform import Rotation
 
 import processing
 from processing import rotations as rot
-from processing.motion import Motion, forward_kinematics
+from processing.motion import Motion, forward_kinematics, world_rotations
 from processing.skeletons import DEEPMIMIC_HUMANOID, SMPL_BODY, Skeleton
 
 
@@ -64,6 +64,21 @@ def test_fk_matches_scipy_reference_on_real_clip():
             world[j] = world[parent] * local
             slow[:, j] = slow[:, parent] + world[parent].apply(skel.offsets[j].copy())
     np.testing.assert_allclose(fast, slow, atol=1e-12)
+
+
+@pytest.mark.parametrize("skeleton", [DEEPMIMIC_HUMANOID, SMPL_BODY], ids=lambda s: s.name)
+def test_world_rotations_are_scipys_composition_joint_by_joint(skeleton):
+    rng = np.random.default_rng(3)
+    local = Rotation.random(40 * skeleton.n_joints, random_state=rng).as_quat().reshape(40, skeleton.n_joints, 4)
+    world: list[Rotation] = []
+    for j, p in enumerate(skeleton.parents):  # the slow reference: scipy Rotation objects, one joint at a time
+        own = Rotation.from_quat(local[:, j])
+        world.append(own if p < 0 else world[p] * own)
+    ours = Rotation.from_quat(world_rotations(skeleton, local).reshape(-1, 4))
+    theirs = Rotation.concatenate(world)
+    # The same rotations (q and -q alike): the angle between each pair is zero.
+    order = np.arange(40 * skeleton.n_joints).reshape(40, -1).T.ravel()
+    assert np.max((ours[order] * theirs.inv()).magnitude()) < 1e-12
 
 
 @pytest.mark.parametrize("clip", processing.embedded_clips())
