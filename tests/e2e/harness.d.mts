@@ -11,3 +11,5 @@ export function startServer(opts?: { bundle?: string; surveyId?: string; webDist
 }>;
 export function bundlePath(bundle?: string): string;
 export function buildAndPublish(config: string, databaseUrl: string): string;
+export function publish(dir: string, databaseUrl: string): string;
+export function buildInBackground(config: string): Promise<string>;

@@ -132,16 +132,49 @@ export async function startServer(opts = {}) {
   return { baseURL, databaseUrl, surveyId, stop };
 }
 
+function e2eOut(config) {
+  return join(REPO, "build", "e2e", config.split("/").pop().replace(/\.ya?ml$/, ""));
+}
+
+function e2eEnv(databaseUrl) {
+  return { ...process.env, DATABASE_URL: databaseUrl, JITTERLAB_SECRET_KEY: "e2e-only-secret" };
+}
+
+/** Publish the bundle in `dir` into `databaseUrl`; returns the survey id (from its manifest). */
+export function publish(dir, databaseUrl) {
+  const [cmd, ...pre] = jitterlabCommand();
+  run(cmd, [...pre, "publish", dir], e2eEnv(databaseUrl));
+  return JSON.parse(readFileSync(join(dir, "manifest.json"), "utf8")).survey_id;
+}
+
 /**
  * Build `config` (a survey config, relative to the repository) into build/e2e/<name> and publish it
  * into the running suite's database; returns the survey id (from the built manifest).
  */
 export function buildAndPublish(config, databaseUrl) {
-  const name = config.split("/").pop().replace(/\.ya?ml$/, "");
-  const out = join(REPO, "build", "e2e", name);
-  const env = { ...process.env, DATABASE_URL: databaseUrl, JITTERLAB_SECRET_KEY: "e2e-only-secret" };
+  const out = e2eOut(config);
   const [cmd, ...pre] = jitterlabCommand();
-  run(cmd, [...pre, "build", join(REPO, config), "--out", out], env);
-  run(cmd, [...pre, "publish", out], env);
-  return JSON.parse(readFileSync(join(out, "manifest.json"), "utf8")).survey_id;
+  run(cmd, [...pre, "build", join(REPO, config), "--out", out], e2eEnv(databaseUrl));
+  return publish(out, databaseUrl);
+}
+
+/**
+ * Build `config` into build/e2e/<name> in a process of its own, so that the caller can start servers
+ * meanwhile; resolves to the bundle's folder.
+ */
+export function buildInBackground(config) {
+  const out = e2eOut(config);
+  const [cmd, ...pre] = jitterlabCommand();
+  return new Promise((res, rej) => {
+    const child = spawn(cmd, [...pre, "build", join(REPO, config), "--out", out], {
+      cwd: REPO,
+      stdio: ["ignore", "ignore", "pipe"],
+    });
+    let stderr = "";
+    child.stderr.on("data", (d) => {
+      stderr = (stderr + d).slice(-4000);
+    });
+    child.on("error", rej);
+    child.on("exit", (code) => (code === 0 ? res(out) : rej(new Error(`jitterlab build ${config} failed (exit ${code}):\n${stderr}`))));
+  });
 }

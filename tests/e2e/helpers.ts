@@ -19,6 +19,23 @@ export const BASE = () => perWorker("JL_E2E_BASE_URL");
 export const DATABASE_URL = () => perWorker("JL_E2E_DATABASE_URL");
 export const SURVEY = () => process.env.JL_E2E_SURVEY ?? "demo";
 
+/** A survey published on every worker's server: its id and its bundle's folder. */
+export interface E2ESurvey {
+  id: string;
+  bundle: string;
+}
+
+/** The demo survey, which most specs take part in. */
+export const DEMO = (): E2ESurvey => ({ id: SURVEY(), bundle: bundlePath() });
+
+/** The whole-survey tests' survey (configs/whole.yaml): every kind of page of the demo, one set a section. */
+export function WHOLE(): E2ESurvey {
+  const id = process.env.JL_E2E_WHOLE_SURVEY;
+  const bundle = process.env.JL_E2E_WHOLE_BUNDLE;
+  if (!id || !bundle) throw new Error("JL_E2E_WHOLE_SURVEY is not set: run the suite through playwright.config.ts");
+  return { id, bundle };
+}
+
 export interface Manifest {
   completion: { code: string; redirect_url: string | null };
   sections: { sets: { set_id: string }[] }[];
@@ -26,16 +43,16 @@ export interface Manifest {
   feedback: { id: string; kind: string }[];
 }
 
-export function manifest(): Manifest {
-  return JSON.parse(readFileSync(join(bundlePath(), "manifest.json"), "utf8")) as Manifest;
+export function manifest(survey: E2ESurvey = DEMO()): Manifest {
+  return JSON.parse(readFileSync(join(survey.bundle, "manifest.json"), "utf8")) as Manifest;
 }
 
-export function totalSets(): number {
-  return manifest().sections.reduce((n, s) => n + s.sets.length, 0);
+export function totalSets(survey: E2ESurvey = DEMO()): number {
+  return manifest(survey).sections.reduce((n, s) => n + s.sets.length, 0);
 }
 
-export function participantUrl(prolificPid: string): string {
-  return `${BASE()}/s/${SURVEY()}?PROLIFIC_PID=${prolificPid}&STUDY_ID=e2e-study&SESSION_ID=${prolificPid}-session&jl_speed=8`;
+export function participantUrl(prolificPid: string, survey: E2ESurvey = DEMO()): string {
+  return `${BASE()}/s/${survey.id}?PROLIFIC_PID=${prolificPid}&STUDY_ID=e2e-study&SESSION_ID=${prolificPid}-session&jl_speed=8`;
 }
 
 export interface ShownSet {
@@ -155,9 +172,9 @@ export async function logIn(page: Page): Promise<void> {
 }
 
 /** Log in as the suite's researcher and fetch the tidy CSV export. */
-export async function exportCsv(page: Page): Promise<Record<string, string>[]> {
+export async function exportCsv(page: Page, survey: E2ESurvey = DEMO()): Promise<Record<string, string>[]> {
   await logIn(page);
-  const r = await page.request.get(`${BASE()}/admin/surveys/${SURVEY()}/export.csv`);
+  const r = await page.request.get(`${BASE()}/admin/surveys/${survey.id}/export.csv`);
   expect(r.status()).toBe(200);
   return parseCsv(await r.text());
 }

@@ -1,6 +1,7 @@
 // Whole surveys in the real browser against the real server: by mouse (drag and drop) and by
 // keyboard alone. The database, read back through the researcher's CSV export, must hold every
-// ranking with the screen position of each stimulus exactly as the browser showed it.
+// ranking with the screen position of each stimulus exactly as the browser showed it. The survey
+// (configs/whole.yaml) has every kind of page the demo has, with one set a section.
 import { expect, test, type Page } from "@playwright/test";
 import { mkdirSync } from "node:fs";
 import { join } from "node:path";
@@ -16,6 +17,7 @@ import {
   waitForFullLoop,
   waitForSet,
   type ShownSet,
+  WHOLE,
 } from "./helpers";
 import { REPO } from "./harness.mjs";
 import { pauseByKeyboard, rankByKeyboard, rankByMouse, tabTo } from "./participant";
@@ -26,7 +28,7 @@ interface Given {
 }
 
 async function expectCompletion(page: Page): Promise<void> {
-  const m = manifest();
+  const m = manifest(WHOLE());
   await expect(page.getByTestId("completion-code")).toHaveText(m.completion.code, { timeout: 60_000 });
   if (m.completion.redirect_url) {
     await expect(page.getByRole("link", { name: "Return to Prolific" })).toHaveAttribute("href", m.completion.redirect_url);
@@ -35,14 +37,14 @@ async function expectCompletion(page: Page): Promise<void> {
 
 test("a mouse participant completes the survey and every ranking is stored with its positions", async ({ page }) => {
   const pid = `mouse-${Date.now()}`;
-  await page.goto(participantUrl(pid));
+  await page.goto(participantUrl(pid, WHOLE()));
   const start = page.getByRole("button", { name: "Start" });
   await expect(start).toBeDisabled(); // consent is required
   await page.getByRole("checkbox").check();
   await start.click();
   await page.getByRole("button", { name: "Begin the study" }).click();
 
-  const total = totalSets();
+  const total = totalSets(WHOLE());
   const given: Given[] = [];
   const t0 = Date.now();
   for (let i = 0; i < total; i++) {
@@ -75,7 +77,7 @@ test("a mouse participant completes the survey and every ranking is stored with 
   await page.getByRole("button", { name: "Submit" }).click();
   await expectCompletion(page);
 
-  const rows = (await exportCsv(page)).filter((r) => r.prolific_pid === pid);
+  const rows = (await exportCsv(page, WHOLE())).filter((r) => r.prolific_pid === pid);
   expect(rows).toHaveLength(total * 6);
   for (const { shown, ranking } of given) {
     const setRows = rows.filter((r) => r.set_id === shown.setId);
@@ -97,13 +99,13 @@ test("a mouse participant completes the survey and every ranking is stored with 
 
 test("a keyboard-only participant completes the survey, practice set included", async ({ page }) => {
   const pid = `keys-${Date.now()}`;
-  await page.goto(participantUrl(pid));
+  await page.goto(participantUrl(pid, WHOLE()));
   await tabTo(page, 'input[type="checkbox"]');
   await page.keyboard.press("Space");
   await tabTo(page, 'button:has-text("Start")');
   await page.keyboard.press("Enter");
 
-  const hasTraining = manifest().training !== null;
+  const hasTraining = manifest(WHOLE()).training !== null;
   if (hasTraining) {
     await tabTo(page, 'button:has-text("Try a practice set")');
     await page.keyboard.press("Enter");
@@ -118,7 +120,7 @@ test("a keyboard-only participant completes the survey, practice set included", 
     await page.keyboard.press("Enter");
   }
 
-  const total = totalSets();
+  const total = totalSets(WHOLE());
   const answers: Record<string, string[]> = {};
   for (let i = 0; i < total; i++) {
     const shown = await waitForSet(page, i + 1, total);
@@ -139,7 +141,7 @@ test("a keyboard-only participant completes the survey, practice set included", 
   await page.keyboard.press("Enter");
   await expectCompletion(page);
 
-  const rows = (await exportCsv(page)).filter((r) => r.prolific_pid === pid);
+  const rows = (await exportCsv(page, WHOLE())).filter((r) => r.prolific_pid === pid);
   expect(rows).toHaveLength(total * 6);
   for (const [setId, ranking] of Object.entries(answers)) {
     const byRank = rows
