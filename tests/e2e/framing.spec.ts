@@ -86,14 +86,17 @@ for (const { name, n, config } of CASES) {
       const band = canvas.h / rows;
       const tallest = new Map<string, number>();
       const reach = new Map<string, [number, number]>();
+      // Every breach is collected and the list checked once: one expect() per check and sample (some
+      // 13,000 at eight characters) cost Playwright a stack capture each, most of a minute.
+      const breaches: string[] = [];
       samples.forEach((rects, i) => {
-        expect(rects, where).toHaveLength(n);
+        if (rects.length !== n) breaches.push(`sample ${i}: ${rects.length} characters, not ${n}`);
         for (const r of rects) {
-          const at = `${where}, ${r.label} at sample ${i}`;
-          expect(r.x0, at).toBeGreaterThanOrEqual(0);
-          expect(r.x1, at).toBeLessThanOrEqual(canvas.w);
-          expect(r.y0, at).toBeGreaterThanOrEqual(r.row * band);
-          expect(r.y1, at).toBeLessThanOrEqual((r.row + 1) * band);
+          const at = `${r.label} at sample ${i}`;
+          if (r.x0 < 0) breaches.push(`${at}: left edge ${r.x0} < 0`);
+          if (r.x1 > canvas.w) breaches.push(`${at}: right edge ${r.x1} > ${canvas.w}`);
+          if (r.y0 < r.row * band) breaches.push(`${at}: top ${r.y0} above its row (${r.row * band})`);
+          if (r.y1 > (r.row + 1) * band) breaches.push(`${at}: bottom ${r.y1} below its row (${(r.row + 1) * band})`);
           tallest.set(r.label, Math.max(tallest.get(r.label) ?? 0, (r.y1 - r.y0) / canvas.h));
           const [lo, hi] = reach.get(r.label) ?? [Infinity, -Infinity];
           reach.set(r.label, [Math.min(lo, r.y0), Math.max(hi, r.y1)]);
@@ -102,10 +105,11 @@ for (const { name, n, config } of CASES) {
           for (const b of rects) {
             if (a.label >= b.label) continue;
             const apart = a.x1 <= b.x0 || b.x1 <= a.x0 || a.y1 <= b.y0 || b.y1 <= a.y0;
-            expect(apart, `${where}: ${a.label} and ${b.label} overlap at sample ${i}`).toBe(true);
+            if (!apart) breaches.push(`${a.label} and ${b.label} overlap at sample ${i}`);
           }
         }
       });
+      expect(breaches, where).toEqual([]);
       for (const [label, [lo, hi]] of reach) {
         const share = (hi - lo) / canvas.h;
         const single = tallest.get(label) ?? 0;
