@@ -12,7 +12,7 @@ PORT ?= 5000
 # (__pycache__) are ignored by git.
 unexport PYTHONDONTWRITEBYTECODE
 
-.PHONY: install python-deps node-deps system-deps web models bundle demo test test-python test-pytest test-alone test-web test-e2e test-install lint \
+.PHONY: install python-deps node-deps system-deps web models bundle demo test test-python test-collect test-pytest test-alone test-web test-e2e test-install lint \
 	lint-python lint-web bench results
 
 install: system-deps python-deps node-deps
@@ -60,14 +60,17 @@ demo: install web bundle
 	$(BIN)/jitterlab serve --port $(PORT)
 
 # Steps that do not need each other run two at a time (two cores): the Python and npm installs (network and disk),
-# then mypy (the longest: 60-90 s without its cache, so first) beside the web build, the demo bundle and eslint.
+# then mypy (the longest: 60-90 s without its cache, so first) beside the web build, the demo bundle, eslint and
+# one collection of the tests (test-collect), which writes the bytecode of everything the tests import (torch,
+# SQLAlchemy, hypothesis...) once, instead of both pytest workers compiling the same files at once (a fresh clone's
+# collection took 57 s instead of 23).
 # pytest's shared part keeps both cores busy and runs by itself, Playwright too (two workers, each with its own
 # server; JL_E2E_WORKERS=1 for one). The timed tests (`alone`) keep about one core busy (their load is paced), so
 # vitest and the role installs run beside them. `-o web -o bundle`: built once above, not again for each later step.
 SUBMAKE := $(MAKE) --no-print-directory
 test: system-deps
 	$(SUBMAKE) -j2 --output-sync=target python-deps node-deps
-	$(SUBMAKE) -j2 --output-sync=target lint-python web bundle lint-web
+	$(SUBMAKE) -j2 --output-sync=target lint-python web bundle lint-web test-collect
 	$(SUBMAKE) -o web -o bundle test-pytest
 	$(SUBMAKE) -j3 --output-sync=target -o web -o bundle test-alone test-web test-install
 	$(SUBMAKE) -o web -o bundle test-e2e
@@ -87,6 +90,9 @@ lint-web: node-deps
 # Tests marked `alone` compare a throughput or a latency against a bound: they run afterwards, in one process.
 PYTEST_WORKERS ?= 2
 test-python: test-pytest test-alone
+
+test-collect: python-deps
+	$(BIN)/pytest -q --collect-only -m "not alone" > /dev/null
 
 test-pytest: python-deps
 	$(BIN)/pytest -q -n $(PYTEST_WORKERS) --dist loadgroup --durations=20 -m "not alone"
