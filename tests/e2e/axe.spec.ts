@@ -42,7 +42,7 @@ test("every participant page passes axe", async ({ page }) => {
 
 test("the section intro, feedback and completion pages pass axe", async ({ page }) => {
   // The sets before each page are ranked through the API and the page reloaded (the app resumes there):
-  // survey.spec.ts ranks every set in the app, by mouse and by keyboard.
+  // survey.spec.ts ranks every set of a survey (configs/whole.yaml) in the app, by mouse and by keyboard.
   await page.goto(participantUrl(`axe-late-${Date.now()}`));
   await consentAndBegin(page);
   await waitForSet(page, 1, totalSets());
