@@ -9,7 +9,13 @@ import { E2E_WORKERS } from "./workers.mjs";
 export default async function globalSetup(): Promise<() => Promise<void>> {
   const webDist = buildTestApp();
   const whole = buildInBackground("tests/e2e/configs/whole.yaml");
-  const servers = await Promise.all(Array.from({ length: E2E_WORKERS }, () => startServer({ webDist })));
+  let servers: Awaited<ReturnType<typeof startServer>>[];
+  try {
+    servers = await Promise.all(Array.from({ length: E2E_WORKERS }, () => startServer({ webDist })));
+  } catch (err) {
+    await whole.catch(() => undefined); // the server's failure is the one to report
+    throw err;
+  }
   const stop = async () => {
     await Promise.all(servers.map((s) => s.stop()));
   };

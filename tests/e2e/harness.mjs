@@ -132,8 +132,11 @@ export async function startServer(opts = {}) {
   return { baseURL, databaseUrl, surveyId, stop };
 }
 
-function e2eOut(config) {
-  return join(REPO, "build", "e2e", config.split("/").pop().replace(/\.ya?ml$/, ""));
+/** `jitterlab build` of `config` (relative to the repository) into build/e2e/<name>: command, arguments, folder. */
+function buildCommand(config) {
+  const out = join(REPO, "build", "e2e", config.split("/").pop().replace(/\.ya?ml$/, ""));
+  const [cmd, ...pre] = jitterlabCommand();
+  return { cmd, args: [...pre, "build", join(REPO, config), "--out", out], out };
 }
 
 function e2eEnv(databaseUrl) {
@@ -152,9 +155,8 @@ export function publish(dir, databaseUrl) {
  * into the running suite's database; returns the survey id (from the built manifest).
  */
 export function buildAndPublish(config, databaseUrl) {
-  const out = e2eOut(config);
-  const [cmd, ...pre] = jitterlabCommand();
-  run(cmd, [...pre, "build", join(REPO, config), "--out", out], e2eEnv(databaseUrl));
+  const { cmd, args, out } = buildCommand(config);
+  run(cmd, args, e2eEnv(databaseUrl));
   return publish(out, databaseUrl);
 }
 
@@ -163,10 +165,9 @@ export function buildAndPublish(config, databaseUrl) {
  * meanwhile; resolves to the bundle's folder.
  */
 export function buildInBackground(config) {
-  const out = e2eOut(config);
-  const [cmd, ...pre] = jitterlabCommand();
+  const { cmd, args, out } = buildCommand(config);
   return new Promise((res, rej) => {
-    const child = spawn(cmd, [...pre, "build", join(REPO, config), "--out", out], {
+    const child = spawn(cmd, args, {
       cwd: REPO,
       stdio: ["ignore", "ignore", "pipe"],
     });
