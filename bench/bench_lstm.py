@@ -9,7 +9,7 @@ embedded walk tiled), with 1 and 2 torch threads. The ratio shows what a second 
 
 Then, in the same run, for each thread count, whole smoothers on the same clip, as the stimulus builder calls
 them (``JITTERLAB_ONNX_THREADS`` set to it): the committed default (``processing.smooth(clip, "lstm")``: the
-scale network through onnxruntime, run removal, Gaussian, Butterworth), the any-skeleton model
+scale network through onnxruntime, run removal, the GCV spline), the any-skeleton model
 (``any_lstm.onnx``) on the same clip and on a 22-joint BVH clip as long (``"lstm"`` on a skeleton with no
 default of its own), the default's network through torch, and Butterworth alone, in frames per second.
 """
@@ -102,11 +102,12 @@ def smoothers(clip: processing.Motion, seconds: float, threads: int = 1) -> None
     runtime.load_cached.cache_clear()  # type: ignore[attr-defined]
     torch.set_num_threads(threads)
     ckpt = load(resolve_model("auto", clip.skeleton).with_suffix(".pt"))
-    post = ckpt.post_filter or {"method": "butterworth", "params": {}}
+    post = ckpt.post_filter
+    reference = {"method": "butterworth", "params": {"cutoff": 6.0}}  # what every rate is compared with
 
     def by_torch() -> processing.Motion:
         out = clip.replace(rotations=denoise(ckpt.net, ckpt.model, clip))
-        return processing.smooth(out, post["method"], **post.get("params", {}))
+        return processing.smooth(out, post["method"], **post.get("params", {})) if post else out
 
     from pathlib import Path
 
@@ -121,8 +122,8 @@ def smoothers(clip: processing.Motion, seconds: float, threads: int = 1) -> None
         "any-skeleton smoother, onnxruntime, 22-joint BVH clip": _timed(
             lambda: processing.smooth(other, "lstm"), seconds) * clip.n_frames / other.n_frames,
         "default smoother, torch": _timed(by_torch, seconds),
-        f"{post['method']} {post.get('params', {})} alone": _timed(
-            lambda: processing.smooth(clip, post["method"], **post.get("params", {})), seconds),
+        f"{reference['method']} {reference['params']} alone": _timed(
+            lambda: processing.smooth(clip, reference["method"], **reference["params"]), seconds),
     }
     print(f"\nwhole smoothers on the same {clip.n_frames}-frame clip, {threads} onnxruntime/torch thread(s), same run:")
     base = list(rates.values())[-1]

@@ -12,9 +12,9 @@ from processing.smoothing.lstm.config import ModelConfig
 from processing.training.config import TrainConfig
 
 __all__ = [
-    "DEFAULT_POST_FILTER", "PERJOINT_POST_FILTER", "NOISE_MIX", "PRESETS", "thesis_model", "default_model",
-    "default_train", "scale_model", "scale_train", "perjoint_model", "perjoint_train", "residual_model",
-    "residual_train", "any_model", "any_train", "preset",
+    "DEFAULT_POST_FILTER", "PERJOINT_POST_FILTER", "SCALE_FILTERS", "NOISE_MIX", "PRESETS", "thesis_model",
+    "default_model", "default_train", "scale_model", "scale_train", "perjoint_model", "perjoint_train",
+    "residual_model", "residual_train", "any_model", "any_train", "preset",
 ]
 
 # The hybrid (thesis 5.2.6): the network's output goes through this filter, chosen on the validation split's
@@ -22,6 +22,10 @@ __all__ = [
 # see models/README.md. The previous per-joint default used 4.5 Hz, chosen the same way.
 DEFAULT_POST_FILTER: dict[str, Any] | None = {"method": "butterworth", "params": {"cutoff": 6.0}}
 PERJOINT_POST_FILTER: dict[str, Any] | None = {"method": "butterworth", "params": {"cutoff": 4.5}}
+# The DeepMimic default's filter after its run removal (models/README.md, "The GCV spline"): each channel's
+# smoothing chosen by generalised cross-validation with a degree of freedom charged twice (gamma 2, chosen on
+# the training and validation clips among 1.2 to 2.5 and against the Gaussian + Butterworth it replaces).
+SCALE_FILTERS: tuple[dict[str, Any], ...] = ({"method": "spline_gcv", "params": {"gamma": 2.0}},)
 
 
 def thesis_model(seq_len: int = 5) -> ModelConfig:
@@ -128,12 +132,13 @@ def scale_model() -> ModelConfig:
     (:mod:`processing.training.scalenet`, 5 blocks of 32 channels, centred 128-frame windows, about 21 000
     weights) corrects the hand-made run removal's log-factor of every joint, where the correction is at least
     0.2, the root's fading out between 2.0 and 2.5 rad from the clip's mean heading; the pose, runs divided out,
-    is then filtered by a Gaussian (sigma 2 frames)."""
+    is then smoothed by :data:`SCALE_FILTERS` (a smoothing spline per channel, its smoothing chosen by GCV), with
+    no post filter (:func:`preset`)."""
     from processing.smoothing.lstm.destep import DestepParams
 
     return ModelConfig(target="scale", min_correction=0.2, hidden_size=32, num_layers=5, window="centred", seq_len=128,
                        correct_root=True, root_fade=[2.0, 2.5], heading_frame=True, destep=DestepParams().to_dict(),
-                       filters=[{"method": "gaussian", "params": {"sigma": 2.0}}])
+                       filters=[dict(f) for f in SCALE_FILTERS])
 
 
 def scale_train(seed: int = 0, clips: tuple[list[str], list[str]] | None = None) -> TrainConfig:
@@ -155,8 +160,11 @@ def any_model() -> ModelConfig:
     joint's measured geometry (``joints="geometry"``, :mod:`processing.smoothing.lstm.geometry`), so that one
     network runs on every skeleton, and corrections applied from 0.4 (not 0.2): chosen on the validation
     criterion among 0.2 to 0.5 with the weights of a training run (models/README.md), as a smaller correction
-    gained a little on the motion-capture clips and lost more on the other skeletons."""
-    return ModelConfig.from_dict({**scale_model().to_dict(), "joints": "geometry", "min_correction": 0.4})
+    gained a little on the motion-capture clips and lost more on the other skeletons. Its filter is still the
+    Gaussian of 2 frames, then :data:`DEFAULT_POST_FILTER` (what ``bandai_lstm`` and ``any_lstm`` were chosen and
+    measured with; the GCV spline of :func:`scale_model` has not been measured on them)."""
+    return ModelConfig.from_dict({**scale_model().to_dict(), "joints": "geometry", "min_correction": 0.4,
+                                  "filters": [{"method": "gaussian", "params": {"sigma": 2.0}}]})
 
 
 def any_train(seed: int = 0) -> TrainConfig:
@@ -197,7 +205,7 @@ def preset(name: str) -> tuple[ModelConfig, TrainConfig, dict[str, Any] | None]:
     the thesis's network (3.4).
     """
     if name == "default":
-        return scale_model(), scale_train(), DEFAULT_POST_FILTER
+        return scale_model(), scale_train(), None
     if name == "smpl":
         from processing.training.smpl_data import smpl_split
 

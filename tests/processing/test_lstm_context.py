@@ -68,7 +68,9 @@ def test_context_windows_give_the_networks_output_on_the_whole_clip(preset, shor
     config = ModelConfig.from_dict({**base.to_dict(), "hidden_size": 6, "num_layers": 3, "min_correction": 0.0})
     n_frames, n_joints = 150, 3
     net = _scrambled(config, n_joints)
-    x = np.random.default_rng(1).normal(size=(n_frames, config.input_width(n_joints))).astype(np.float32)
+    # Inputs of the size real features have (tenths): the scrambled per-joint network's scale and offset grow
+    # exponentially with larger ones (to 1e15 at unit inputs), where float rounding alone breaks any tolerance.
+    x = 0.1 * np.random.default_rng(1).normal(size=(n_frames, config.input_width(n_joints))).astype(np.float32)
 
     def run(windows: np.ndarray) -> np.ndarray:
         with torch.no_grad():

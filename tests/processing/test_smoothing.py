@@ -269,7 +269,7 @@ _RANGES = {
     "des": {"alpha": (1e-3, 1.0), "beta": (0.0, 1.0), "horizon": (0.0, 10.0)},
     "savgol": {}, "gaussian": {"sigma": (0.1, 20.0)},
     "one_euro": {"min_cutoff": (0.01, 30.0), "beta": (0.0, 100.0), "d_cutoff": (0.01, 30.0)},
-    "butterworth": {"cutoff": (0.1, 14.9)},
+    "butterworth": {"cutoff": (0.1, 14.9)}, "spline_gcv": {"gamma": (1.0, 10.0)},
 }
 
 
