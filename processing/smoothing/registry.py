@@ -273,7 +273,8 @@ def _coerce(method: str, p: Param, value: Any, fps: float) -> Any:
         value = float(value)
     if not _in_range(p, value):
         unit = f" {p.unit}" if p.unit else ""
-        raise ValueError(f"{where} must be in {p.describe_range()}{unit}, got {_num(value)}")
+        bounds = p.describe_range()
+        raise ValueError(f"{where} must be {'in ' if bounds[0] in '[(' else ''}{bounds}{unit}, got {_num(value)}")
     if p.odd and value % 2 == 0:
         raise ValueError(f"{where} must be odd, got {value}")
     return value

@@ -175,7 +175,7 @@ def test_thesis_config_without_the_data_names_the_missing_file():
         ("noise: {model: final, seed: 3}", "noise: {model: final, seed: 3, params: {jitter: 2}}",
          "demo.yaml: sections[0].sets[0].noise.params: unknown noise parameter(s) jitter (known: "),
         ("mpjpe: {s: 0.0041}", "mpjpe: {s: -1}",
-         "demo.yaml: variants[2]: bspline: parameter 's' must be in >= 0, got -1"),
+         "demo.yaml: variants[2]: bspline: parameter 's' must be >= 0, got -1"),
         ("mpjpe: {s: 0.0041}", "mpjpe: {smoothing: 1}",
          "demo.yaml: variants[2]: method 'bspline' has no parameter 'smoothing' (its parameters: s)"),
         ("{clip: deepmimic/walk, cycles: 2,", "{clip: data/missing.npz, cycles: 2,",
