@@ -12,7 +12,7 @@ from processing.smoothing.lstm.config import ModelConfig
 from processing.training.config import TrainConfig
 
 __all__ = [
-    "DEFAULT_POST_FILTER", "PERJOINT_POST_FILTER", "SCALE_FILTERS", "NOISE_MIX", "PRESETS", "thesis_model",
+    "DEFAULT_POST_FILTER", "PERJOINT_POST_FILTER", "GCV_FILTERS", "NOISE_MIX", "PRESETS", "thesis_model",
     "default_model", "default_train", "scale_model", "scale_train", "perjoint_model", "perjoint_train",
     "residual_model", "residual_train", "any_model", "any_train", "preset",
 ]
@@ -22,10 +22,10 @@ __all__ = [
 # see models/README.md. The previous per-joint default used 4.5 Hz, chosen the same way.
 DEFAULT_POST_FILTER: dict[str, Any] | None = {"method": "butterworth", "params": {"cutoff": 6.0}}
 PERJOINT_POST_FILTER: dict[str, Any] | None = {"method": "butterworth", "params": {"cutoff": 4.5}}
-# The DeepMimic default's filter after its run removal (models/README.md, "The GCV spline"): each channel's
+# The DeepMimic and SMPL defaults' filter after their run removal (models/README.md, "The GCV spline"): each channel's
 # smoothing chosen by generalised cross-validation with a degree of freedom charged twice (gamma 2, chosen on
 # the training and validation clips among 1.2 to 2.5 and against the Gaussian + Butterworth it replaces).
-SCALE_FILTERS: tuple[dict[str, Any], ...] = ({"method": "spline_gcv", "params": {"gamma": 2.0}},)
+GCV_FILTERS: tuple[dict[str, Any], ...] = ({"method": "spline_gcv", "params": {"gamma": 2.0}},)
 
 
 def thesis_model(seq_len: int = 5) -> ModelConfig:
@@ -132,13 +132,13 @@ def scale_model() -> ModelConfig:
     (:mod:`processing.training.scalenet`, 5 blocks of 32 channels, centred 128-frame windows, about 21 000
     weights) corrects the hand-made run removal's log-factor of every joint, where the correction is at least
     0.2, the root's fading out between 2.0 and 2.5 rad from the clip's mean heading; the pose, runs divided out,
-    is then smoothed by :data:`SCALE_FILTERS` (a smoothing spline per channel, its smoothing chosen by GCV), with
+    is then smoothed by :data:`GCV_FILTERS` (a smoothing spline per channel, its smoothing chosen by GCV), with
     no post filter (:func:`preset`)."""
     from processing.smoothing.lstm.destep import DestepParams
 
     return ModelConfig(target="scale", min_correction=0.2, hidden_size=32, num_layers=5, window="centred", seq_len=128,
                        correct_root=True, root_fade=[2.0, 2.5], heading_frame=True, destep=DestepParams().to_dict(),
-                       filters=[dict(f) for f in SCALE_FILTERS])
+                       filters=[dict(f) for f in GCV_FILTERS])
 
 
 def scale_train(seed: int = 0, clips: tuple[list[str], list[str]] | None = None) -> TrainConfig:
@@ -210,7 +210,8 @@ def preset(name: str) -> tuple[ModelConfig, TrainConfig, dict[str, Any] | None]:
         from processing.training.smpl_data import smpl_split
 
         split = smpl_split()
-        return default_model(), default_train(clips=(split["train"], split["validation"])), DEFAULT_POST_FILTER
+        model = ModelConfig.from_dict({**default_model().to_dict(), "filters": [dict(f) for f in GCV_FILTERS]})
+        return model, default_train(clips=(split["train"], split["validation"])), None
     if name == "any":
         return any_model(), any_train(), DEFAULT_POST_FILTER
     if name == "conv":

@@ -67,7 +67,7 @@ def test_untrained_scale_network_is_the_hand_made_run_removal_and_its_filter():
     noisy = noise.apply(processing.load("deepmimic/kick"), "final", seed=4)
     by_net = denoise(net, model, noisy)
     by_hand = destep(noisy, model.destep)
-    for f in model.filters:  # the default's: the GCV spline (processing.training.presets.SCALE_FILTERS)
+    for f in model.filters:  # the default's: the GCV spline (processing.training.presets.GCV_FILTERS)
         by_hand = processing.smooth(by_hand, f["method"], **f["params"])
     assert _angle(by_net, by_hand.rotations).max() < 1e-5
     assert net(torch.zeros(1, 32, 15 * INPUTS)).shape == (1, 32, 15)

@@ -54,5 +54,5 @@ def test_clip_length_limits_are_errors_naming_the_method() -> None:
         resolve("spline", {"s": 0.01}, n_frames=3, fps=30.0)
     with pytest.raises(ValueError, match=str(MAX_FRAMES)):
         resolve("spline", {"s": 0.01}, n_frames=MAX_FRAMES + 1, fps=30.0)
-    with pytest.raises(ValueError, match="'s' must be in"):
+    with pytest.raises(ValueError, match="'s' must be >= 0"):
         resolve("spline", {"s": -1.0}, n_frames=30, fps=30.0)
