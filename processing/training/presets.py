@@ -202,7 +202,9 @@ def preset(name: str) -> tuple[ModelConfig, TrainConfig, dict[str, Any] | None]:
     models/README.md); ``"any"``: the any-skeleton model (:func:`any_model`), what ``"lstm"`` runs on a skeleton
     without a default of its own; ``"conv"``: the previous DeepMimic default (:func:`default_model`, a per-joint network
     correcting the pose, which never beat its untrained state); ``"perjoint"``: the one before; ``"thesis"``:
-    the thesis's network (3.4).
+    the thesis's network (3.4). ``"default"`` and ``"smpl"`` smooth with :data:`GCV_FILTERS` and have no post
+    filter; ``"any"`` and ``"conv"`` end with :data:`DEFAULT_POST_FILTER`, ``"perjoint"`` with
+    :data:`PERJOINT_POST_FILTER`, ``"thesis"`` with none.
     """
     if name == "default":
         return scale_model(), scale_train(), None
