@@ -46,15 +46,18 @@ GRID_POINTS = 97
 LOG_LAM_TOLERANCE = 1e-4
 
 
+def _log_score(rss: np.ndarray, dof: np.ndarray) -> np.ndarray:
+    """``log V`` up to a constant, from the residual and the degrees of freedom left (broadcast); inf where
+    none are left."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(dof > 0, np.log(np.maximum(rss, 1e-300)) - 2.0 * np.log(np.abs(dof)), np.inf)
+
+
 def _score(z2: np.ndarray, d: np.ndarray, n: int, gamma: float):
     """``u -> log V(exp(u))`` for the channels ``idx`` (find_minimum passes the unconverged ones)."""
     def f(u: np.ndarray, idx: np.ndarray) -> np.ndarray:
-        lam = np.exp(u)[..., None]
-        keep = 1.0 / (1.0 + lam * d)
-        rss = np.sum((1.0 - keep) ** 2 * z2[idx], axis=-1)
-        dof = n - gamma * np.sum(keep, axis=-1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(dof > 0, np.log(np.maximum(rss, 1e-300)) - 2.0 * np.log(np.abs(dof)), np.inf)
+        keep = 1.0 / (1.0 + np.exp(u)[..., None] * d)
+        return _log_score(np.sum((1.0 - keep) ** 2 * z2[idx], axis=-1), n - gamma * np.sum(keep, axis=-1))
     return f
 
 
@@ -85,11 +88,9 @@ def gcv_lam(x: np.ndarray, gamma: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     z = u.T @ x
     z2 = (z * z).T  # (C, T)
     grid = np.linspace(np.log(1e-3 / d[-1]), np.log(1e3 / d[2]), GRID_POINTS)
-    keep_grid = 1.0 / (1.0 + np.exp(grid)[:, None] * d[None])  # (GRID_POINTS, T), the same for every channel
-    dof = n - gamma * keep_grid.sum(axis=1)
-    with np.errstate(divide="ignore"):
-        on_grid = np.log(np.maximum((1.0 - keep_grid) ** 2 @ z2.T, 1e-300)) - 2.0 * np.log(np.abs(dof))[:, None]
-    on_grid[dof <= 0] = np.inf
+    # On the grid the shrink factors are the same for every channel, so the residuals are one matrix product.
+    keep_grid = 1.0 / (1.0 + np.exp(grid)[:, None] * d[None])  # (GRID_POINTS, T)
+    on_grid = _log_score((1.0 - keep_grid) ** 2 @ z2.T, (n - gamma * keep_grid.sum(axis=1))[:, None])
     best = np.argmin(on_grid, axis=0)
     inside = (best > 0) & (best < GRID_POINTS - 1)
     log_lam = grid[best]
