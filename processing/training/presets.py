@@ -128,17 +128,20 @@ def default_train(seed: int = 0, clips: tuple[list[str], list[str]] | None = Non
 
 
 def scale_model() -> ModelConfig:
-    """jitterlab's DeepMimic default (preset ``"default"``), the learned run removal: a scale network
+    """jitterlab's DeepMimic default (preset ``"default"``), run removal by the noise's own model of runs and a
+    learned correction: each joint's log-factor is the posterior mean of the run model
+    (:mod:`processing.smoothing.lstm.runmodel`, forward-backward over the noise's Markov chain of runs; its
+    parameters written out so that a checkpoint keeps them), which a scale network
     (:mod:`processing.training.scalenet`, 5 blocks of 32 channels, centred 128-frame windows, about 21 000
-    weights) corrects the hand-made run removal's log-factor of every joint, where the correction is at least
-    0.2, the root's fading out between 2.0 and 2.5 rad from the clip's mean heading; the pose, runs divided out,
-    is then smoothed by :data:`GCV_FILTERS` (a smoothing spline per channel, its smoothing chosen by GCV), with
-    no post filter (:func:`preset`)."""
+    weights) corrects where the correction is at least 0.2, the root's fading out between 2.0 and 2.5 rad from
+    the clip's mean heading; the pose, runs divided out, is then smoothed by :data:`GCV_FILTERS` (a smoothing
+    spline per channel, its smoothing chosen by GCV), with no post filter (:func:`preset`)."""
     from processing.smoothing.lstm.destep import DestepParams
+    from processing.smoothing.lstm.runmodel import RunModelParams
 
     return ModelConfig(target="scale", min_correction=0.2, hidden_size=32, num_layers=5, window="centred", seq_len=128,
                        correct_root=True, root_fade=[2.0, 2.5], heading_frame=True, destep=DestepParams().to_dict(),
-                       filters=[dict(f) for f in GCV_FILTERS])
+                       run_model=RunModelParams().to_dict(), filters=[dict(f) for f in GCV_FILTERS])
 
 
 def scale_train(seed: int = 0, clips: tuple[list[str], list[str]] | None = None) -> TrainConfig:
@@ -146,7 +149,7 @@ def scale_train(seed: int = 0, clips: tuple[list[str], list[str]] | None = None)
     :data:`NOISE_MIX` (mirrored, turned, played 0.6 to 1.8 times as fast, tiled to 6 s), windows every 64 frames
     in batches of 4 (each window is one sequence per joint), Adam from 2e-3 on a cosine schedule over 8 epochs;
     the epoch kept is the best on the validation clips' MPJPE % + AAE % (5 draws) through the whole smoother,
-    the untrained network (the hand-made run removal) included."""
+    the untrained network (the run model alone) included."""
     train = TrainConfig(noise_mix=[dict(n) for n in NOISE_MIX], fresh_noise=True, noise_copies=64,
                         validation_copies=5, mirror=True, yaw=True, speed=[0.6, 1.8], tile_seconds=6.0, epochs=8,
                         patience=8, select="metrics", batch_size=4, lr=2e-3, stride=64, seed=seed)
@@ -164,7 +167,7 @@ def any_model() -> ModelConfig:
     Gaussian of 2 frames, then :data:`DEFAULT_POST_FILTER` (what ``bandai_lstm`` and ``any_lstm`` were chosen and
     measured with; the GCV spline of :func:`scale_model` has not been measured on them)."""
     return ModelConfig.from_dict({**scale_model().to_dict(), "joints": "geometry", "min_correction": 0.4,
-                                  "filters": [{"method": "gaussian", "params": {"sigma": 2.0}}]})
+                                  "run_model": None, "filters": [{"method": "gaussian", "params": {"sigma": 2.0}}]})
 
 
 def any_train(seed: int = 0) -> TrainConfig:

@@ -67,7 +67,8 @@ def scale_windows(clips: list[Motion], model: ModelConfig, train: TrainConfig, r
             if not model.correct_root:
                 weight[:, 0] = 0.0
             pairs.append((noisy, clean))
-            xs.append(cut(scale_input(noisy, model.destep).features, model.seq_len, "centred", stride=step))
+            feats = scale_input(noisy, model.destep, model.run_model).features
+            xs.append(cut(feats, model.seq_len, "centred", stride=step))
             ys.append(cut(target, model.seq_len, "centred", stride=step))
             ws.append(cut(weight, model.seq_len, "centred", stride=step))
     tensors = tuple(torch.from_numpy(np.ascontiguousarray(np.concatenate(a), dtype=np.float32)) for a in (xs, ys, ws))

@@ -54,7 +54,7 @@ def test_a_wild_root_correction_applies_away_from_pi_and_never_near_it():
                                    "filters": []})
     noisy = noise.apply(processing.load("deepmimic/spinkick").tile(5.0), "final", seed=1)
     out = denoise_with(lambda w: np.full(w.shape[:2] + (15,), 50.0, np.float32), model, noisy)
-    inp = scale_input(noisy, model.destep)
+    inp = scale_input(noisy, model.destep, model.run_model)
     angle = np.linalg.norm(inp.rotvecs[:, 0], axis=-1)
     local = rot.quat_multiply(rot.quat_conjugate(inp.heading), out[:, 0])
     r_out = np.linalg.norm(rot.quat_to_rotvec(local), axis=-1)

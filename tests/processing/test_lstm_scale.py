@@ -61,12 +61,20 @@ def _tiny() -> ModelConfig:
     return ModelConfig.from_dict({**scale_model().to_dict(), "hidden_size": 8, "num_layers": 2, "seq_len": 32})
 
 
-def test_untrained_scale_network_is_the_hand_made_run_removal_and_its_filter():
-    model = _tiny()
+@pytest.mark.parametrize("levels", ["run model", "pairs"])
+def test_untrained_scale_network_is_its_level_channel_divided_out_and_its_filter(levels):
+    """Untrained, the network outputs its level channel: the default's run model (posterior mean log-factor),
+    or with ``run_model`` None the hand-made run removal, which is ``destep`` itself."""
+    model = _tiny() if levels == "run model" else ModelConfig.from_dict({**_tiny().to_dict(), "run_model": None})
     net = build_model(model, 15).eval()
     noisy = noise.apply(processing.load("deepmimic/kick"), "final", seed=4)
     by_net = denoise(net, model, noisy)
-    by_hand = destep(noisy, model.destep)
+    if levels == "pairs":
+        by_hand = destep(noisy, model.destep)
+    else:
+        inp = scale_input(noisy, model.destep, model.run_model)
+        assert np.abs(inp.levels).max() > 0.1  # the run model found runs
+        by_hand = apply_logscale(noisy, inp, inp.levels)
     for f in model.filters:  # the default's: the GCV spline (processing.training.presets.GCV_FILTERS)
         by_hand = processing.smooth(by_hand, f["method"], **f["params"])
     assert _angle(by_net, by_hand.rotations).max() < 1e-5
@@ -165,7 +173,7 @@ def test_a_wild_network_output_cannot_push_the_factor_past_the_bound(wild):
     model = ModelConfig.from_dict({**_tiny().to_dict(), "filters": []})
     noisy = noise.apply(processing.load("deepmimic/walk").tile(5.0), "final", seed=2)
     out = denoise_with(lambda w: np.full(w.shape[:2] + (15,), wild, np.float32), model, noisy)
-    inp = scale_input(noisy, model.destep)
+    inp = scale_input(noisy, model.destep, model.run_model)
     moving = np.flatnonzero(~np.asarray(noisy.skeleton.fixed))[1:]  # the root: test_lstm_root_fade.py
     r_in = np.linalg.norm(inp.rotvecs[:, moving], axis=-1)
     r_out = np.linalg.norm(rot.quat_to_rotvec(out[:, moving]), axis=-1)

@@ -112,6 +112,11 @@ class ModelConfig(StrictConfig):
         correction fades linearly to the hand-made factor as the root's angle in the heading frame goes from
         ``low`` to ``high`` (:func:`processing.smoothing.lstm.descale.fade_root`): near pi its rotation vector
         folds, and a clip that turns far from its mean heading (a spin, a cartwheel) gets wrong corrections there.
+    run_model : with ``target="scale"``, None or the parameters of
+        :class:`processing.smoothing.lstm.runmodel.RunModelParams` (``{}`` for its defaults): where the level
+        channel the network reads and corrects comes from. None: the hand-made run removal (pairs of clear
+        edges, :func:`processing.smoothing.lstm.destep.run_levels`); a dict: the posterior mean of the noise's
+        own Markov model of runs (:func:`processing.smoothing.lstm.runmodel.run_posterior`).
     joints : with ``target="scale"``, how the shared network tells joints apart: ``"embedding"`` (a learned
         vector per joint index: one skeleton only) or ``"geometry"`` (numbers measured on the bones,
         :mod:`processing.smoothing.lstm.geometry`: any skeleton; the network reads one joint's sequence at a
@@ -138,6 +143,7 @@ class ModelConfig(StrictConfig):
     min_correction: float = 0.0
     root_fade: list[float] | None = None
     joints: str = "embedding"
+    run_model: dict[str, int | float] | None = None
 
     @model_validator(mode="after")
     def _check(self) -> ModelConfig:
@@ -169,6 +175,12 @@ class ModelConfig(StrictConfig):
             from processing.smoothing.lstm.destep import DestepParams
 
             DestepParams.from_dict(self.destep)
+        if self.run_model is not None:
+            if self.target != "scale":
+                raise ValueError("run_model needs target='scale' (it gives the level channel a scale network reads)")
+            from processing.smoothing.lstm.runmodel import RunModelParams
+
+            RunModelParams.from_dict(self.run_model)
         if not isinstance(self.filters, list) or not all(
             isinstance(f, dict) and isinstance(f.get("method"), str) and isinstance(f.get("params", {}), dict)
             for f in self.filters

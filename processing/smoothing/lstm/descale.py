@@ -10,8 +10,10 @@ by beta (every random draw is made either way, so the runs and factors are the s
 
 Per joint and frame the network reads five numbers that do not depend on the pose itself (so a network trained on a
 few clips cannot learn their poses by heart): the frame-to-frame step of the rotation vector along the vector
-(radial) and across it (tangential), the log-length ``log(|r| + 0.05)`` and its step, and the hand-made run
-removal's log-factor (its training target is in :mod:`processing.training.scale_targets`). Everything is in the
+(radial) and across it (tangential), the log-length ``log(|r| + 0.05)`` and its step, and a first estimate of
+the log-factor, which its output corrects: the hand-made run removal's, or with a ``run_model`` (the DeepMimic
+default since round 17) the posterior mean of :mod:`processing.smoothing.lstm.runmodel` (the training target
+is in :mod:`processing.training.scale_targets`). Everything is in the
 noise's own coordinates: canonical rotation vectors (angle in [0, pi]), the root relative to the clip's mean
 heading, the ``initial`` model's corrupted frames interpolated
 (:func:`processing.smoothing.lstm.destep.replace_outliers`) first.
@@ -27,7 +29,7 @@ import numpy as np
 from processing import rotations as rot
 from processing.motion import Motion
 from processing.noise import clip_heading
-from processing.smoothing.lstm.destep import DestepParams, replace_outliers, run_levels
+from processing.smoothing.lstm.destep import DestepParams, outlier_mask, replace_outliers, run_levels
 
 __all__ = ["INPUTS", "LEVEL_CHANNEL", "LEVEL_GAIN", "TARGET_RANGE", "ROOT_FADE_FRAMES", "ScaleInput", "scale_input",
            "bound_logscale", "fade_root", "apply_logscale", "canonical_local", "FACTOR_RANGE"]
@@ -76,15 +78,28 @@ def canonical_local(motion: Motion, heading: np.ndarray) -> np.ndarray:
     return q
 
 
-def scale_input(motion: Motion, params: dict[str, float] | None = None) -> ScaleInput:
-    """The scale network's input for ``motion`` (rotations (T, J, 4)); ``params`` as for ``destep``."""
+def scale_input(motion: Motion, params: dict[str, float] | None = None,
+                run_model: dict[str, float] | None = None) -> ScaleInput:
+    """The scale network's input for ``motion`` (rotations (T, J, 4)); ``params`` as for ``destep``.
+
+    ``run_model``: None, the level channel is the hand-made run removal's (:func:`destep.run_levels`); a dict
+    (``{}`` for the defaults), the posterior mean of :func:`processing.smoothing.lstm.runmodel.run_posterior`
+    with those :class:`~processing.smoothing.lstm.runmodel.RunModelParams`.
+    """
     p = DestepParams.from_dict(params)
     heading = clip_heading(motion.rotations[:, 0])
     q = canonical_local(motion, heading)
     r = replace_outliers(q, rot.quat_to_rotvec(q), p.outlier)
     moving = ~np.asarray(motion.skeleton.fixed)
     levels = np.zeros(r.shape[:2])
-    levels[:, moving] = run_levels(r[:, moving], p)
+    if run_model is None:
+        levels[:, moving] = run_levels(r[:, moving], p)
+    else:
+        from processing.smoothing.lstm.runmodel import RunModelParams, run_posterior
+
+        rm = RunModelParams.from_dict(run_model)
+        bad = outlier_mask(q, rm.unseen_angle)
+        levels[:, moving] = run_posterior(r[:, moving], bad[:, moving], rm)
     length = np.linalg.norm(r, axis=-1)
     log_len = np.log(length + LOG_FLOOR)
     step = np.zeros_like(r)

@@ -33,7 +33,7 @@ from processing import rotations as rot
 from processing.motion import Motion
 from processing.noise import clip_heading
 
-__all__ = ["DestepParams", "run_levels", "replace_outliers", "destep"]
+__all__ = ["DestepParams", "EdgeTerms", "edge_terms", "run_levels", "outlier_mask", "replace_outliers", "destep"]
 
 # Frames of the median that estimates the motion's own step around each frame.
 TREND_FRAMES = 7
@@ -68,6 +68,35 @@ class DestepParams:
         return out
 
 
+@dataclass(frozen=True)
+class EdgeTerms:
+    """What a run edge shows per frame and joint, each (T, J): the step of the log-length minus its local median
+    (``spike``), the vector's own detrended step along it (``radial``) and across it (``tangential``), and the
+    shorter of the two lengths the step joins (``shorter``)."""
+
+    spike: np.ndarray
+    radial: np.ndarray
+    tangential: np.ndarray
+    shorter: np.ndarray
+
+
+def edge_terms(r: np.ndarray) -> EdgeTerms:
+    """:class:`EdgeTerms` of rotation vectors ``r`` (T, J, 3); frame 0 has no step (0)."""
+    length = np.linalg.norm(r, axis=-1)
+    log_len = np.log(np.maximum(length, 1e-9))
+    step = np.zeros_like(log_len)
+    step[1:] = np.diff(log_len, axis=0)
+    spike = step - median_filter(step, size=(TREND_FRAMES, 1), mode="nearest")
+    dr = np.zeros_like(r)
+    dr[1:] = np.diff(r, axis=0)
+    e = dr - median_filter(dr, size=(TREND_FRAMES, 1, 1), mode="nearest")
+    unit = r / np.maximum(length, 1e-9)[..., None]
+    radial = np.sum(e * unit, axis=-1)
+    tangential = np.linalg.norm(e - radial[..., None] * unit, axis=-1)
+    shorter = np.minimum(length, np.concatenate([length[:1], length[:-1]]))
+    return EdgeTerms(spike, radial, tangential, shorter)
+
+
 def run_levels(r: np.ndarray, p: DestepParams) -> np.ndarray:
     """The log-factor of the detected distortion runs per frame and joint, 0 outside them.
 
@@ -82,18 +111,8 @@ def run_levels(r: np.ndarray, p: DestepParams) -> np.ndarray:
     ndarray, shape (T, J): ``log beta`` estimated for the frames of each detected run.
     """
     n_frames, n_joints = r.shape[:2]
-    length = np.linalg.norm(r, axis=-1)
-    log_len = np.log(np.maximum(length, 1e-9))
-    step = np.zeros_like(log_len)
-    step[1:] = np.diff(log_len, axis=0)
-    spike = step - median_filter(step, size=(TREND_FRAMES, 1), mode="nearest")
-    dr = np.zeros_like(r)
-    dr[1:] = np.diff(r, axis=0)
-    e = dr - median_filter(dr, size=(TREND_FRAMES, 1, 1), mode="nearest")
-    unit = r / np.maximum(length, 1e-9)[..., None]
-    radial = np.sum(e * unit, axis=-1)
-    tangential = np.linalg.norm(e - radial[..., None] * unit, axis=-1)
-    shorter = np.minimum(length, np.concatenate([length[:1], length[:-1]]))
+    terms = edge_terms(r)
+    spike, radial, tangential, shorter = terms.spike, terms.radial, terms.tangential, terms.shorter
     size = np.abs(spike)
     padded = np.pad(size, ((1, 1), (0, 0)))
     edge = ((shorter > p.min_length) & (size > np.maximum(p.tau, p.k * np.sqrt(2) * p.jitter
@@ -116,6 +135,19 @@ def run_levels(r: np.ndarray, p: DestepParams) -> np.ndarray:
     return np.cumsum(delta, axis=0)[:n_frames]
 
 
+def outlier_mask(q: np.ndarray, limit: float) -> np.ndarray:
+    """(T, J) bool: frames of rotations ``q`` (T, J, 4) more than ``limit`` rad from both neighbours'
+    (:func:`replace_outliers`); none when ``limit`` is 0 or the clip is shorter than 3 frames."""
+    bad = np.zeros(q.shape[:2], dtype=bool)
+    if limit <= 0 or q.shape[0] < 3:
+        return bad
+    angle = 2.0 * np.arccos(np.clip(np.abs(np.sum(q[1:] * q[:-1], axis=-1)), 0.0, 1.0))  # (T - 1, J)
+    far = angle > limit
+    bad[1:-1] = far[:-1] & far[1:]
+    bad[0], bad[-1] = far[0] & bad[1], far[-1] & bad[-2]  # an end frame only as part of a corrupted stretch
+    return bad
+
+
 def replace_outliers(q: np.ndarray, r: np.ndarray, limit: float) -> np.ndarray:
     """``r`` (T, J, 3) with outlier frames replaced by the linear interpolation of their joint's nearest good
     frames.
@@ -126,13 +158,9 @@ def replace_outliers(q: np.ndarray, r: np.ndarray, limit: float) -> np.ndarray:
     does not see the jump of a rotation vector whose hemisphere anchors again near pi.
     """
     n_frames = r.shape[0]
-    if limit <= 0 or n_frames < 3:
+    bad = outlier_mask(q, limit)
+    if not bad.any():
         return r
-    angle = 2.0 * np.arccos(np.clip(np.abs(np.sum(q[1:] * q[:-1], axis=-1)), 0.0, 1.0))  # (T - 1, J)
-    far = angle > limit
-    bad = np.zeros(r.shape[:2], dtype=bool)
-    bad[1:-1] = far[:-1] & far[1:]
-    bad[0], bad[-1] = far[0] & bad[1], far[-1] & bad[-2]  # an end frame only as part of a corrupted stretch
     frames = np.arange(n_frames)[:, None]
     before = np.maximum.accumulate(np.where(bad, -1, frames), axis=0)
     after = np.flip(np.minimum.accumulate(np.flip(np.where(bad, n_frames, frames), 0), axis=0), 0)

@@ -107,7 +107,7 @@ def _descaled(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, moti
     from processing.smoothing import smooth
     from processing.smoothing.lstm.descale import apply_logscale, bound_logscale, fade_root, scale_input
 
-    inp = scale_input(motion, config.destep)
+    inp = scale_input(motion, config.destep, config.run_model)
     if config.any_skeleton:
         logscale = _per_joint_run(run, config, motion, inp.features, any_length)
     else:
