@@ -131,18 +131,26 @@ def _emissions(spike: np.ndarray, sd: np.ndarray, levels: np.ndarray, p: RunMode
     jump_sd = np.sqrt(sd ** 2 + p.iso * neighbours)
 
     seen = np.isfinite(sd)
-    s, js = np.where(seen, sd, 1.0), np.where(seen, jump_sd, 1.0)[..., None]
-
-    def density(x: np.ndarray, scale: np.ndarray) -> np.ndarray:
-        return ((1.0 - p.outlier) * np.exp(-0.5 * np.square(x / scale)) / scale
-                + p.outlier / p.outlier_sd * np.exp(-0.5 / p.outlier_sd ** 2 * np.square(x)))
-
-    # Relative to staying, and exactly 1 where the step is unseen: there it favours no level.
-    weight = np.where(seen, 1.0 / density(spike, s), 0.0)[..., None]
+    s, js = np.where(seen, sd, 1.0), np.where(seen, jump_sd, 1.0)
+    tail = p.outlier / p.outlier_sd
+    stay = (1.0 - p.outlier) / s * np.exp(-0.5 * np.square(spike / s)) + tail * np.exp(
+        -0.5 / p.outlier_sd ** 2 * np.square(spike))
+    # Relative to staying, and exactly 1 where the step is unseen: there it favours no level. The (T, J, K)
+    # arrays take the fewest passes: one square, two exponentials.
+    weight = np.where(seen, 1.0 / stay, 0.0)
+    core, core_gain = (-0.5 / np.square(js))[..., None], ((1.0 - p.outlier) / js * weight)[..., None]
+    tail_gain = (tail * weight)[..., None]
     unseen = (~seen)[..., None]
     x = spike[..., None]
-    enter = density(x - levels, js) * weight + unseen
-    leave = density(x + levels, js) * weight + unseen
+
+    def relative(step_sq: np.ndarray) -> np.ndarray:
+        out = np.exp(step_sq * core)
+        out *= core_gain
+        out += np.exp(step_sq * (-0.5 / p.outlier_sd ** 2)) * tail_gain
+        out += unseen
+        return out
+
+    enter, leave = relative(np.square(x - levels)), relative(np.square(x + levels))
     return enter, leave
 
 
@@ -183,7 +191,7 @@ def run_posterior(r: np.ndarray, bad: np.ndarray, p: RunModelParams) -> np.ndarr
     f_off, f_on = np.empty((n_frames, n_joints)), np.empty((n_frames, n_joints, p.n_levels))
     f_off[0], f_on[0] = 1.0, 0.0  # a clip starts off a run (its first step is not seen)
     for t in range(1, n_frames):
-        f_off[t] = f_off[t - 1] * p_off + np.einsum("jk,jk->j", f_on[t - 1], leave[t])
+        f_off[t] = f_off[t - 1] * p_off + np.vecdot(f_on[t - 1], leave[t])
         np.multiply(f_off[t - 1][:, None], enter[t], out=f_on[t])
         f_on[t] += p_stay * f_on[t - 1]
         if t % RESCALE_FRAMES == 0:
@@ -193,7 +201,7 @@ def run_posterior(r: np.ndarray, bad: np.ndarray, p: RunModelParams) -> np.ndarr
     b_off, b_on = np.empty((n_frames, n_joints)), np.empty((n_frames, n_joints, p.n_levels))
     b_off[-1], b_on[-1] = 1.0, 1.0
     for t in range(n_frames - 1, 0, -1):
-        b_off[t - 1] = p_off * b_off[t] + np.einsum("jk,jk->j", enter[t], b_on[t])
+        b_off[t - 1] = p_off * b_off[t] + np.vecdot(enter[t], b_on[t])
         np.multiply(leave[t], b_off[t][:, None], out=b_on[t - 1])
         b_on[t - 1] += p_stay * b_on[t]
         if t % RESCALE_FRAMES == 0:
