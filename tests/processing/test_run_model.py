@@ -13,11 +13,12 @@ def _dense_reference(r: np.ndarray, bad: np.ndarray, p: RunModelParams) -> np.nd
     """The textbook forward-backward (Rabiner 1989, eqs. 19-27) on the full (K+1) x (K+1) chain, one joint and
     one frame at a time: state 0 off, state k the k-th level; the emission of a transition i -> j is the
     density of the step given the change of level it makes."""
-    beta = np.linspace(p.beta_min, p.beta_max, p.n_levels)
-    levels = np.log(beta)
-    prior = np.exp(-0.5 * ((beta - 1.0) / p.beta_sd) ** 2)
-    prior /= prior.sum()
-    n = p.n_levels + 1
+    main = np.linspace(p.beta_min, p.beta_max, p.n_levels)
+    wide = np.exp(np.linspace(np.log(p.wide_min), np.log(p.wide_max), p.wide_levels))
+    levels = np.log(np.concatenate([main, wide]))
+    prior = np.exp(-0.5 * ((main - 1.0) / p.beta_sd) ** 2)
+    prior = np.concatenate([(1 - p.wide) * prior / prior.sum(), np.full(p.wide_levels, p.wide / p.wide_levels)])
+    n = len(levels) + 1
     a = np.zeros((n, n))
     a[0, 0], a[0, 1:] = 1.0 - p.p_on, p.p_on * prior
     a[1:, 0] = 1.0 - p.p_stay
@@ -67,7 +68,7 @@ def test_the_vectorised_recursion_equals_the_textbook_forward_backward():
     r[5:8, 0] *= 0.05  # short vectors: steps without information
     bad = np.zeros(r.shape[:2], dtype=bool)
     bad[30, 0] = True
-    p = RunModelParams(n_levels=7)
+    p = RunModelParams(n_levels=7, wide_levels=3)
     np.testing.assert_allclose(run_posterior(r, bad, p), _dense_reference(r, bad, p), atol=1e-10)
 
 
@@ -114,6 +115,9 @@ def test_unseen_steps_say_nothing():
     ({"p_stay": 1.0}, "run_model.p_stay must be a probability"),
     ({"beta_sd": 0.0}, "run_model.beta_sd must be a number > 0"),
     ({"beta_max": 0.2}, "run_model.beta_max must be > beta_min"),
+    ({"wide_max": 0.01}, "run_model.wide_max must be > wide_min"),
+    ({"wide": 1.0}, "run_model.wide must be a probability"),
+    ({"wide_levels": 0}, "run_model.wide_levels must be an integer >= 1"),
     ({"n_levels": 1}, "run_model.n_levels must be an integer >= 2"),
     ({"n_levels": 4.0}, "run_model.n_levels must be an integer >= 2"),
     ({"iso": -1.0}, "run_model.iso must be a number >= 0"),
@@ -138,3 +142,27 @@ def test_run_posterior_checks_its_arrays():
     with pytest.raises(ValueError, match=r"bad must be a \(T, J\)"):
         run_posterior(r, np.zeros((10, 3), dtype=bool), RunModelParams())
     assert run_posterior(r[:1], np.zeros((1, 2), dtype=bool), RunModelParams()).shape == (1, 2)
+
+
+def test_a_run_far_outside_the_final_noise_is_found_through_the_wide_prior():
+    """A factor of 2.8 (a preset can scale distort_sd to 3): the final noise's own prior (wide 0) takes its
+    edges for outliers; the default's wide share of the prior finds it."""
+    rng = np.random.default_rng(7)
+    clean = 0.7 * _motion(150, 1, seed=8)  # lengths 0.35-0.77 rad, so 2.8 times stays below pi
+    factor = np.ones(150)
+    factor[60:100] = 2.8
+    r = factor[:, None, None] * clean + rng.normal(0, 0.01, clean.shape)
+    bad = np.zeros((150, 1), dtype=bool)
+    found = run_posterior(r, bad, RunModelParams())[64:96, 0]
+    missed = run_posterior(r, bad, RunModelParams(wide=0.0))[64:96, 0]
+    np.testing.assert_allclose(found, np.log(2.8), atol=0.1)
+    assert np.abs(missed).max() < 0.5 * np.log(2.8)
+
+
+def test_steps_far_in_the_tails_keep_the_recursion_finite():
+    """A joint jumping between 0.16 and 3 rad every frame (log-steps of +-2.9, about 1e-49 as likely as staying):
+    the messages neither overflow nor vanish."""
+    r = np.zeros((200, 2, 3))
+    r[:, :, 0] = np.where(np.arange(200) % 2 == 0, 0.16, 3.0)[:, None]
+    levels = run_posterior(r, np.zeros((200, 2), dtype=bool), RunModelParams())
+    assert np.isfinite(levels).all()

@@ -31,9 +31,11 @@ from processing.smoothing.lstm.destep import edge_terms
 
 __all__ = ["RunModelParams", "RESCALE_FRAMES", "step_evidence", "run_posterior"]
 
-# Frames between rescalings of the forward and backward messages: a frame multiplies them by at most about
-# 1 / (p_on min(prior)) relative to staying (1e4 here), so 16 frames stay far inside float64's range.
-RESCALE_FRAMES = 16
+# Frames between rescalings of the forward and backward messages, and the largest emission ratio: a frame
+# multiplies them by at most MAX_RATIO (a step far out in the tails of staying's law could reach 1e49), so
+# 4 frames stay inside float64's range (1e308); no posterior a clip can show needs a larger ratio.
+RESCALE_FRAMES = 4
+MAX_RATIO = 1e60
 
 
 @dataclass(frozen=True)
@@ -45,7 +47,14 @@ class RunModelParams:
     beta_sd: float = 0.3  # the factor's normal law around 1 (the noise's distort_sd)
     beta_min: float = 0.3  # the grid of factors: beta_min .. beta_max, n_levels points
     beta_max: float = 2.2
-    n_levels: int = 48
+    n_levels: int = 32
+    # A share of runs whose factor is log-uniform on [wide_min, wide_max] (wide_levels points): a noise preset
+    # can scale distort_sd far past the final model's 0.3 (3.0 on a calm walk), and a prior of the final noise
+    # alone then takes its large runs for outliers.
+    wide: float = 0.05
+    wide_min: float = 0.1
+    wide_max: float = 6.0
+    wide_levels: int = 32
     motion_sd: float = 0.02  # the motion's own spread of the detrended log-length step
     outlier: float = 0.002  # share of steps from a wider law (sd outlier_sd): motion the median does not follow
     outlier_sd: float = 0.2
@@ -65,18 +74,19 @@ class RunModelParams:
         if unknown:
             raise ValueError(f"run_model has unknown parameter(s) {unknown}; known: {sorted(cls.__dataclass_fields__)}")
         out = cls(**data)
-        for name in ("p_on", "p_stay", "outlier"):
+        for name in ("p_on", "p_stay", "outlier", "wide"):
             if not (isinstance(getattr(out, name), int | float) and 0.0 <= getattr(out, name) < 1.0):
                 raise ValueError(f"run_model.{name} must be a probability in [0, 1), got {getattr(out, name)!r}")
-        for name in ("beta_sd", "beta_min", "motion_sd", "outlier_sd"):
+        for name in ("beta_sd", "beta_min", "motion_sd", "outlier_sd", "wide_min"):
             if not (isinstance(getattr(out, name), int | float) and getattr(out, name) > 0.0):
                 raise ValueError(f"run_model.{name} must be a number > 0, got {getattr(out, name)!r}")
         for name in ("iso", "min_length", "ratio", "unseen_angle"):
             if not (isinstance(getattr(out, name), int | float) and getattr(out, name) >= 0.0):
                 raise ValueError(f"run_model.{name} must be a number >= 0, got {getattr(out, name)!r}")
-        if not out.beta_max > out.beta_min:
-            raise ValueError(f"run_model.beta_max must be > beta_min ({out.beta_min}), got {out.beta_max!r}")
-        for name, low in (("n_levels", 2), ("bad_pad", 0)):
+        for high, low in (("beta_max", "beta_min"), ("wide_max", "wide_min")):
+            if not getattr(out, high) > getattr(out, low):
+                raise ValueError(f"run_model.{high} must be > {low} ({getattr(out, low)}), got {getattr(out, high)!r}")
+        for name, low in (("n_levels", 2), ("wide_levels", 1), ("bad_pad", 0)):
             value = getattr(out, name)
             if not (isinstance(value, int) and not isinstance(value, bool) and value >= low):
                 raise ValueError(f"run_model.{name} must be an integer >= {low}, got {value!r}")
@@ -151,7 +161,21 @@ def _emissions(spike: np.ndarray, sd: np.ndarray, levels: np.ndarray, p: RunMode
         return out
 
     enter, leave = relative(np.square(x - levels)), relative(np.square(x + levels))
+    np.minimum(enter, MAX_RATIO, out=enter)
+    np.minimum(leave, MAX_RATIO, out=leave)
     return enter, leave
+
+
+def level_grid(p: RunModelParams) -> tuple[np.ndarray, np.ndarray]:
+    """The log-factors ``l_k`` (K,) the chain can be on at and their prior weights (K,), summing to 1."""
+    beta = np.linspace(p.beta_min, p.beta_max, p.n_levels)
+    prior = np.exp(-0.5 * ((beta - 1.0) / p.beta_sd) ** 2)
+    prior *= (1.0 - p.wide) / prior.sum()
+    if p.wide > 0:
+        wide = np.geomspace(p.wide_min, p.wide_max, p.wide_levels)
+        beta = np.concatenate([beta, wide])
+        prior = np.concatenate([prior, np.full(p.wide_levels, p.wide / p.wide_levels)])
+    return np.log(beta), prior
 
 
 def run_posterior(r: np.ndarray, bad: np.ndarray, p: RunModelParams) -> np.ndarray:
@@ -177,10 +201,7 @@ def run_posterior(r: np.ndarray, bad: np.ndarray, p: RunModelParams) -> np.ndarr
     n_frames, n_joints = r.shape[:2]
     if n_frames < 2 or n_joints == 0:
         return np.zeros((n_frames, n_joints))
-    beta = np.linspace(p.beta_min, p.beta_max, p.n_levels)
-    levels = np.log(beta)
-    prior = np.exp(-0.5 * ((beta - 1.0) / p.beta_sd) ** 2)
-    prior /= prior.sum()
+    levels, prior = level_grid(p)
     spike, sd = step_evidence(r, bad, p)
     enter, leave = _emissions(spike, sd, levels, p)
     enter *= p.p_on * prior  # (T, J, K): off -> level k
@@ -188,7 +209,7 @@ def run_posterior(r: np.ndarray, bad: np.ndarray, p: RunModelParams) -> np.ndarr
     p_off, p_stay = 1.0 - p.p_on, p.p_stay
     # The recursion runs over frames, each step vectorised over joints and levels. The messages are rescaled
     # only every RESCALE_FRAMES frames (each frame's posterior is normalised at the end, so their scale cancels).
-    f_off, f_on = np.empty((n_frames, n_joints)), np.empty((n_frames, n_joints, p.n_levels))
+    f_off, f_on = np.empty((n_frames, n_joints)), np.empty((n_frames, n_joints, len(levels)))
     f_off[0], f_on[0] = 1.0, 0.0  # a clip starts off a run (its first step is not seen)
     for t in range(1, n_frames):
         f_off[t] = f_off[t - 1] * p_off + np.vecdot(f_on[t - 1], leave[t])
@@ -198,7 +219,7 @@ def run_posterior(r: np.ndarray, bad: np.ndarray, p: RunModelParams) -> np.ndarr
             z = f_off[t] + f_on[t].sum(axis=1)
             f_off[t] /= z
             f_on[t] /= z[:, None]
-    b_off, b_on = np.empty((n_frames, n_joints)), np.empty((n_frames, n_joints, p.n_levels))
+    b_off, b_on = np.empty((n_frames, n_joints)), np.empty((n_frames, n_joints, len(levels)))
     b_off[-1], b_on[-1] = 1.0, 1.0
     for t in range(n_frames - 1, 0, -1):
         b_off[t - 1] = p_off * b_off[t] + np.vecdot(enter[t], b_on[t])
