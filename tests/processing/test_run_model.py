@@ -121,12 +121,15 @@ def test_unseen_steps_say_nothing():
     ({"n_levels": 1}, "run_model.n_levels must be an integer >= 2"),
     ({"n_levels": 4.0}, "run_model.n_levels must be an integer >= 2"),
     ({"iso": -1.0}, "run_model.iso must be a number >= 0"),
+    ({"motion_sd": True}, "run_model.motion_sd must be a number, got True"),
+    ({"outlier_sd": float("nan")}, "run_model.outlier_sd must be a number, got nan"),
     ({"levels": 3}, r"run_model has unknown parameter\(s\) \['levels'\]"),
 ])
 def test_run_model_parameters_are_checked(bad, message):
     with pytest.raises(ValueError, match=message):
         RunModelParams.from_dict(bad)
-    with pytest.raises(ValueError, match=message):
+    key = message.split(" must")[0].split(" has")[0]  # the key path, whichever layer reports it
+    with pytest.raises(ValueError, match=key):
         ModelConfig.from_dict({**scale_model().to_dict(), "run_model": bad})
 
 

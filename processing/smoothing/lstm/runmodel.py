@@ -64,32 +64,39 @@ class RunModelParams:
     bad_pad: int = 2  # frames each side of a ``bad`` frame's two steps that carry no information too
     unseen_angle: float = 0.5  # rad: a frame this far from both neighbours' rotations carries no information
 
-    def to_dict(self) -> dict[str, float]:
+    def to_dict(self) -> dict[str, int | float]:
         return {name: getattr(self, name) for name in self.__dataclass_fields__}
 
     @classmethod
-    def from_dict(cls, data: dict[str, float] | None) -> RunModelParams:
+    def from_dict(cls, data: dict[str, int | float] | None) -> RunModelParams:
         data = data or {}
         unknown = sorted(set(data) - set(cls.__dataclass_fields__))
         if unknown:
             raise ValueError(f"run_model has unknown parameter(s) {unknown}; known: {sorted(cls.__dataclass_fields__)}")
-        out = cls(**data)
+        out = cls(**data)  # type: ignore[arg-type]
+
+        def number(name: str) -> float:
+            value = getattr(out, name)
+            if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
+                raise ValueError(f"run_model.{name} must be a number, got {value!r}")
+            return float(value)
+
         for name in ("p_on", "p_stay", "outlier", "wide"):
-            if not (isinstance(getattr(out, name), int | float) and 0.0 <= getattr(out, name) < 1.0):
+            if not 0.0 <= number(name) < 1.0:
                 raise ValueError(f"run_model.{name} must be a probability in [0, 1), got {getattr(out, name)!r}")
         for name in ("beta_sd", "beta_min", "motion_sd", "outlier_sd", "wide_min"):
-            if not (isinstance(getattr(out, name), int | float) and getattr(out, name) > 0.0):
+            if not number(name) > 0.0:
                 raise ValueError(f"run_model.{name} must be a number > 0, got {getattr(out, name)!r}")
         for name in ("iso", "min_length", "ratio", "unseen_angle"):
-            if not (isinstance(getattr(out, name), int | float) and getattr(out, name) >= 0.0):
+            if not number(name) >= 0.0:
                 raise ValueError(f"run_model.{name} must be a number >= 0, got {getattr(out, name)!r}")
         for high, low in (("beta_max", "beta_min"), ("wide_max", "wide_min")):
-            if not getattr(out, high) > getattr(out, low):
+            if not number(high) > number(low):
                 raise ValueError(f"run_model.{high} must be > {low} ({getattr(out, low)}), got {getattr(out, high)!r}")
-        for name, low in (("n_levels", 2), ("wide_levels", 1), ("bad_pad", 0)):
+        for name, least in (("n_levels", 2), ("wide_levels", 1), ("bad_pad", 0)):
             value = getattr(out, name)
-            if not (isinstance(value, int) and not isinstance(value, bool) and value >= low):
-                raise ValueError(f"run_model.{name} must be an integer >= {low}, got {value!r}")
+            if not (isinstance(value, int) and not isinstance(value, bool) and value >= least):
+                raise ValueError(f"run_model.{name} must be an integer >= {least}, got {value!r}")
         return out
 
 
