@@ -148,10 +148,11 @@ def scale_train(seed: int = 0, clips: tuple[list[str], list[str]] | None = None)
     """Training for :func:`scale_model`: 64 fresh noisy copies of every training clip per epoch from
     :data:`NOISE_MIX` (mirrored, turned, played 0.6 to 1.8 times as fast, tiled to 6 s), windows every 64 frames
     in batches of 4 (each window is one sequence per joint), Adam from 2e-3 on a cosine schedule over 8 epochs;
-    the epoch kept is the best on the validation clips' MPJPE % + AAE % (5 draws) through the whole smoother,
-    the untrained network (the run model alone) included."""
+    the epoch kept is the best on the validation clips' MPJPE % + AAE % (10 draws; 5 until round 17, when
+    an epoch 0.12 points better on 5 draws was worse on AAE over 10 seeds) through the whole smoother, the
+    untrained network (the run model alone) included."""
     train = TrainConfig(noise_mix=[dict(n) for n in NOISE_MIX], fresh_noise=True, noise_copies=64,
-                        validation_copies=5, mirror=True, yaw=True, speed=[0.6, 1.8], tile_seconds=6.0, epochs=8,
+                        validation_copies=10, mirror=True, yaw=True, speed=[0.6, 1.8], tile_seconds=6.0, epochs=8,
                         patience=8, select="metrics", batch_size=4, lr=2e-3, stride=64, seed=seed)
     if clips is not None:
         train = train.replace(train_clips=list(clips[0]), validation_clips=list(clips[1]))
@@ -199,13 +200,14 @@ PRESETS = ("default", "smpl", "any", "conv", "perjoint", "thesis")
 def preset(name: str) -> tuple[ModelConfig, TrainConfig, dict[str, Any] | None]:
     """(model, training, post filter) of a named preset.
 
-    ``"default"``: the DeepMimic default, the learned run removal (:func:`scale_model`); ``"smpl"``: the SMPL
-    default, :func:`default_model` on the embedded clips retargeted to SMPL
-    (:mod:`processing.training.smpl_data`; the learned run removal trained so failed on the BEDLAM clip,
-    models/README.md); ``"any"``: the any-skeleton model (:func:`any_model`), what ``"lstm"`` runs on a skeleton
-    without a default of its own; ``"conv"``: the previous DeepMimic default (:func:`default_model`, a per-joint network
-    correcting the pose, which never beat its untrained state); ``"perjoint"``: the one before; ``"thesis"``:
-    the thesis's network (3.4). ``"default"`` and ``"smpl"`` smooth with :data:`GCV_FILTERS` and have no post
+    ``"default"``: the DeepMimic default, the run model and the learned run removal (:func:`scale_model`);
+    ``"smpl"``: the SMPL default, :func:`default_model` with its runs found by the run model
+    (``run_model``, round 17) on the embedded clips retargeted to SMPL (:mod:`processing.training.smpl_data`;
+    the learned run removal trained so failed on the BEDLAM clip, models/README.md); ``"any"``: the
+    any-skeleton model (:func:`any_model`), what ``"lstm"`` runs on a skeleton without a default of its own;
+    ``"conv"``: the previous DeepMimic default (:func:`default_model`, a per-joint network correcting the pose,
+    which never beat its untrained state); ``"perjoint"``: the one before; ``"thesis"``: the thesis's network
+    (3.4). ``"default"`` and ``"smpl"`` smooth with :data:`GCV_FILTERS` and have no post
     filter; ``"any"`` and ``"conv"`` end with :data:`DEFAULT_POST_FILTER`, ``"perjoint"`` with
     :data:`PERJOINT_POST_FILTER`, ``"thesis"`` with none.
     """
@@ -215,7 +217,10 @@ def preset(name: str) -> tuple[ModelConfig, TrainConfig, dict[str, Any] | None]:
         from processing.training.smpl_data import smpl_split
 
         split = smpl_split()
-        model = ModelConfig.from_dict({**default_model().to_dict(), "filters": [dict(f) for f in GCV_FILTERS]})
+        from processing.smoothing.lstm.runmodel import RunModelParams
+
+        model = ModelConfig.from_dict({**default_model().to_dict(), "filters": [dict(f) for f in GCV_FILTERS],
+                                       "run_model": RunModelParams().to_dict()})
         return model, default_train(clips=(split["train"], split["validation"])), None
     if name == "any":
         return any_model(), any_train(), DEFAULT_POST_FILTER

@@ -133,8 +133,8 @@ def test_run_model_parameters_are_checked(bad, message):
         ModelConfig.from_dict({**scale_model().to_dict(), "run_model": bad})
 
 
-def test_run_model_needs_a_scale_network():
-    with pytest.raises(ValueError, match="run_model needs target='scale'"):
+def test_run_model_needs_destep():
+    with pytest.raises(ValueError, match="run_model needs destep"):
         ModelConfig.from_dict({"run_model": {}})
 
 
@@ -169,3 +169,31 @@ def test_steps_far_in_the_tails_keep_the_recursion_finite():
     r[:, :, 0] = np.where(np.arange(200) % 2 == 0, 0.16, 3.0)[:, None]
     levels = run_posterior(r, np.zeros((200, 2), dtype=bool), RunModelParams())
     assert np.isfinite(levels).all()
+
+
+def test_the_step_where_a_held_pose_ends_is_no_run_edge():
+    """Under the dropout noise the tracker repeats its last pose; the frame where it resumes is exactly the first
+    after each lost stretch (``resumed``), and the run model takes no evidence from its step: on lost frames
+    without any run (distort_p 0), the false levels it finds fall to less than 0.6 of what it finds when the
+    resumed steps count as evidence."""
+    import processing
+    from processing import noise
+    from processing.noise import clip_heading
+    from processing.smoothing.lstm.descale import canonical_local, resumed, scale_input
+    from processing.smoothing.lstm.destep import outlier_mask
+
+    clip = processing.load("deepmimic/walk").tile(5.0)
+    assert not resumed(canonical_local(clip, clip_heading(clip.rotations[:, 0]))).any()
+    p, moving = RunModelParams(), ~np.asarray(clip.skeleton.fixed)
+    masked = unmasked = 0.0
+    for seed in range(4):
+        noisy, lost = noise.apply_with_mask(clip, "dropout", seed=seed, dropout_p=0.05, distort_p=0.0)
+        q = canonical_local(noisy, clip_heading(noisy.rotations[:, 0]))
+        ends = np.flatnonzero(lost[:-1] & ~lost[1:]) + 1
+        assert len(ends) >= 3
+        np.testing.assert_array_equal(np.flatnonzero(resumed(q)), ends)
+        inp = scale_input(noisy, {}, p.to_dict())
+        seen = run_posterior(inp.rotvecs[:, moving], outlier_mask(q, p.unseen_angle)[:, moving], p)
+        masked += np.abs(inp.levels).sum()
+        unmasked += np.abs(seen).sum()
+    assert masked < 0.6 * unmasked

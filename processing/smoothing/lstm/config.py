@@ -112,11 +112,12 @@ class ModelConfig(StrictConfig):
         correction fades linearly to the hand-made factor as the root's angle in the heading frame goes from
         ``low`` to ``high`` (:func:`processing.smoothing.lstm.descale.fade_root`): near pi its rotation vector
         folds, and a clip that turns far from its mean heading (a spin, a cartwheel) gets wrong corrections there.
-    run_model : with ``target="scale"``, None or the parameters of
-        :class:`processing.smoothing.lstm.runmodel.RunModelParams` (``{}`` for its defaults): where the level
-        channel the network reads and corrects comes from. None: the hand-made run removal (pairs of clear
-        edges, :func:`processing.smoothing.lstm.destep.run_levels`); a dict: the posterior mean of the noise's
-        own Markov model of runs (:func:`processing.smoothing.lstm.runmodel.run_posterior`).
+    run_model : with ``destep``, None or the parameters of
+        :class:`processing.smoothing.lstm.runmodel.RunModelParams` (``{}`` for its defaults): how the runs are
+        found, for a scale network's level channel (which it corrects) or, with ``target="pose"``, for the
+        filters' input. None: the hand-made run removal (pairs of clear edges,
+        :func:`processing.smoothing.lstm.destep.run_levels`); a dict: the posterior mean of the noise's own
+        Markov model of runs (:func:`processing.smoothing.lstm.runmodel.run_posterior`).
     joints : with ``target="scale"``, how the shared network tells joints apart: ``"embedding"`` (a learned
         vector per joint index: one skeleton only) or ``"geometry"`` (numbers measured on the bones,
         :mod:`processing.smoothing.lstm.geometry`: any skeleton; the network reads one joint's sequence at a
@@ -176,8 +177,9 @@ class ModelConfig(StrictConfig):
 
             DestepParams.from_dict(self.destep)
         if self.run_model is not None:
-            if self.target != "scale":
-                raise ValueError("run_model needs target='scale' (it gives the level channel a scale network reads)")
+            if self.destep is None:
+                raise ValueError("run_model needs destep (it finds the runs that destep's outlier replacement "
+                                 "prepares, for a scale network's level channel or the filters' input)")
             from processing.smoothing.lstm.runmodel import RunModelParams
 
             RunModelParams.from_dict(self.run_model)

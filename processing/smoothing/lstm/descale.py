@@ -32,7 +32,7 @@ from processing.noise import clip_heading
 from processing.smoothing.lstm.destep import DestepParams, outlier_mask, replace_outliers, run_levels
 
 __all__ = ["INPUTS", "LEVEL_CHANNEL", "LEVEL_GAIN", "TARGET_RANGE", "ROOT_FADE_FRAMES", "ScaleInput", "scale_input",
-           "bound_logscale", "fade_root", "apply_logscale", "canonical_local", "FACTOR_RANGE"]
+           "resumed", "bound_logscale", "fade_root", "apply_logscale", "canonical_local", "FACTOR_RANGE"]
 
 # Numbers per joint and frame; the channel holding the hand-made log-factor (times LEVEL_GAIN), which the
 # network's output corrects.
@@ -98,7 +98,7 @@ def scale_input(motion: Motion, params: dict[str, float] | None = None,
         from processing.smoothing.lstm.runmodel import RunModelParams, run_posterior
 
         rm = RunModelParams.from_dict(run_model)
-        bad = outlier_mask(q, rm.unseen_angle)
+        bad = outlier_mask(q, rm.unseen_angle) | resumed(q[:, moving])[:, None]
         levels[:, moving] = run_posterior(r[:, moving], bad[:, moving], rm)
     length = np.linalg.norm(r, axis=-1)
     log_len = np.log(length + LOG_FLOOR)
@@ -112,6 +112,18 @@ def scale_input(motion: Motion, params: dict[str, float] | None = None,
     feats = np.stack([STEP_GAIN * radial, STEP_GAIN * tangential, log_len, LOG_STEP_GAIN * log_step,
                       LEVEL_GAIN * levels], axis=-1)  # (T, J, INPUTS); LEVEL_CHANNEL last
     return ScaleInput(np.ascontiguousarray(feats.reshape(len(r), -1), dtype=np.float32), r, heading, levels)
+
+
+def resumed(q: np.ndarray) -> np.ndarray:
+    """(T,) bool: frames where a held pose ends, the first frame that differs after one or more frames exactly
+    equal to the frame before them (rotations ``q`` (T, J, 4), all joints): a tracker that lost its subject
+    repeats the last pose, and the step where it finds the subject again is the motion of the frames it
+    missed, not a run's edge."""
+    held = np.zeros(len(q), dtype=bool)
+    held[1:] = np.all(q[1:] == q[:-1], axis=(1, 2))
+    out = np.zeros(len(q), dtype=bool)
+    out[1:] = held[:-1] & ~held[1:]
+    return out
 
 
 def bound_logscale(logscale: np.ndarray, levels: np.ndarray,

@@ -31,16 +31,22 @@ def network_input(motion: Motion, model: ModelConfig) -> np.ndarray:
     """The network's input for a (noisy) motion, shape (T, C * F) float32.
 
     Features of the time-unrolled rotations, then those of each of ``model.filters``' outputs, one block each;
-    with ``model.destep`` the filters see the motion with its detected distortion runs divided out.
+    with ``model.destep`` the filters see the motion with its detected distortion runs divided out (by the
+    hand-made removal, or with ``model.run_model`` by the run model's posterior mean factor).
     """
     blocks = [motion]
     if model.filters:
         from processing.smoothing import smooth
 
         source = motion
-        if model.destep is not None:
+        if model.destep is not None and model.run_model is None:
             from processing.smoothing.lstm.destep import destep
 
             source = destep(motion, model.destep)
+        elif model.destep is not None:
+            from processing.smoothing.lstm.descale import apply_logscale, scale_input
+
+            inp = scale_input(motion, model.destep, model.run_model)
+            source = apply_logscale(motion, inp, inp.levels)
         blocks += [smooth(source, f["method"], **f.get("params", {})) for f in model.filters]
     return np.concatenate([encode(rot.unroll(m.rotations, axis=0), model.representation) for m in blocks], axis=1)
