@@ -64,7 +64,7 @@ def _load(names: list[str]) -> list[Motion]:
 
 
 def joint_windows(clean: Motion, spec: dict[str, Any], seed: int, seq_len: int, destep: dict[str, float] | None,
-                  run_model: dict[str, float] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                  run_model: dict[str, int | float] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One noisy copy of ``clean`` as per-joint training sequences: x (M, L, INPUTS + GEOMETRY), the true
     log-factors y (M, L) and their weights w (M, L); windows every ``seq_len // 2`` frames. ``destep`` and
     ``run_model`` as in :func:`processing.smoothing.lstm.descale.scale_input`."""

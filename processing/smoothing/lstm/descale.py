@@ -79,7 +79,7 @@ def canonical_local(motion: Motion, heading: np.ndarray) -> np.ndarray:
 
 
 def scale_input(motion: Motion, params: dict[str, float] | None = None,
-                run_model: dict[str, float] | None = None) -> ScaleInput:
+                run_model: dict[str, int | float] | None = None) -> ScaleInput:
     """The scale network's input for ``motion`` (rotations (T, J, 4)); ``params`` as for ``destep``.
 
     ``run_model``: None, the level channel is the hand-made run removal's (:func:`destep.run_levels`); a dict
