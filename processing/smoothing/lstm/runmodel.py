@@ -29,11 +29,12 @@ from scipy.ndimage import maximum_filter1d
 
 from processing.smoothing.lstm.destep import edge_terms
 
-__all__ = ["RunModelParams", "RESCALE_FRAMES", "step_evidence", "run_posterior"]
+__all__ = ["RunModelParams", "RESCALE_FRAMES", "MAX_RATIO", "step_evidence", "level_grid", "run_posterior"]
 
 # Frames between rescalings of the forward and backward messages, and the largest emission ratio: a frame
 # multiplies them by at most MAX_RATIO (a step far out in the tails of staying's law could reach 1e49), so
-# 4 frames stay inside float64's range (1e308); no posterior a clip can show needs a larger ratio.
+# 4 frames stay inside float64's range (1e308); no posterior a clip can show needs a larger ratio. They never
+# vanish: staying has ratio 1, so a frame keeps at least min(1 - p_on, p_stay) of the messages' mass.
 RESCALE_FRAMES = 4
 MAX_RATIO = 1e60
 
