@@ -165,8 +165,9 @@ def any_model() -> ModelConfig:
     network runs on every skeleton, and corrections applied from 0.4 (not 0.2): chosen on the validation
     criterion among 0.2 to 0.5 with the weights of a training run (models/README.md), as a smaller correction
     gained a little on the motion-capture clips and lost more on the other skeletons. Its filter is still the
-    Gaussian of 2 frames, then :data:`DEFAULT_POST_FILTER` (what ``bandai_lstm`` and ``any_lstm`` were chosen and
-    measured with; the GCV spline of :func:`scale_model` has not been measured on them)."""
+    Gaussian of 2 frames, then :data:`DEFAULT_POST_FILTER`, and its runs are the hand-made pairs' (what
+    ``bandai_lstm`` was trained, chosen and measured with). The shipped ``any_lstm`` is this network untrained
+    with the run model and the GCV spline instead (``research/swap_config.py``, models/README.md)."""
     return ModelConfig.from_dict({**scale_model().to_dict(), "joints": "geometry", "min_correction": 0.4,
                                   "run_model": None, "filters": [{"method": "gaussian", "params": {"sigma": 2.0}}]})
 
