@@ -69,9 +69,12 @@ def test_untrained_scale_network_is_its_level_channel_divided_out_and_its_filter
     net = build_model(model, 15).eval()
     noisy = noise.apply(processing.load("deepmimic/kick"), "final", seed=4)
     by_net = denoise(net, model, noisy)
-    if levels == "run model":
-        assert np.abs(scale_input(noisy, model.destep, model.run_model).levels).max() > 0.1  # it found runs
-    by_hand = destep(noisy, model.destep, model.run_model)
+    if levels == "pairs":
+        by_hand = destep(noisy, model.destep)
+    else:
+        inp = scale_input(noisy, model.destep, model.run_model)
+        assert np.abs(inp.levels).max() > 0.1  # the run model found runs
+        by_hand = apply_logscale(noisy, inp, inp.levels)
     for f in model.filters:  # the default's: the GCV spline (processing.training.presets.GCV_FILTERS)
         by_hand = processing.smooth(by_hand, f["method"], **f["params"])
     assert _angle(by_net, by_hand.rotations).max() < 1e-5

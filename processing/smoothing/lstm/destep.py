@@ -172,26 +172,18 @@ def replace_outliers(q: np.ndarray, r: np.ndarray, limit: float) -> np.ndarray:
     return np.where(bad[..., None], fill, r)
 
 
-def destep(motion: Motion, params: dict[str, float] | None = None,
-           run_model: dict[str, int | float] | None = None) -> Motion:
+def destep(motion: Motion, params: dict[str, float] | None = None) -> Motion:
     """``motion`` with its detected distortion runs divided out (root in the clip's heading frame).
 
     Parameters
     ----------
     motion : Motion, rotations (T, J, 4)
     params : overrides of :class:`DestepParams`
-    run_model : None, the runs are the paired edges here; a dict, the run model's posterior mean factor
-        (:func:`processing.smoothing.lstm.descale.scale_input`'s levels with those parameters).
 
     Returns
     -------
     Motion, same shapes; fixed joints and translation unchanged.
     """
-    if run_model is not None:
-        from processing.smoothing.lstm.descale import apply_logscale, scale_input
-
-        inp = scale_input(motion, params, run_model)
-        return apply_logscale(motion, inp, inp.levels)
     p = DestepParams.from_dict(params)
     heading = clip_heading(motion.rotations[:, 0])
     q = motion.rotations.copy()

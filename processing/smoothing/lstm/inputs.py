@@ -39,9 +39,14 @@ def network_input(motion: Motion, model: ModelConfig) -> np.ndarray:
         from processing.smoothing import smooth
 
         source = motion
-        if model.destep is not None:
+        if model.destep is not None and model.run_model is None:
             from processing.smoothing.lstm.destep import destep
 
-            source = destep(motion, model.destep, model.run_model)
+            source = destep(motion, model.destep)
+        elif model.destep is not None:
+            from processing.smoothing.lstm.descale import apply_logscale, scale_input
+
+            inp = scale_input(motion, model.destep, model.run_model)
+            source = apply_logscale(motion, inp, inp.levels)
         blocks += [smooth(source, f["method"], **f.get("params", {})) for f in model.filters]
     return np.concatenate([encode(rot.unroll(m.rotations, axis=0), model.representation) for m in blocks], axis=1)
