@@ -39,7 +39,8 @@ def _modules() -> list[str]:
 
 # Third-party packages the project's modules import, loaded once before the forks so that each child is quick.
 _PRELOAD = ("numpy", "scipy.signal", "scipy.interpolate", "scipy.spatial.transform", "scipy.stats", "torch", "flask",
-            "sqlalchemy", "alembic", "pandas", "matplotlib.pyplot", "onnxruntime", "pydantic", "yaml", "pygltflib")
+            "sqlalchemy", "alembic", "pandas", "matplotlib.pyplot", "onnxruntime", "pydantic", "yaml", "pygltflib",
+            "numba")
 
 
 def _import_each_alone() -> list[str]:

@@ -2,11 +2,35 @@
 
 import numpy as np
 import pytest
+from scipy.stats import norm
 
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.destep import DestepParams, run_levels
-from processing.smoothing.lstm.runmodel import RunModelParams, _emissions, run_posterior, step_evidence
+from processing.smoothing.lstm.runmodel import RunModelParams, run_posterior, step_evidence
 from processing.training.presets import scale_model
+
+
+def _relative_likelihoods(r: np.ndarray, bad: np.ndarray, p: RunModelParams, levels: np.ndarray) -> tuple:
+    """Each frame's densities of the step given a change of level, from the model's definition
+    (runmodel's docstring) with scipy's normal law: staying has the step's own spread ``sd``, entering level
+    ``l`` is centred on ``+l`` and leaving on ``-l`` with the spread widened by the neighbours' squared steps
+    (``iso``); each a mixture with the wide outlier law. Relative to staying, 1 where the step is unseen."""
+    spike, sd = step_evidence(r, bad, p)
+    seen = np.isfinite(sd)
+    neighbours = np.zeros_like(spike)
+    neighbours[1:] += np.where(seen[:-1], spike[:-1], 0.0) ** 2
+    neighbours[:-1] += np.where(seen[1:], spike[1:], 0.0) ** 2
+    s = np.where(seen, sd, 1.0)
+    js = np.sqrt(s ** 2 + p.iso * neighbours)
+
+    def mixture(centre: np.ndarray, spread: np.ndarray) -> np.ndarray:
+        return (1 - p.outlier) * norm.pdf(spike[..., None], centre, spread[..., None]) + p.outlier * norm.pdf(
+            spike[..., None], centre, p.outlier_sd)
+
+    stay = mixture(np.zeros(1), s)
+    enter, leave = mixture(levels, js) / stay, mixture(-levels, js) / stay
+    enter[~seen], leave[~seen] = 1.0, 1.0
+    return enter, leave
 
 
 def _dense_reference(r: np.ndarray, bad: np.ndarray, p: RunModelParams) -> np.ndarray:
@@ -23,7 +47,7 @@ def _dense_reference(r: np.ndarray, bad: np.ndarray, p: RunModelParams) -> np.nd
     a[0, 0], a[0, 1:] = 1.0 - p.p_on, p.p_on * prior
     a[1:, 0] = 1.0 - p.p_stay
     a[np.arange(1, n), np.arange(1, n)] = p.p_stay
-    enter, leave = _emissions(*step_evidence(r, bad, p), levels, p)
+    enter, leave = _relative_likelihoods(r, bad, p, levels)
     n_frames, n_joints = r.shape[:2]
     out = np.zeros((n_frames, n_joints))
     def emission(t: int, j: int) -> np.ndarray:
@@ -59,7 +83,7 @@ def _motion(n_frames: int, n_joints: int, seed: int) -> np.ndarray:
     return length[..., None] * axis
 
 
-def test_the_vectorised_recursion_equals_the_textbook_forward_backward():
+def test_the_compiled_recursion_equals_the_textbook_forward_backward():
     rng = np.random.default_rng(0)
     r = _motion(60, 3, seed=1)
     r[20:45, 1] *= 1.5
@@ -107,8 +131,11 @@ def test_unseen_steps_say_nothing():
     p = RunModelParams()
     spike, sd = step_evidence(r, bad, p)
     assert np.isinf(sd[0, 0]) and np.isinf(sd[18:24, 0]).all() and np.isfinite(sd[10, 0])
-    enter, leave = _emissions(spike, sd, np.log(np.linspace(p.beta_min, p.beta_max, p.n_levels)), p)
-    assert (enter[18:24] == 1.0).all() and (leave[18:24] == 1.0).all()
+    assert (spike[18:24, 0] == 0.0).all()
+    # The run's one edge (frame 20) is unseen: nothing shows the run, and its levels stay near 0 ...
+    assert np.abs(run_posterior(r, bad, p)[:, 0]).max() < 0.05
+    # ... while seen, the same edge opens a run to the clip's end.
+    assert run_posterior(r, np.zeros_like(bad), p)[25:, 0].mean() > 0.5 * np.log(1.5)
 
 
 @pytest.mark.parametrize("bad, message", [

@@ -15,9 +15,9 @@ Forward-backward gives each frame's posterior of the levels; the log-factor retu
 the clip's end is found from its one edge (in part: the prior weighs against a long run nothing closes), and a
 run whose edge is hidden is still inferred from the prior and the other edge.
 
-Everything is vectorised over joints; the recursion runs over frames (each step a handful of (J, K) array
-operations). The parameters were chosen on the training and validation splits (models/README.md, "The run
-model").
+The evidence is vectorised over frames and joints; the emissions and the recursion over frames are compiled
+(:mod:`processing.smoothing.lstm.runkernel`). The parameters were chosen on the training and validation splits
+(models/README.md, "The run model").
 """
 
 from __future__ import annotations
@@ -28,14 +28,13 @@ import numpy as np
 from scipy.ndimage import maximum_filter1d
 
 from processing.smoothing.lstm.destep import edge_terms
+from processing.smoothing.lstm.runkernel import posterior_mean
 
-__all__ = ["RunModelParams", "RESCALE_FRAMES", "MAX_RATIO", "step_evidence", "level_grid", "run_posterior"]
+__all__ = ["RunModelParams", "MAX_RATIO", "step_evidence", "level_grid", "run_posterior"]
 
-# Frames between rescalings of the forward and backward messages, and the largest emission ratio: a frame
-# multiplies them by at most MAX_RATIO (a step far out in the tails of staying's law could reach 1e49), so
-# 4 frames stay inside float64's range (1e308); no posterior a clip can show needs a larger ratio. They never
-# vanish: staying has ratio 1, so a frame keeps at least min(1 - p_on, p_stay) of the messages' mass.
-RESCALE_FRAMES = 4
+# The largest emission ratio: a step far out in the tails of staying's law could reach 1e49; no posterior a
+# clip can show needs a larger one. The messages never vanish: staying has ratio 1, so a frame keeps at least
+# min(1 - p_on, p_stay) of their mass, and they are normalised every frame.
 MAX_RATIO = 1e60
 
 
@@ -140,38 +139,23 @@ def step_evidence(r: np.ndarray, bad: np.ndarray, p: RunModelParams) -> tuple[np
     return np.where(informative, e.spike, 0.0), np.where(informative, sd, np.inf)
 
 
-def _emissions(spike: np.ndarray, sd: np.ndarray, levels: np.ndarray, p: RunModelParams) -> tuple[np.ndarray, ...]:
-    """The likelihoods of entering (T, J, K) and leaving (T, J, K) each level, relative to staying (T, J)."""
+def _evidence_terms(spike: np.ndarray, sd: np.ndarray, p: RunModelParams) -> dict[str, np.ndarray]:
+    """The (T, J) factors of the likelihoods of entering and leaving a level, relative to staying: entering
+    level ``l`` is ``core_gain exp(core (x - l)^2) + tail_gain exp(-(x - l)^2 / (2 outlier_sd^2))``, leaving
+    it the same at ``x + l``, and exactly 1 where the step is unseen (``unseen``): there it favours no level."""
     # Unseen steps (sd inf) are 0 here and weigh nothing on their neighbours.
     neighbours = np.zeros_like(spike)
     neighbours[1:] += spike[:-1] ** 2
     neighbours[:-1] += spike[1:] ** 2
     jump_sd = np.sqrt(sd ** 2 + p.iso * neighbours)
-
     seen = np.isfinite(sd)
     s, js = np.where(seen, sd, 1.0), np.where(seen, jump_sd, 1.0)
     tail = p.outlier / p.outlier_sd
     stay = (1.0 - p.outlier) / s * np.exp(-0.5 * np.square(spike / s)) + tail * np.exp(
         -0.5 / p.outlier_sd ** 2 * np.square(spike))
-    # Relative to staying, and exactly 1 where the step is unseen: there it favours no level. The (T, J, K)
-    # arrays take the fewest passes: one square, two exponentials.
     weight = np.where(seen, 1.0 / stay, 0.0)
-    core, core_gain = (-0.5 / np.square(js))[..., None], ((1.0 - p.outlier) / js * weight)[..., None]
-    tail_gain = (tail * weight)[..., None]
-    unseen = (~seen)[..., None]
-    x = spike[..., None]
-
-    def relative(step_sq: np.ndarray) -> np.ndarray:
-        out = np.exp(step_sq * core)
-        out *= core_gain
-        out += np.exp(step_sq * (-0.5 / p.outlier_sd ** 2)) * tail_gain
-        out += unseen
-        return out
-
-    enter, leave = relative(np.square(x - levels)), relative(np.square(x + levels))
-    np.minimum(enter, MAX_RATIO, out=enter)
-    np.minimum(leave, MAX_RATIO, out=leave)
-    return enter, leave
+    return {"spike": np.ascontiguousarray(spike, dtype=np.float64), "core": -0.5 / np.square(js),
+            "core_gain": (1.0 - p.outlier) / js * weight, "tail_gain": tail * weight, "unseen": ~seen}
 
 
 def level_grid(p: RunModelParams) -> tuple[np.ndarray, np.ndarray]:
@@ -210,32 +194,7 @@ def run_posterior(r: np.ndarray, bad: np.ndarray, p: RunModelParams) -> np.ndarr
     if n_frames < 2 or n_joints == 0:
         return np.zeros((n_frames, n_joints))
     levels, prior = level_grid(p)
-    spike, sd = step_evidence(r, bad, p)
-    enter, leave = _emissions(spike, sd, levels, p)
-    enter *= p.p_on * prior  # (T, J, K): off -> level k
-    leave *= 1.0 - p.p_stay  # (T, J, K): level k -> off
-    p_off, p_stay = 1.0 - p.p_on, p.p_stay
-    # The recursion runs over frames, each step vectorised over joints and levels. The messages are rescaled
-    # only every RESCALE_FRAMES frames (each frame's posterior is normalised at the end, so their scale cancels).
-    f_off, f_on = np.empty((n_frames, n_joints)), np.empty((n_frames, n_joints, len(levels)))
-    f_off[0], f_on[0] = 1.0, 0.0  # a clip starts off a run (its first step is not seen)
-    for t in range(1, n_frames):
-        f_off[t] = f_off[t - 1] * p_off + np.vecdot(f_on[t - 1], leave[t])
-        np.multiply(f_off[t - 1][:, None], enter[t], out=f_on[t])
-        f_on[t] += p_stay * f_on[t - 1]
-        if t % RESCALE_FRAMES == 0:
-            z = f_off[t] + f_on[t].sum(axis=1)
-            f_off[t] /= z
-            f_on[t] /= z[:, None]
-    b_off, b_on = np.empty((n_frames, n_joints)), np.empty((n_frames, n_joints, len(levels)))
-    b_off[-1], b_on[-1] = 1.0, 1.0
-    for t in range(n_frames - 1, 0, -1):
-        b_off[t - 1] = p_off * b_off[t] + np.vecdot(enter[t], b_on[t])
-        np.multiply(leave[t], b_off[t][:, None], out=b_on[t - 1])
-        b_on[t - 1] += p_stay * b_on[t]
-        if t % RESCALE_FRAMES == 0:
-            z = b_off[t - 1] + b_on[t - 1].sum(axis=1)
-            b_off[t - 1] /= z
-            b_on[t - 1] /= z[:, None]
-    g_on = f_on * b_on
-    return (g_on @ levels) / (f_off * b_off + g_on.sum(axis=2))
+    terms = _evidence_terms(*step_evidence(r, bad, p), p)
+    return posterior_mean(terms["spike"], terms["core"], terms["core_gain"], terms["tail_gain"], terms["unseen"],
+                          levels, p.p_on * prior, 1.0 - p.p_stay, 1.0 - p.p_on, p.p_stay,
+                          -0.5 / p.outlier_sd ** 2, MAX_RATIO)
