@@ -135,13 +135,14 @@ def scale_model() -> ModelConfig:
     (:mod:`processing.training.scalenet`, 5 blocks of 32 channels, centred 128-frame windows, about 21 000
     weights) corrects where the correction is at least 0.2, the root's fading out between 2.0 and 2.5 rad from
     the clip's mean heading; the pose, runs divided out, is then smoothed by :data:`GCV_FILTERS` (a smoothing
-    spline per channel, its smoothing chosen by GCV), with no post filter (:func:`preset`)."""
+    spline per channel, its smoothing chosen by GCV), with no post filter (:func:`preset`). Held poses are
+    filled first (``fill_holds``, round 18)."""
     from processing.smoothing.lstm.destep import DestepParams
     from processing.smoothing.lstm.runmodel import RunModelParams
 
     return ModelConfig(target="scale", min_correction=0.2, hidden_size=32, num_layers=5, window="centred", seq_len=128,
                        correct_root=True, root_fade=[2.0, 2.5], heading_frame=True, destep=DestepParams().to_dict(),
-                       run_model=RunModelParams().to_dict(), filters=[dict(f) for f in GCV_FILTERS])
+                       run_model=RunModelParams().to_dict(), filters=[dict(f) for f in GCV_FILTERS], fill_holds=True)
 
 
 def scale_train(seed: int = 0, clips: tuple[list[str], list[str]] | None = None) -> TrainConfig:
@@ -164,12 +165,12 @@ def any_model() -> ModelConfig:
     joint's measured geometry (``joints="geometry"``, :mod:`processing.smoothing.lstm.geometry`), so that one
     network runs on every skeleton, and corrections applied from 0.4 (not 0.2): chosen on the validation
     criterion among 0.2 to 0.5 with the weights of a training run (models/README.md), as a smaller correction
-    gained a little on the motion-capture clips and lost more on the other skeletons. Its filter is still the
-    Gaussian of 2 frames, then :data:`DEFAULT_POST_FILTER`, and its runs are the hand-made pairs' (what
-    ``bandai_lstm`` was trained, chosen and measured with). The shipped ``any_lstm`` is this network untrained
-    with the run model and the GCV spline instead (``research/swap_config.py``, models/README.md)."""
-    return ModelConfig.from_dict({**scale_model().to_dict(), "joints": "geometry", "min_correction": 0.4,
-                                  "run_model": None, "filters": [{"method": "gaussian", "params": {"sigma": 2.0}}]})
+    gained a little on the motion-capture clips and lost more on the other skeletons. Like the DeepMimic
+    default it fills held poses, finds the runs with the run model and smooths with :data:`GCV_FILTERS`, no
+    post filter (since round 18; before, the hand-made pairs, a Gaussian of 2 frames and
+    :data:`DEFAULT_POST_FILTER`). ``bandai_lstm`` is this model trained on Bandai Namco dataset-2, ``any_lstm``
+    the same network untrained (models/README.md)."""
+    return ModelConfig.from_dict({**scale_model().to_dict(), "joints": "geometry", "min_correction": 0.4})
 
 
 def any_train(seed: int = 0) -> TrainConfig:
@@ -203,13 +204,14 @@ def preset(name: str) -> tuple[ModelConfig, TrainConfig, dict[str, Any] | None]:
 
     ``"default"``: the DeepMimic default, the run model and the learned run removal (:func:`scale_model`);
     ``"smpl"``: the SMPL default, :func:`default_model` with its runs found by the run model
-    (``run_model``, round 17) on the embedded clips retargeted to SMPL (:mod:`processing.training.smpl_data`;
+    (``run_model``, round 17) and held poses filled (``fill_holds``, round 18) on the embedded clips
+    retargeted to SMPL (:mod:`processing.training.smpl_data`;
     the learned run removal trained so failed on the BEDLAM clip, models/README.md); ``"any"``: the
     any-skeleton model (:func:`any_model`), what ``"lstm"`` runs on a skeleton without a default of its own;
     ``"conv"``: the previous DeepMimic default (:func:`default_model`, a per-joint network correcting the pose,
     which never beat its untrained state); ``"perjoint"``: the one before; ``"thesis"``: the thesis's network
-    (3.4). ``"default"`` and ``"smpl"`` smooth with :data:`GCV_FILTERS` and have no post
-    filter; ``"any"`` and ``"conv"`` end with :data:`DEFAULT_POST_FILTER`, ``"perjoint"`` with
+    (3.4). ``"default"``, ``"smpl"`` and ``"any"`` smooth with :data:`GCV_FILTERS` and have no post
+    filter; ``"conv"`` ends with :data:`DEFAULT_POST_FILTER`, ``"perjoint"`` with
     :data:`PERJOINT_POST_FILTER`, ``"thesis"`` with none.
     """
     if name == "default":
@@ -221,10 +223,10 @@ def preset(name: str) -> tuple[ModelConfig, TrainConfig, dict[str, Any] | None]:
         from processing.smoothing.lstm.runmodel import RunModelParams
 
         model = ModelConfig.from_dict({**default_model().to_dict(), "filters": [dict(f) for f in GCV_FILTERS],
-                                       "run_model": RunModelParams().to_dict()})
+                                       "run_model": RunModelParams().to_dict(), "fill_holds": True})
         return model, default_train(clips=(split["train"], split["validation"])), None
     if name == "any":
-        return any_model(), any_train(), DEFAULT_POST_FILTER
+        return any_model(), any_train(), None
     if name == "conv":
         return default_model(), default_train(), DEFAULT_POST_FILTER
     if name == "perjoint":

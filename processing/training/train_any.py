@@ -29,6 +29,7 @@ import torch
 
 from processing import noise
 from processing.motion import Motion
+from processing.smoothing.holds import fill_holds
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.descale import INPUTS, scale_input
 from processing.smoothing.lstm.geometry import GEOMETRY, body_size, joint_geometry, per_joint
@@ -64,10 +65,12 @@ def _load(names: list[str]) -> list[Motion]:
 
 
 def joint_windows(clean: Motion, spec: dict[str, Any], seed: int, seq_len: int, destep: dict[str, float] | None,
-                  run_model: dict[str, int | float] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                  run_model: dict[str, int | float] | None = None,
+                  fill: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One noisy copy of ``clean`` as per-joint training sequences: x (M, L, INPUTS + GEOMETRY), the true
     log-factors y (M, L) and their weights w (M, L); windows every ``seq_len // 2`` frames. ``destep`` and
-    ``run_model`` as in :func:`processing.smoothing.lstm.descale.scale_input`."""
+    ``run_model`` as in :func:`processing.smoothing.lstm.descale.scale_input`; ``fill``: the noisy copy's held
+    poses filled first (``ModelConfig.fill_holds``; held frames are not scored)."""
     params = dict(spec.get("params", {}))
     noisy, lost = noise.apply_with_mask(clean, spec["model"], seed=seed, **params)
     scaled = noise.apply(clean, spec["model"], seed=seed, **{**params, "jitter_mean": 0.0, "jitter_sd": 0.0})
@@ -77,7 +80,7 @@ def joint_windows(clean: Motion, spec: dict[str, Any], seed: int, seq_len: int, 
     height = float(np.ptp(rest_positions(clean.skeleton)[:, 1])) or body_size(clean.skeleton)
     weight = weight * (lever(clean.skeleton) / height)[None].astype(np.float32)
     t, j = target.shape
-    feats = scale_input(noisy, destep, run_model).features.reshape(t, j, INPUTS)
+    feats = scale_input(fill_holds(noisy) if fill else noisy, destep, run_model).features.reshape(t, j, INPUTS)
     joined = np.concatenate([feats, np.broadcast_to(joint_geometry(clean.skeleton)[None], (t, j, GEOMETRY))], -1)
     step = seq_len // 2
     x = per_joint(np.asarray(cut(joined.reshape(t, -1), seq_len, "centred", stride=step), dtype=np.float32),
@@ -99,7 +102,8 @@ def _epoch(groups: list[tuple[list[Motion], int, float, tuple[float, float] | No
                                 tile_seconds=tile)
                 seed = int(rng.integers(2**31 - 1))
                 spec = train.noise_mix[int(rng.integers(len(train.noise_mix)))] if train.noise_mix else train.noise
-                x, y, w = joint_windows(clean, spec, seed, model.seq_len, model.destep, model.run_model)
+                x, y, w = joint_windows(clean, spec, seed, model.seq_len, model.destep, model.run_model,
+                                        model.fill_holds)
                 xs.append(x)
                 ys.append(y)
                 ws.append(w)

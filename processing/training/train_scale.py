@@ -22,6 +22,7 @@ import torch
 
 from processing import noise
 from processing.motion import Motion
+from processing.smoothing.holds import fill_holds
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.descale import scale_input
 from processing.smoothing.lstm.windows import cut
@@ -67,7 +68,8 @@ def scale_windows(clips: list[Motion], model: ModelConfig, train: TrainConfig, r
             if not model.correct_root:
                 weight[:, 0] = 0.0
             pairs.append((noisy, clean))
-            feats = scale_input(noisy, model.destep, model.run_model).features
+            seen = fill_holds(noisy) if model.fill_holds else noisy  # held frames are not scored
+            feats = scale_input(seen, model.destep, model.run_model).features
             xs.append(cut(feats, model.seq_len, "centred", stride=step))
             ys.append(cut(target, model.seq_len, "centred", stride=step))
             ws.append(cut(weight, model.seq_len, "centred", stride=step))

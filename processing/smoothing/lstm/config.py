@@ -118,6 +118,9 @@ class ModelConfig(StrictConfig):
         filters' input. None: the hand-made run removal (pairs of clear edges,
         :func:`processing.smoothing.lstm.destep.run_levels`); a dict: the posterior mean of the noise's own
         Markov model of runs (:func:`processing.smoothing.lstm.runmodel.run_posterior`).
+    fill_holds : held poses (frames equal to the one before them in every number: a tracker that lost its
+        subject) are filled by interpolation before anything else (:func:`processing.smoothing.holds.fill_holds`),
+        the translation's too; the shipped defaults since round 18.
     joints : with ``target="scale"``, how the shared network tells joints apart: ``"embedding"`` (a learned
         vector per joint index: one skeleton only) or ``"geometry"`` (numbers measured on the bones,
         :mod:`processing.smoothing.lstm.geometry`: any skeleton; the network reads one joint's sequence at a
@@ -145,6 +148,7 @@ class ModelConfig(StrictConfig):
     root_fade: list[float] | None = None
     joints: str = "embedding"
     run_model: dict[str, int | float] | None = None
+    fill_holds: bool = False
 
     @model_validator(mode="after")
     def _check(self) -> ModelConfig:

@@ -15,6 +15,8 @@ from pathlib import Path
 from processing import resources
 from processing.motion import Motion
 from processing.skeletons import Skeleton
+from processing.smoothing.holds import fill_holds
+from processing.smoothing.lstm.config import ModelConfig
 
 __all__ = ["AUTO", "ANY_MODEL", "DEFAULT_MODELS", "SKELETON_MODELS", "smooth_with_checkpoint", "find_checkpoint",
            "resolve_model"]
@@ -71,7 +73,8 @@ def smooth_with_checkpoint(motion: Motion, checkpoint: str | Path = AUTO) -> Mot
 
     Returns
     -------
-    Motion with smoothed rotations (T, J, 4); translation and metadata unchanged.
+    Motion with smoothed rotations (T, J, 4); translation and metadata unchanged, except that a model with
+    ``fill_holds`` fills the translation of held frames as it fills their rotations.
 
     Raises
     ------
@@ -85,7 +88,8 @@ def smooth_with_checkpoint(motion: Motion, checkpoint: str | Path = AUTO) -> Mot
 
         model = runtime.load_cached(path)
         model.check_skeleton(motion.skeleton, where=where)
-        out = motion.replace(rotations=runtime.denoise(model, motion))
+        filled = _held_filled(motion, model.model)
+        out = filled.replace(rotations=runtime.denoise(model, filled))
         post = model.post_filter
     else:
         try:
@@ -96,10 +100,17 @@ def smooth_with_checkpoint(motion: Motion, checkpoint: str | Path = AUTO) -> Mot
                               "(pip install 'jitterlab[train]'), or export it by training again") from None
         ckpt = load_cached(path)
         ckpt.check_skeleton(motion.skeleton, where=where)
-        out = motion.replace(rotations=denoise(ckpt.net, ckpt.model, motion))
+        filled = _held_filled(motion, ckpt.model)
+        out = filled.replace(rotations=denoise(ckpt.net, ckpt.model, filled))
         post = ckpt.post_filter
     if post:
         from processing.smoothing import smooth
 
         out = smooth(out, post["method"], **post.get("params", {}))
     return out
+
+
+def _held_filled(motion: Motion, config: ModelConfig) -> Motion:
+    """``motion`` with held frames filled where the model fills them: the pipeline fills the rotations it smooths
+    itself (for direct callers of ``denoise``); here the translation, which it does not return, is filled too."""
+    return fill_holds(motion) if config.fill_holds else motion

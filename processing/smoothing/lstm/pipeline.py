@@ -18,6 +18,7 @@ import numpy as np
 from processing import rotations as rot
 from processing.motion import Motion
 from processing.skeletons import Skeleton
+from processing.smoothing.holds import fill_holds
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.features import decode_quats
 from processing.smoothing.lstm.inputs import heading_of, network_input, turned_root
@@ -63,6 +64,8 @@ def denoise_with(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, m
     -------
     ndarray, shape (T, J, 4): unit quaternions, unrolled in time.
     """
+    if config.fill_holds:
+        motion = fill_holds(motion)
     if config.target == "scale":
         return _descaled(run, config, motion, any_length)
     q = rot.unroll(motion.rotations, axis=0)
