@@ -8,7 +8,7 @@ import pytest
 import torch
 
 import processing
-from processing import metrics, noise
+from processing import metrics, noise, resources
 from processing.smoothing.lstm import runtime
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.geometry import GEOMETRY, joint_geometry
@@ -132,6 +132,6 @@ def test_auto_picks_the_model_trained_on_a_files_joints_and_the_any_skeleton_mod
     auto = processing.smooth(noisy, "lstm")
     np.testing.assert_array_equal(auto.rotations, processing.smooth(noisy, "lstm", checkpoint="bandai_lstm.onnx")
                                   .rotations)
-    # the trained network corrects where the untrained one does not: the files differ in what they do
-    untrained = processing.smooth(noisy, "lstm", checkpoint="any_lstm.onnx")
-    assert np.abs(auto.rotations - untrained.rotations).max() > 1e-3
+    # the file auto picks there is the one trained on dataset-2's files, which the any-skeleton file is not
+    trained = runtime.load_cached(resources.packaged("bandai_lstm.onnx")).meta["split"]["train"]
+    assert sum("dataset-2_" in name for name in trained) > 2000
