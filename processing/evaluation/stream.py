@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -27,7 +27,9 @@ from processing import metrics, noise, rotations
 from processing.evaluation.cases import DEFAULT_TILE_SECONDS, Case, prepare_clip, score_positions
 from processing.motion import forward_kinematics_batch
 from processing.smoothing import get, resolve, smooth
+from processing.smoothing.apply import switch
 from processing.smoothing.batch import smooth_rotations_batch, smooth_translation_batch
+from processing.smoothing.holds import fill_holds
 
 __all__ = ["CACHE_BYTES", "DEFAULT_CHUNK", "CaseSet", "NoiseSpec", "Scores", "make_case", "score_cases",
            "score_specs"]
@@ -176,11 +178,18 @@ class _Group:
     unrolled: np.ndarray  # (B, T, J, 4) noisy rotations, unrolled along frames
     translation: np.ndarray  # (B, T, 3)
     reference: np.ndarray  # (B, T, J, 3) clean positions
+    _filled: _Group | None = field(default=None, repr=False)
 
     @classmethod
     def of(cls, cases: list[Case]) -> _Group:
         return cls(cases, rotations.unroll(np.stack([c.noisy.rotations for c in cases]), axis=1),
                    np.stack([c.noisy.translation for c in cases]), np.stack([c.clean_positions for c in cases]))
+
+    def filled(self) -> _Group:
+        """The same cases with their noisy inputs' held poses filled (``smooth(..., fill_holds=True)``), once."""
+        if self._filled is None:
+            self._filled = _Group.of([replace(c, noisy=fill_holds(c.noisy)) for c in self.cases])
+        return self._filled
 
 
 def _score_group(g: _Group, method: str, params: Mapping[str, Any]) -> np.ndarray:
@@ -188,7 +197,9 @@ def _score_group(g: _Group, method: str, params: Mapping[str, Any]) -> np.ndarra
     first = g.cases[0].noisy
     m = get(method)
     params = dict(params)
-    translation = bool(params.pop("translation", False))
+    translation = switch("translation", params.pop("translation", False))
+    if switch("fill_holds", params.pop("fill_holds", False)):
+        g = g.filled()
     if m.filter is None:  # a whole-motion method (the LSTM): clip by clip
         smoothed = [smooth(c.noisy, method, translation=translation, **params) for c in g.cases]
         rot = np.stack([s.rotations for s in smoothed])

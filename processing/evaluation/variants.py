@@ -48,12 +48,16 @@ def _value(text: str) -> Any:
     return text
 
 
+SWITCHES = ("translation", "fill_holds")  # processing.smooth's own keywords, not a method's parameters
+
+
 def parse_variant(spec: str) -> Variant:
     """``"savgol"`` or ``"savgol:window_length=21,polyorder=3"`` (seconds as ``window_length=0.7s``).
 
     A plugin's method may be named by its import path: ``"package.module:function:param=1"``.
 
-    ``translation=true`` also smooths the root translation (see :func:`processing.smoothing.smooth`);
+    ``translation=true`` also smooths the root translation, ``fill_holds=true`` first fills held poses (both
+    :func:`processing.smoothing.smooth`'s own switches);
     ``tune=0.75`` takes the parameters from a tune result (see :func:`from_tune`).
 
     The method must be registered; its parameters are checked against each clip when it is applied.
@@ -73,7 +77,7 @@ def parse_variant(spec: str) -> Variant:
             raise ValueError(f"method spec {spec!r}: parameter {key.strip()!r} is given twice")
         params[key.strip()] = _value(value.strip())
     for key in params:
-        if key not in ("translation", "tune", "strategy"):  # smooth()'s own switch; see from_tune
+        if key not in (*SWITCHES, "tune", "strategy"):  # see from_tune
             get(method).param(key)  # unknown parameter -> ValueError listing the method's parameters
     return Variant(label=spec.strip(), method=method, params=params, group="explicit")
 
@@ -161,7 +165,8 @@ def fitting_clips(clips: Sequence[str], variants: Sequence[Variant],
         motion = prepare_clip(clip, tile_seconds)
         for v in variants:
             try:
-                resolve(v.method, dict(v.params), n_frames=motion.n_frames, fps=motion.fps)
+                params = {k: p for k, p in v.params.items() if k not in SWITCHES}
+                resolve(v.method, params, n_frames=motion.n_frames, fps=motion.fps)
             except ValueError as exc:
                 left_out[clip] = f"{v.label}: {exc}"
                 break

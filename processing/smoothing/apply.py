@@ -11,10 +11,11 @@ from processing.smoothing.registry import Method, get, resolve
 if TYPE_CHECKING:
     from processing.motion import Motion
 
-__all__ = ["smooth", "smooth_channels"]
+__all__ = ["smooth", "smooth_channels", "switch"]
 
 
-def smooth(motion: Motion, method: str, *, translation: bool = False, **params: Any) -> Motion:
+def smooth(motion: Motion, method: str, *, translation: bool = False, fill_holds: bool = False,
+           **params: Any) -> Motion:
     """Smooth ``motion`` with the registered ``method`` and return a new Motion.
 
     Channel filters (thesis 3.3) see the rotations as unrolled quaternion channels: the (T, J, 4) quaternions
@@ -30,6 +31,10 @@ def smooth(motion: Motion, method: str, *, translation: bool = False, **params: 
     translation : bool, optional
         Also smooth the root translation (T, 3) with the same filter and parameters. Default False: the thesis
         smoothed rotations only, and the noise models perturb rotations only.
+    fill_holds : bool, optional
+        First fill held poses (frames equal to the one before them: a tracker that lost its subject) by
+        interpolation, rotations and translation (:func:`processing.smoothing.holds.fill_holds`), so that
+        any method sees them as the gaps they are. Default False; the shipped learned smoothers fill anyway.
     **params
         The method's parameters; see :func:`processing.smoothing.registry.resolve` for validation and the
         frames/seconds convention.
@@ -45,8 +50,11 @@ def smooth(motion: Motion, method: str, *, translation: bool = False, **params: 
         Unknown method, unknown or out-of-range parameter (named with its limit).
     """
     m = get(method)
-    if not isinstance(translation, bool):
-        raise ValueError(f"translation must be true or false, got {translation!r}")
+    switch("translation", translation)
+    if switch("fill_holds", fill_holds):
+        from processing.smoothing.holds import fill_holds as fill
+
+        motion = fill(motion)
     n_frames = int(motion.rotations.shape[0])
     used = resolve(m, params, n_frames=n_frames, fps=float(motion.fps))
     if m.apply is not None:
@@ -65,6 +73,13 @@ def smooth(motion: Motion, method: str, *, translation: bool = False, **params: 
     if translation:
         changes["translation"] = _run(m, np.asarray(motion.translation, dtype=np.float64), motion.fps, used)
     return motion.replace(**changes)
+
+
+def switch(name: str, value: Any) -> bool:
+    """``value`` of :func:`smooth`'s own switch ``name`` (not a method parameter); ValueError unless a bool."""
+    if not isinstance(value, bool):
+        raise ValueError(f"{name} must be true or false, got {value!r}")
+    return value
 
 
 def smooth_channels(x: np.ndarray, method: str, *, fps: float, **params: Any) -> np.ndarray:

@@ -83,6 +83,7 @@ class VariantResolver:
 
     def variant(self, v: VariantSpec, path: str, priority: str | None, n_frames: int, fps: float) -> VariantPlan:
         from processing.smoothing import get, resolve
+        from processing.smoothing.apply import switch
 
         if v.method_name in SPECIAL_METHODS:
             return VariantPlan(v.name, v.method_name, {}, v.method_name)
@@ -107,8 +108,11 @@ class VariantResolver:
                 raise self.fail(f"{path}.tune", str(exc)) from None
         params.update(v.params)
         params.update({str(k): p for k, p in v.by_priority.items()}.get(priority or "", {}))
+        fill = params.pop("fill_holds", False)  # smooth()'s own switch, not the method's
         try:
             resolved = resolve(v.method_name, params, n_frames=n_frames, fps=fps)
+            if switch("fill_holds", fill):
+                resolved["fill_holds"] = True
         except ValueError as exc:
             raise self.fail(path, str(exc)) from None
         written: dict[str, str] = {}

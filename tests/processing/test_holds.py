@@ -1,6 +1,7 @@
 """Held poses (processing/smoothing/holds.py): found exactly where the dropout noise holds, filled by slerp."""
 
 import numpy as np
+import pytest
 from scipy.spatial.transform import Rotation, Slerp
 
 import processing
@@ -84,3 +85,37 @@ def test_the_learned_smoother_fills_the_translation_of_held_frames_too():
     before = np.linalg.norm(noisy.translation - clip.translation, axis=1)[inside].mean()
     after = np.linalg.norm(out.translation - clip.translation, axis=1)[inside].mean()
     assert after < 0.5 * before
+
+
+def test_any_method_fills_held_poses_when_asked_and_a_filter_then_errs_less():
+    clip = processing.load("deepmimic/crawl")
+    clean = clip.positions()
+    noisy = noise.apply(clip, "dropout", seed=1)
+    filled = processing.smooth(noisy, "butterworth", cutoff=6.0, fill_holds=True)
+    np.testing.assert_array_equal(filled.rotations,
+                                  processing.smooth(fill_holds(noisy), "butterworth", cutoff=6.0).rotations)
+    np.testing.assert_array_equal(filled.translation, fill_holds(noisy).translation)
+    error = [np.linalg.norm(m.positions() - clean, axis=-1).mean()
+             for m in (filled, processing.smooth(noisy, "butterworth", cutoff=6.0))]
+    assert error[0] < error[1]  # the hold and its jump were read as motion
+    with pytest.raises(ValueError, match="fill_holds must be true or false, got 'yes'"):
+        processing.smooth(noisy, "butterworth", fill_holds="yes")
+
+
+def test_the_evaluation_scores_a_method_with_its_held_poses_filled_as_smooth_does():
+    from processing.evaluation.stream import NoiseSpec, make_case, score_cases
+    from processing.evaluation.variants import fitting_clips, parse_variant
+
+    spec = parse_variant("gaussian:sigma=2,fill_holds=true")
+    assert spec.params == {"sigma": 2, "fill_holds": True}
+    # smooth()'s switches are not the method's parameters: no clip is left out for them
+    both = [spec, parse_variant("gaussian:sigma=2,translation=true")]
+    assert fitting_clips(["deepmimic/crawl"], both, 5.0) == (["deepmimic/crawl"], {})
+    cases = [make_case(clip, seed, NoiseSpec.of("dropout"), cache=False)
+             for clip in ("deepmimic/crawl", "deepmimic/walk") for seed in (0, 1)]
+    scores = score_cases(cases, [("gaussian", {"sigma": 2}), ("gaussian", spec.params)])
+    for k, case in enumerate(cases):  # the batched path against each case smoothed alone
+        alone = processing.smooth(case.noisy, "gaussian", sigma=2, fill_holds=True).positions()
+        np.testing.assert_allclose(scores.errors[k, 1, 0],
+                                   np.linalg.norm(alone - case.clean_positions, axis=-1).mean() * 1000, rtol=1e-9)
+    assert (scores.errors[:, 1, 0] < scores.errors[:, 0, 0]).all()

@@ -54,6 +54,26 @@ def test_small_config_resolves_to_the_planned_sets():
     assert plan.training.cut == ("slice", 0, 30)
 
 
+def test_a_variant_may_fill_held_poses_and_the_build_smooths_with_them_filled():
+    import numpy as np
+
+    import processing
+    from processing import noise, smooth
+    from processing.smoothing.holds import fill_holds
+    from processing.stimuli.variants import set_frames, variant_motion
+
+    plan = _parse(_edit("    method: gaussian", "    method: gaussian\n    params: {sigma: 2, fill_holds: true}"))
+    first = plan.sections[0][1][0]
+    variant = next(v for v in first.variants if v.name == "smooth_more")
+    assert variant.params == {"sigma": 2.0, "fill_holds": True}
+    truth = set_frames(first, processing.load(first.source))
+    noisy = noise.apply(truth, "dropout", seed=2)
+    shown = variant_motion(variant, truth, noisy)
+    np.testing.assert_array_equal(shown.rotations, smooth(fill_holds(noisy), "gaussian", sigma=2.0).rotations)
+    assert "fill_holds must be true or false, got 3" in _error(
+        _edit("    method: gaussian", "    method: gaussian\n    params: {fill_holds: 3}"))
+
+
 def test_priority_rule_swaps_priorities_between_sections_and_picks_parameters():
     plan = _parse(SMALL_TEXT)
     jitter, natural = (sets for _, sets in plan.sections)
