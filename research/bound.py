@@ -82,7 +82,7 @@ def bound_rows(clips: Sequence[str], seeds: Sequence[int], params: dict[str, Any
     from processing.evaluation.cases import make_cases, score_motion
     from processing.smoothing.lstm import runtime
     from processing.smoothing.lstm.method import resolve_model
-    from processing.smoothing.lstm.pipeline import denoise_with
+    from processing.smoothing.lstm.pipeline import denoise_with, held_filled
 
     params = dict(params or {})
     full = make_cases(list(clips), "final", list(seeds), noise_params=params)
@@ -107,7 +107,8 @@ def bound_rows(clips: Sequence[str], seeds: Sequence[int], params: dict[str, Any
             s = score_motion(m, case)
             return (s.mpjpe * t, s.aae * (t - 2), *den)
 
-        removed = c.noisy.replace(rotations=denoise_with(model.run, removal, c.noisy))
+        seen = held_filled(c.noisy, removal)
+        removed = seen.replace(rotations=denoise_with(model.run, removal, seen))
         rows["default"].append(row(shipped(removed)))
         rows["clean through its filters"].append(row(shipped(c.clean)))
         rows["runs removed exactly"].append(row(shipped(j.noisy)))

@@ -54,13 +54,15 @@ def _methods(checkpoints: Sequence[str], filters: Sequence[str], hybrid: str | N
     for path in checkpoints:
         methods[f"lstm {path}"] = functools.partial(smooth, method="lstm", checkpoint=path)
         if hybrid:
+            from processing.smoothing.lstm.pipeline import held_filled
             from processing.training.checkpoint import load_cached
             from processing.training.infer import denoise
 
             def net_then_filter(m: Motion, p: str = path) -> Motion:
                 ckpt = load_cached(p)
                 ckpt.check_skeleton(m.skeleton)
-                return smooth(m.replace(rotations=denoise(ckpt.net, ckpt.model, m)), hybrid)
+                seen = held_filled(m, ckpt.model)
+                return smooth(seen.replace(rotations=denoise(ckpt.net, ckpt.model, seen)), hybrid)
 
             methods[f"lstm {path} + {hybrid}"] = net_then_filter
     for name in filters:

@@ -21,15 +21,19 @@ import numpy as np
 from processing import rotations as rot
 from processing.motion import Motion
 
-__all__ = ["held_frames", "fill_holds"]
+__all__ = ["repeated", "held_frames", "fill_holds"]
+
+
+def repeated(*arrays: np.ndarray) -> np.ndarray:
+    """(T,) bool: frames equal to the frame before them in every number of every array (each (T, ...))."""
+    held = np.zeros(len(arrays[0]), dtype=bool)
+    held[1:] = np.logical_and.reduce([np.all((a[1:] == a[:-1]).reshape(len(a) - 1, -1), axis=1) for a in arrays])
+    return held
 
 
 def held_frames(motion: Motion) -> np.ndarray:
     """(T,) bool: frames equal to the frame before them in every rotation (T, J, 4) and the translation (T, 3)."""
-    q, translation = motion.rotations, motion.translation
-    held = np.zeros(motion.n_frames, dtype=bool)
-    held[1:] = np.all(q[1:] == q[:-1], axis=(1, 2)) & np.all(translation[1:] == translation[:-1], axis=1)
-    return held
+    return repeated(motion.rotations, motion.translation)
 
 
 def fill_holds(motion: Motion) -> Motion:

@@ -13,10 +13,10 @@ import numpy as np
 
 from processing import rotations as rot
 from processing.motion import Motion
-from processing.smoothing.holds import fill_holds
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.features import encode
 from processing.smoothing.lstm.inputs import heading_of, network_input, turned_root
+from processing.smoothing.lstm.pipeline import held_filled
 from processing.smoothing.lstm.windows import cut
 from processing.training.augment import augment
 from processing.training.config import TrainConfig
@@ -99,8 +99,7 @@ def make_windows(pairs: list[tuple[Motion, Motion]], model: ModelConfig, stride:
     step = 1 if model.window == "causal" else stride
     noisy, clean = [], []
     for n, c in pairs:
-        if model.fill_holds:  # as at inference (processing.smoothing.lstm.pipeline.denoise_with)
-            n = fill_holds(n)
+        n = held_filled(n, model)  # as at inference
         if model.heading_frame:  # both in the noisy clip's heading frame, as at inference
             inverse = rot.quat_conjugate(heading_of(n, model))
             n, c = turned_root(n, inverse), turned_root(c, inverse)

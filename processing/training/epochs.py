@@ -14,6 +14,7 @@ import torch
 from processing.motion import Motion
 from processing.skeletons import Skeleton
 from processing.smoothing.lstm.config import ModelConfig
+from processing.smoothing.lstm.pipeline import held_filled
 from processing.training.config import TrainConfig
 from processing.training.evaluation import percent_left
 from processing.training.infer import denoise
@@ -104,7 +105,8 @@ def score(net: Net, model: ModelConfig, pairs: list[tuple[Motion, Motion]],
     net.eval()
 
     def smoother(noisy: Motion) -> Motion:
-        out = noisy.replace(rotations=denoise(net, model, noisy))
+        filled = held_filled(noisy, model)  # as at inference (processing.smoothing.lstm.method)
+        out = filled.replace(rotations=denoise(net, model, filled))
         if post_filter:
             from processing.smoothing import smooth
 

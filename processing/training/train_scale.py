@@ -22,9 +22,9 @@ import torch
 
 from processing import noise
 from processing.motion import Motion
-from processing.smoothing.holds import fill_holds
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.descale import scale_input
+from processing.smoothing.lstm.pipeline import held_filled
 from processing.smoothing.lstm.windows import cut
 from processing.training.config import TrainConfig
 from processing.training.data import draw_copy, load_clips
@@ -68,8 +68,7 @@ def scale_windows(clips: list[Motion], model: ModelConfig, train: TrainConfig, r
             if not model.correct_root:
                 weight[:, 0] = 0.0
             pairs.append((noisy, clean))
-            seen = fill_holds(noisy) if model.fill_holds else noisy  # held frames are not scored
-            feats = scale_input(seen, model.destep, model.run_model).features
+            feats = scale_input(held_filled(noisy, model), model.destep, model.run_model).features  # held: not scored
             xs.append(cut(feats, model.seq_len, "centred", stride=step))
             ys.append(cut(target, model.seq_len, "centred", stride=step))
             ws.append(cut(weight, model.seq_len, "centred", stride=step))

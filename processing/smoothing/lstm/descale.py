@@ -29,6 +29,7 @@ import numpy as np
 from processing import rotations as rot
 from processing.motion import Motion
 from processing.noise import clip_heading
+from processing.smoothing.holds import repeated
 from processing.smoothing.lstm.destep import DestepParams, outlier_mask, replace_outliers, run_levels
 
 __all__ = ["INPUTS", "LEVEL_CHANNEL", "LEVEL_GAIN", "TARGET_RANGE", "ROOT_FADE_FRAMES", "ScaleInput", "scale_input",
@@ -119,8 +120,7 @@ def resumed(q: np.ndarray) -> np.ndarray:
     equal to the frame before them (rotations ``q`` (T, J, 4), all joints): a tracker that lost its subject
     repeats the last pose, and the step where it finds the subject again is the motion of the frames it
     missed, not a run's edge."""
-    held = np.zeros(len(q), dtype=bool)
-    held[1:] = np.all(q[1:] == q[:-1], axis=(1, 2))
+    held = repeated(q)
     out = np.zeros(len(q), dtype=bool)
     out[1:] = held[:-1] & ~held[1:]
     return out

@@ -15,8 +15,7 @@ from pathlib import Path
 from processing import resources
 from processing.motion import Motion
 from processing.skeletons import Skeleton
-from processing.smoothing.holds import fill_holds
-from processing.smoothing.lstm.config import ModelConfig
+from processing.smoothing.lstm.pipeline import held_filled
 
 __all__ = ["AUTO", "ANY_MODEL", "DEFAULT_MODELS", "SKELETON_MODELS", "smooth_with_checkpoint", "find_checkpoint",
            "resolve_model"]
@@ -88,7 +87,7 @@ def smooth_with_checkpoint(motion: Motion, checkpoint: str | Path = AUTO) -> Mot
 
         model = runtime.load_cached(path)
         model.check_skeleton(motion.skeleton, where=where)
-        filled = _held_filled(motion, model.model)
+        filled = held_filled(motion, model.model)
         out = filled.replace(rotations=runtime.denoise(model, filled))
         post = model.post_filter
     else:
@@ -100,7 +99,7 @@ def smooth_with_checkpoint(motion: Motion, checkpoint: str | Path = AUTO) -> Mot
                               "(pip install 'jitterlab[train]'), or export it by training again") from None
         ckpt = load_cached(path)
         ckpt.check_skeleton(motion.skeleton, where=where)
-        filled = _held_filled(motion, ckpt.model)
+        filled = held_filled(motion, ckpt.model)
         out = filled.replace(rotations=denoise(ckpt.net, ckpt.model, filled))
         post = ckpt.post_filter
     if post:
@@ -109,8 +108,3 @@ def smooth_with_checkpoint(motion: Motion, checkpoint: str | Path = AUTO) -> Mot
         out = smooth(out, post["method"], **post.get("params", {}))
     return out
 
-
-def _held_filled(motion: Motion, config: ModelConfig) -> Motion:
-    """``motion`` with held frames filled where the model fills them: the pipeline fills the rotations it smooths
-    itself (for direct callers of ``denoise``); here the translation, which it does not return, is filled too."""
-    return fill_holds(motion) if config.fill_holds else motion

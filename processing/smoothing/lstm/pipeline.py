@@ -24,8 +24,8 @@ from processing.smoothing.lstm.features import decode_quats
 from processing.smoothing.lstm.inputs import heading_of, network_input, turned_root
 from processing.smoothing.lstm.windows import cut, cut_context, stitch, stitch_context
 
-__all__ = ["BATCH_WINDOWS", "BATCH_FRAMES", "kept_mask", "denoise_with", "trained_for", "check_skeleton",
-           "cached_loader"]
+__all__ = ["BATCH_WINDOWS", "BATCH_FRAMES", "kept_mask", "held_filled", "denoise_with", "trained_for",
+           "check_skeleton", "cached_loader"]
 
 T = TypeVar("T")
 
@@ -47,9 +47,15 @@ def kept_mask(skeleton: Skeleton, config: ModelConfig) -> np.ndarray:
     return keep
 
 
+def held_filled(motion: Motion, config: ModelConfig) -> Motion:
+    """``motion`` with its held poses filled (rotations and translation) when ``config.fill_holds``: what every
+    caller of :func:`denoise_with` gives it, at inference, in training and in validation alike."""
+    return fill_holds(motion) if config.fill_holds else motion
+
+
 def denoise_with(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, motion: Motion,
                  any_length: bool = True) -> np.ndarray:
-    """Smoothed local rotations of ``motion``.
+    """Smoothed local rotations of ``motion`` (its held poses already filled: :func:`held_filled`).
 
     Parameters
     ----------
@@ -64,8 +70,6 @@ def denoise_with(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, m
     -------
     ndarray, shape (T, J, 4): unit quaternions, unrolled in time.
     """
-    if config.fill_holds:
-        motion = fill_holds(motion)
     if config.target == "scale":
         return _descaled(run, config, motion, any_length)
     q = rot.unroll(motion.rotations, axis=0)
