@@ -36,13 +36,13 @@ import numpy as np
 from processing import resources
 from processing.evaluation.conditions import conditions
 
-__all__ = ["budget", "main"]
+__all__ = ["budget", "main", "without_spline"]
 
 ROWS = ("as shipped", "bias", "jitter", "oracle lam (values)", "oracle lam (acceleration)")
 _GRID = np.exp(np.linspace(-6.0, 12.0, 73))
 
 
-def _without_spline(checkpoint: Path, folder: Path) -> tuple[str, float]:
+def without_spline(checkpoint: Path, folder: Path) -> tuple[str, float]:
     """The checkpoint's pipeline with its filters removed (an .onnx in ``folder``) and its spline's gamma."""
     from processing.training import checkpoint as ck
     from research import swap_config
@@ -91,7 +91,7 @@ def budget(clips: Sequence[str], seeds: Sequence[int], condition: str, checkpoin
     model, params = conditions()[condition]
     sums: dict[str, dict] = {"all": {r: np.zeros(4) for r in ROWS}, "left out": {}}
     with tempfile.TemporaryDirectory(prefix="jitterlab-budget-") as tmp:
-        no_filter, gamma = _without_spline(checkpoint, Path(tmp))
+        no_filter, gamma = without_spline(checkpoint, Path(tmp))
         for case in make_cases(list(clips), model, list(seeds), noise_params=params, tile_seconds=0.0):
             if case.clean.n_frames > CHUNK_FRAMES:
                 sums["left out"][case.clip] = case.clean.n_frames

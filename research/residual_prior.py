@@ -1,0 +1,303 @@
+"""A learned residual after the GCV spline: can a prior of real motion, trained through the forward kinematics,
+take the acceleration error below what the spline leaves? (Round 19's lead for issue 25; not part of the product.)
+
+    python -m research.residual_prior train --bandai DATASET-2/data --split-file research/bandai_dataset2_split.json \
+        --clips 1200 --embedded-seeds 20 --epochs 12 --out build/residual.pt
+    python -m research.residual_prior evaluate build/residual.pt --seeds 10 [--bandai-validation DIR]
+
+``aae_budget`` shows that the AAE the shipped smoothers leave is mostly the real acceleration their spline takes
+away, and that no per-channel choice of the spline's smoothing does better. Here a small per-channel network adds
+a correction to the spline's output ``g``: a stack of dilated 1-D convolutions (:class:`Residual`) reads, for each
+unrolled quaternion channel, the residual ``y - g`` and the spline's shape ``g - mean(g)``, both in units of the
+residual's RMS (so the noise's level does not matter), and its correction is scaled back. It is trained on
+windows of :data:`WINDOW` frames of the shipped pipeline's own input (the checkpoint without its spline, so run
+removal and hold filling are the product's) with the loss taken *in positions*: the joints' acceleration error
+plus ``--mpjpe-weight`` x their position error, through the forward kinematics of each window's skeleton. Data:
+dataset-2's training clips (Bandai Namco, CC BY-NC 4.0) and the embedded training clips (tiled to 5 s), one
+seeded final-noise copy each per seed; never a validation or test clip.
+
+``evaluate`` prints, for the DeepMimic validation split (raw and tiled) and, when given, dataset-2 validation
+clips, the spline's and the spline-plus-residual's % of the noise's MPJPE and AAE and their paired difference with
+its 95 % CI over clips x seeds (``research.targets``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from processing import resources
+from processing.motion import Motion
+
+__all__ = ["WINDOW", "Residual", "corrected", "quaternion_fk", "main"]
+
+WINDOW = 64
+_KEYS = ("F", "G", "X0", "TR", "OFF", "S")
+
+
+class Residual(torch.nn.Module):
+    """Per-channel correction: (N, 2, T) features to (N, T), residual blocks of dilated convolutions.
+
+    Receptive field 1 + 4 (1 + 2 + 4 + 8 + 1) = 65 frames; the output layer starts at zero, so the untrained
+    network is the spline.
+    """
+
+    def __init__(self, width: int = 32, dilations: Sequence[int] = (1, 2, 4, 8, 1)) -> None:
+        super().__init__()
+        self.inp = torch.nn.Conv1d(2, width, 1)
+        self.blocks = torch.nn.ModuleList([torch.nn.Conv1d(width, width, 5, padding=2 * d, dilation=d,
+                                                           padding_mode="replicate") for d in dilations])
+        self.out = torch.nn.Conv1d(width, 1, 1, bias=False)
+        torch.nn.init.zeros_(self.out.weight)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        h = self.inp(x)
+        for block in self.blocks:
+            h = h + torch.nn.functional.gelu(block(h))
+        return self.out(h)[:, 0]
+
+
+def _features(y: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(2, T, C) features and the (C,) scale of channels ``y`` (T, C) and their spline ``g``."""
+    scale = np.sqrt(np.mean((y - g) ** 2, axis=0)) + 1e-6
+    return np.stack([(y - g) / scale, (g - g.mean(axis=0)) / scale]), scale
+
+
+def _spline_input(clean: Motion, noisy: Motion, no_filter: str) -> dict[str, Any]:
+    """What the shipped pipeline's spline sees, its output, and the clean channels sign-aligned to it."""
+    from processing import rotations as rot
+    from processing import smooth
+    from processing.smoothing.gcv import gcv_spline
+
+    seen = smooth(noisy, "lstm", checkpoint=no_filter)
+    q = rot.unroll(seen.rotations, axis=0)
+    n = q.shape[0]
+    y = q.reshape(n, -1)
+    g = gcv_spline(y, seen.fps, gamma=2.0)
+    f, scale = _features(y, g)
+    x0 = clean.rotations * np.sign(np.sum(clean.rotations * q, axis=-1, keepdims=True))
+    return {"seen": seen, "y": y, "F": f, "G": g, "X0": x0.reshape(n, -1), "S": scale}
+
+
+def corrected(net: Residual, y: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """The spline's channels ``g`` (T, C) plus the network's correction (moving channels only)."""
+    moving = np.ptp(y, axis=0) > 1e-9
+    f, scale = _features(y[:, moving], g[:, moving])
+    with torch.no_grad():
+        corr = net(torch.from_numpy(f.transpose(2, 0, 1).astype(np.float32))).numpy().T
+    out = g.copy()
+    out[:, moving] += corr * scale
+    return out
+
+
+def quaternion_fk(q: torch.Tensor, translation: torch.Tensor, offsets: torch.Tensor,
+                  parents: Sequence[int]) -> torch.Tensor:
+    """Positions (B, L, J, 3) from local unit quaternions (B, L, J, 4) scalar-last, root translation (B, L, 3)
+    and each window's offsets (B, J, 3); parents precede children."""
+    def mul(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+        ax, ay, az, aw = a.unbind(-1)
+        bx, by, bz, bw = b.unbind(-1)
+        return torch.stack([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+                            aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz], -1)
+
+    def turn(a: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
+        t = 2.0 * torch.linalg.cross(a[..., :3], v, dim=-1)
+        return v + a[..., 3:] * t + torch.linalg.cross(a[..., :3], t, dim=-1)
+
+    glob: list[torch.Tensor] = []
+    pos: list[torch.Tensor] = []
+    for j, p in enumerate(parents):
+        if p < 0:
+            glob.append(q[:, :, j])
+            pos.append(translation)
+        else:
+            glob.append(mul(glob[p], q[:, :, j]))
+            pos.append(pos[p] + turn(glob[p], offsets[:, None, j].expand_as(translation)))
+    return torch.stack(pos, dim=2)
+
+
+def _windows(pairs: Iterable[tuple[Motion, Motion]], no_filter: str, stride: int) -> dict[str, Any]:
+    """Windows of every (clean, noisy) pair, as tensors, and the skeleton's parents."""
+    out: dict[str, list] = {k: [] for k in _KEYS}
+    parents: list[int] = []
+    for clean, noisy in pairs:
+        s = _spline_input(clean, noisy, no_filter)
+        parents = clean.skeleton.parents.tolist()
+        for st in range(0, clean.n_frames - WINDOW + 1, stride):
+            cut = slice(st, st + WINDOW)
+            for k, v in (("F", s["F"][:, cut]), ("G", s["G"][cut]), ("X0", s["X0"][cut]),
+                         ("TR", clean.translation[cut]), ("OFF", clean.skeleton.offsets), ("S", s["S"])):
+                out[k].append(v)
+    if not out["F"]:
+        raise ValueError(f"no clip of at least {WINDOW} frames to train on")
+    return {**{k: torch.from_numpy(np.array(v, dtype=np.float32)) for k, v in out.items()}, "parents": parents}
+
+
+def _loss(net: Residual, d: dict[str, Any], idx: torch.Tensor, mpjpe_weight: float) -> tuple[torch.Tensor, ...]:
+    n, c = len(idx), d["F"].shape[-1]
+    feats = d["F"][idx].permute(0, 3, 1, 2).reshape(-1, 2, WINDOW)
+    corr = net(feats).reshape(n, c, WINDOW).permute(0, 2, 1) * d["S"][idx][:, None, :]
+    q = (d["G"][idx] + corr).reshape(n, WINDOW, c // 4, 4)
+    q = q / q.norm(dim=-1, keepdim=True)
+    args = (d["TR"][idx], d["OFF"][idx], d["parents"])
+    e = quaternion_fk(q, *args) - quaternion_fk(d["X0"][idx].reshape(q.shape), *args)
+    acc = e[:, 2:] - 2.0 * e[:, 1:-1] + e[:, :-2]
+    aae = torch.sqrt((acc ** 2).sum(-1) + 1e-12).mean()
+    mpjpe = torch.sqrt((e ** 2).sum(-1) + 1e-12).mean()
+    return aae + mpjpe_weight * mpjpe, aae, mpjpe
+
+
+def _training_sets(args: argparse.Namespace, folder: Path) -> list[dict[str, Any]]:
+    from processing import load
+    from processing.evaluation.cases import prepare_clip
+    from processing.noise import apply as apply_noise
+    from processing.splits import default_split
+    from research.aae_budget import without_spline
+
+    names = json.loads(args.split_file.read_text(encoding="utf-8"))["train"]
+    chosen = np.random.default_rng(args.seed).choice(names, min(args.clips, len(names)), replace=False)
+    bandai = without_spline(resources.packaged("bandai_lstm.pt"), folder / "bandai")[0]
+    default = without_spline(resources.packaged("deepmimic_lstm.pt"), folder / "default")[0]
+    clean = [load(str(args.bandai / f)) for f in chosen]
+    sets = [_windows(((m, apply_noise(m, "final", seed=args.seed + i)) for i, m in enumerate(clean)), bandai,
+                     WINDOW // 2)]
+    if args.embedded_seeds:
+        tiled = [prepare_clip(c, 5.0) for c in default_split().train]
+        sets.append(_windows(((m, apply_noise(m, "final", seed=args.seed + 10_000 + 100 * i + k))
+                              for i, m in enumerate(tiled) for k in range(args.embedded_seeds)), default, WINDOW))
+    return sets
+
+
+def train(args: argparse.Namespace) -> int:
+    torch.manual_seed(args.seed)
+    torch.set_num_threads(args.threads)
+    with tempfile.TemporaryDirectory(prefix="jitterlab-residual-") as tmp:
+        sets = _training_sets(args, Path(tmp))
+    net = Residual(args.width)
+    gen = torch.Generator().manual_seed(args.seed)
+    parts = [torch.randperm(len(d["F"]), generator=gen) for d in sets]
+    held = [p[: max(1, len(p) // 20)] for p in parts]  # windows held out of the updates, to watch the loss
+    fit = [p[len(h):] for p, h in zip(parts, held, strict=True)]
+    with torch.no_grad():
+        start = [_loss(net, d, h, args.mpjpe_weight) for d, h in zip(sets, held, strict=True)]
+    weight = [float(start[0][0] / s[0]) for s in start]  # each set's loss in units of the first's, untrained
+    opt = torch.optim.Adam(net.parameters(), 1e-3)
+    steps = len(fit[0]) // args.batch + 1
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, 2e-3, total_steps=args.epochs * steps)
+    t0 = time.perf_counter()
+    for epoch in range(args.epochs):
+        order = fit[0][torch.randperm(len(fit[0]), generator=gen)]
+        for i in range(0, len(order), args.batch):
+            loss = _loss(net, sets[0], order[i:i + args.batch], args.mpjpe_weight)[0]
+            for d, f, w in zip(sets[1:], fit[1:], weight[1:], strict=True):
+                pick = f[torch.randint(len(f), (args.batch // 2,), generator=gen)]
+                loss = loss + w * _loss(net, d, pick, args.mpjpe_weight)[0]
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            sched.step()
+        with torch.no_grad():
+            now = [_loss(net, d, h, args.mpjpe_weight) for d, h in zip(sets, held, strict=True)]
+        shares = [f"AAE {100 * float(n[1] / s[1]):.1f} % / MPJPE {100 * float(n[2] / s[2]):.1f} %"
+                  for n, s in zip(now, start, strict=True)]
+        print(f"epoch {epoch}, held-out windows, of the spline's: " + " | ".join(shares),
+              f"({time.perf_counter() - t0:.0f} s)", flush=True)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    torch.save({"width": args.width, "state": net.state_dict(), "args": {k: str(v) for k, v in vars(args).items()}},
+               args.out)
+    print(f"wrote {args.out} ({sum(p.numel() for p in net.parameters())} weights)")
+    return 0
+
+
+def _case_rows(net: Residual, clips: Sequence[str], seeds: Sequence[int], no_filter: str,
+               tile: float) -> tuple[np.ndarray, np.ndarray]:
+    """(cases, 4) rows as ``research.targets.case_table`` gives them, for the spline and the spline + residual."""
+    from processing import rotations as rot
+    from processing.evaluation.cases import make_cases, score_motion
+    from processing.evaluation.conditions import conditions
+
+    model, params = conditions()["final"]
+    rows: list[list[list[float]]] = [[], []]
+    for case in make_cases(list(clips), model, list(seeds), noise_params=params, tile_seconds=tile):
+        s = _spline_input(case.clean, case.noisy, no_filter)
+        n = case.clean.n_frames
+        for k, channels in enumerate((s["G"], corrected(net, s["y"], s["G"]))):
+            q = rot.normalise(channels.reshape(s["seen"].rotations.shape))
+            sc = score_motion(s["seen"].replace(rotations=q), case)
+            rows[k].append([sc.mpjpe * n, sc.aae * (n - 2), case.noise.mpjpe * n, case.noise.aae * (n - 2)])
+    return np.array(rows[0]), np.array(rows[1])
+
+
+def evaluate(args: argparse.Namespace) -> int:
+    from processing.splits import dataset_files, default_split
+    from research.aae_budget import without_spline
+    from research.targets import _pct, paired_difference
+
+    saved = torch.load(args.model, weights_only=True)
+    net = Residual(int(saved["width"]))
+    net.load_state_dict(saved["state"])
+    net.eval()
+    torch.set_num_threads(args.threads)
+    print("| clips | tiling | spline MPJPE / AAE % | + residual MPJPE / AAE % | difference MPJPE [CI] | "
+          "difference AAE [CI] |\n|---|---|---:|---:|---:|---:|")
+    with tempfile.TemporaryDirectory(prefix="jitterlab-residual-") as tmp:
+        runs = [("DeepMimic validation", list(default_split().validation), "deepmimic_lstm.pt", t)
+                for t in ("raw", "tiled")]
+        if args.bandai_validation:
+            runs.append((f"{args.bandai_validation.name} (every file)", dataset_files(str(args.bandai_validation)),
+                         "bandai_lstm.pt", "raw"))
+        for label, clips, ckpt, tiling in runs:
+            no_filter = without_spline(resources.packaged(ckpt), Path(tmp) / ckpt)[0]
+            spline, residual = _case_rows(net, clips, range(args.seeds), no_filter, 5.0 if tiling == "tiled" else 0.0)
+            a, b = _pct(spline[None])[0], _pct(residual[None])[0]
+            d, ci = paired_difference(residual, spline)
+            print(f"| {label} | {tiling} | {a[0]:.1f} / {a[1]:.1f} | {b[0]:.1f} / {b[1]:.1f} | "
+                  + " | ".join(f"{d[k]:+.2f} [{ci[k][0]:+.2f}, {ci[k][1]:+.2f}]" for k in range(2)) + " |",
+                  flush=True)
+    return 0
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m research.residual_prior", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+    t = sub.add_parser("train", help="train the residual on dataset-2's and the embedded training clips")
+    t.add_argument("--bandai", type=Path, required=True, help="Bandai-Namco-Research-Motiondataset-2/data")
+    t.add_argument("--split-file", type=Path, required=True, help="its split (only 'train' is read)")
+    t.add_argument("--clips", type=int, default=1200, help="training clips drawn (seeded) from the split's train")
+    t.add_argument("--embedded-seeds", type=int, default=20, help="noisy copies of each embedded training clip")
+    t.add_argument("--epochs", type=int, default=12)
+    t.add_argument("--batch", type=int, default=32)
+    t.add_argument("--width", type=int, default=32)
+    t.add_argument("--mpjpe-weight", type=float, default=0.1)
+    t.add_argument("--seed", type=int, default=1000)
+    t.add_argument("--threads", type=int, default=2)
+    t.add_argument("--out", type=Path, required=True)
+    e = sub.add_parser("evaluate", help="the spline against spline + residual on validation clips")
+    e.add_argument("model", type=Path)
+    e.add_argument("--seeds", type=int, default=10)
+    e.add_argument("--bandai-validation", type=Path, help="a folder of dataset-2 validation clips")
+    e.add_argument("--threads", type=int, default=1)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return train(args) if args.command == "train" else evaluate(args)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"residual_prior: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
