@@ -135,15 +135,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--condition", default="final", choices=list(conditions()))
     parser.add_argument("--checkpoint", type=Path, default=resources.packaged("deepmimic_lstm.pt"))
     args = parser.parse_args(argv)
+    clips = [c for s in args.sets for c in getattr(default_split(), s)]
     try:
-        clips = [c for s in args.sets for c in getattr(default_split(), s)]
         clips += [f for spec in args.clips for f in dataset_files(spec)]
-        if not clips:
-            raise ValueError("no clips: give --sets or --clips")
-        print(_table(budget(clips, range(args.seeds), args.condition, args.checkpoint)))
+        table = _table(budget(clips, range(args.seeds), args.condition, args.checkpoint)) if clips else None
     except (ValueError, FileNotFoundError) as exc:
-        print(f"aae_budget: error: {exc}", file=sys.stderr)
-        return 2
+        parser.exit(2, f"aae_budget: error: {exc}\n")
+    if table is None:
+        parser.exit(2, "aae_budget: error: no clips: give --sets or --clips\n")
+    print(table)
     return 0
 
 
