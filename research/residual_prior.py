@@ -72,17 +72,19 @@ def _features(y: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.stack([(y - g) / scale, (g - g.mean(axis=0)) / scale]), scale
 
 
-def _spline_input(clean: Motion, noisy: Motion, no_filter: str) -> dict[str, Any]:
-    """What the shipped pipeline's spline sees, its output, and the clean channels sign-aligned to it."""
+def _spline_input(clean: Motion, noisy: Motion, pipeline: tuple[str, float]) -> dict[str, Any]:
+    """What the shipped pipeline's spline sees, its output, and the clean channels sign-aligned to it;
+    ``pipeline``: the checkpoint without its spline and the spline's gamma (``aae_budget.without_spline``)."""
     from processing import rotations as rot
     from processing import smooth
     from processing.smoothing.gcv import gcv_spline
 
+    no_filter, gamma = pipeline
     seen = smooth(noisy, "lstm", checkpoint=no_filter)
     q = rot.unroll(seen.rotations, axis=0)
     n = q.shape[0]
     y = q.reshape(n, -1)
-    g = gcv_spline(y, seen.fps, gamma=2.0)
+    g = gcv_spline(y, seen.fps, gamma=gamma)
     f, scale = _features(y, g)
     x0 = clean.rotations * np.sign(np.sum(clean.rotations * q, axis=-1, keepdims=True))
     return {"seen": seen, "y": y, "F": f, "G": g, "X0": x0.reshape(n, -1), "S": scale}
@@ -102,7 +104,9 @@ def corrected(net: Residual, y: np.ndarray, g: np.ndarray) -> np.ndarray:
 def quaternion_fk(q: torch.Tensor, translation: torch.Tensor, offsets: torch.Tensor,
                   parents: Sequence[int]) -> torch.Tensor:
     """Positions (B, L, J, 3) from local unit quaternions (B, L, J, 4) scalar-last, root translation (B, L, 3)
-    and each window's offsets (B, J, 3); parents precede children."""
+    and each window's offsets (B, J, 3); parents precede children. Not the training losses' forward kinematics
+    (:func:`processing.training.kinematics.forward_kinematics`): that one takes matrices and one skeleton's
+    offsets, where a batch here mixes windows of clips whose bones may differ in length."""
     def mul(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
         ax, ay, az, aw = a.unbind(-1)
         bx, by, bz, bw = b.unbind(-1)
@@ -125,12 +129,12 @@ def quaternion_fk(q: torch.Tensor, translation: torch.Tensor, offsets: torch.Ten
     return torch.stack(pos, dim=2)
 
 
-def _windows(pairs: Iterable[tuple[Motion, Motion]], no_filter: str, stride: int) -> dict[str, Any]:
+def _windows(pairs: Iterable[tuple[Motion, Motion]], pipeline: tuple[str, float], stride: int) -> dict[str, Any]:
     """Windows of every (clean, noisy) pair, as tensors, and the skeleton's parents."""
     out: dict[str, list] = {k: [] for k in _KEYS}
     parents: list[int] = []
     for clean, noisy in pairs:
-        s = _spline_input(clean, noisy, no_filter)
+        s = _spline_input(clean, noisy, pipeline)
         parents = clean.skeleton.parents.tolist()
         for st in range(0, clean.n_frames - WINDOW + 1, stride):
             cut = slice(st, st + WINDOW)
@@ -165,8 +169,8 @@ def _training_sets(args: argparse.Namespace, folder: Path) -> list[dict[str, Any
 
     names = json.loads(args.split_file.read_text(encoding="utf-8"))["train"]
     chosen = np.random.default_rng(args.seed).choice(names, min(args.clips, len(names)), replace=False)
-    bandai = without_spline(resources.packaged("bandai_lstm.pt"), folder / "bandai")[0]
-    default = without_spline(resources.packaged("deepmimic_lstm.pt"), folder / "default")[0]
+    bandai = without_spline(resources.packaged("bandai_lstm.pt"), folder / "bandai")
+    default = without_spline(resources.packaged("deepmimic_lstm.pt"), folder / "default")
     clean = [load(str(args.bandai / f)) for f in chosen]
     sets = [_windows(((m, apply_noise(m, "final", seed=args.seed + i)) for i, m in enumerate(clean)), bandai,
                      WINDOW // 2)]
@@ -218,7 +222,7 @@ def train(args: argparse.Namespace) -> int:
     return 0
 
 
-def _case_rows(net: Residual, clips: Sequence[str], seeds: Sequence[int], no_filter: str,
+def _case_rows(net: Residual, clips: Sequence[str], seeds: Sequence[int], pipeline: tuple[str, float],
                tile: float) -> tuple[np.ndarray, np.ndarray]:
     """(cases, 4) rows as ``research.targets.case_table`` gives them, for the spline and the spline + residual."""
     from processing import rotations as rot
@@ -228,7 +232,7 @@ def _case_rows(net: Residual, clips: Sequence[str], seeds: Sequence[int], no_fil
     model, params = conditions()["final"]
     rows: list[list[list[float]]] = [[], []]
     for case in make_cases(list(clips), model, list(seeds), noise_params=params, tile_seconds=tile):
-        s = _spline_input(case.clean, case.noisy, no_filter)
+        s = _spline_input(case.clean, case.noisy, pipeline)
         n = case.clean.n_frames
         for k, channels in enumerate((s["G"], corrected(net, s["y"], s["G"]))):
             q = rot.normalise(channels.reshape(s["seen"].rotations.shape))
@@ -256,8 +260,8 @@ def evaluate(args: argparse.Namespace) -> int:
             runs.append((f"{args.bandai_validation.name} (every file)", dataset_files(str(args.bandai_validation)),
                          "bandai_lstm.pt", "raw"))
         for label, clips, ckpt, tiling in runs:
-            no_filter = without_spline(resources.packaged(ckpt), Path(tmp) / ckpt)[0]
-            spline, residual = _case_rows(net, clips, range(args.seeds), no_filter, 5.0 if tiling == "tiled" else 0.0)
+            pipeline = without_spline(resources.packaged(ckpt), Path(tmp) / ckpt)
+            spline, residual = _case_rows(net, clips, range(args.seeds), pipeline, 5.0 if tiling == "tiled" else 0.0)
             a, b = _pct(spline[None])[0], _pct(residual[None])[0]
             d, ci = paired_difference(residual, spline)
             print(f"| {label} | {tiling} | {a[0]:.1f} / {a[1]:.1f} | {b[0]:.1f} / {b[1]:.1f} | "

@@ -29,10 +29,10 @@ import torch
 
 from processing import noise
 from processing.motion import Motion
-from processing.smoothing.holds import fill_holds
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.descale import INPUTS, scale_input
 from processing.smoothing.lstm.geometry import GEOMETRY, body_size, joint_geometry, per_joint
+from processing.smoothing.lstm.pipeline import held_filled
 from processing.smoothing.lstm.windows import cut
 from processing.training.augment import augment
 from processing.training.config import TrainConfig
@@ -64,13 +64,13 @@ def _load(names: list[str]) -> list[Motion]:
     return [load_smpl(n) if n.startswith(PREFIX) else processing.load(n) for n in names]
 
 
-def joint_windows(clean: Motion, spec: dict[str, Any], seed: int, seq_len: int, destep: dict[str, float] | None,
-                  run_model: dict[str, int | float] | None = None,
-                  fill: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def joint_windows(clean: Motion, spec: dict[str, Any], seed: int,
+                  model: ModelConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One noisy copy of ``clean`` as per-joint training sequences: x (M, L, INPUTS + GEOMETRY), the true
-    log-factors y (M, L) and their weights w (M, L); windows every ``seq_len // 2`` frames. ``destep`` and
-    ``run_model`` as in :func:`processing.smoothing.lstm.descale.scale_input`; ``fill``: the noisy copy's held
-    poses filled first (``ModelConfig.fill_holds``; held frames are not scored)."""
+    log-factors y (M, L) and their weights w (M, L); windows of ``model.seq_len`` every half of it. The input
+    is what inference sees: held poses filled when ``model.fill_holds`` (:func:`held_filled`; held frames are
+    not scored), runs found by ``model.destep`` and ``model.run_model``
+    (:func:`processing.smoothing.lstm.descale.scale_input`)."""
     params = dict(spec.get("params", {}))
     noisy, lost = noise.apply_with_mask(clean, spec["model"], seed=seed, **params)
     scaled = noise.apply(clean, spec["model"], seed=seed, **{**params, "jitter_mean": 0.0, "jitter_sd": 0.0})
@@ -80,8 +80,9 @@ def joint_windows(clean: Motion, spec: dict[str, Any], seed: int, seq_len: int, 
     height = float(np.ptp(rest_positions(clean.skeleton)[:, 1])) or body_size(clean.skeleton)
     weight = weight * (lever(clean.skeleton) / height)[None].astype(np.float32)
     t, j = target.shape
-    feats = scale_input(fill_holds(noisy) if fill else noisy, destep, run_model).features.reshape(t, j, INPUTS)
+    feats = scale_input(held_filled(noisy, model), model.destep, model.run_model).features.reshape(t, j, INPUTS)
     joined = np.concatenate([feats, np.broadcast_to(joint_geometry(clean.skeleton)[None], (t, j, GEOMETRY))], -1)
+    seq_len = model.seq_len
     step = seq_len // 2
     x = per_joint(np.asarray(cut(joined.reshape(t, -1), seq_len, "centred", stride=step), dtype=np.float32),
                   INPUTS + GEOMETRY)
@@ -102,8 +103,7 @@ def _epoch(groups: list[tuple[list[Motion], int, float, tuple[float, float] | No
                                 tile_seconds=tile)
                 seed = int(rng.integers(2**31 - 1))
                 spec = train.noise_mix[int(rng.integers(len(train.noise_mix)))] if train.noise_mix else train.noise
-                x, y, w = joint_windows(clean, spec, seed, model.seq_len, model.destep, model.run_model,
-                                        model.fill_holds)
+                x, y, w = joint_windows(clean, spec, seed, model)
                 xs.append(x)
                 ys.append(y)
                 ws.append(w)
