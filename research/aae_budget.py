@@ -4,11 +4,13 @@ best any per-channel smoothing could do.
     python -m research.aae_budget [--sets validation] [--seeds 5] [--condition final]
     python -m research.aae_budget --sets --clips DIR --checkpoint processing/models/bandai_lstm.pt
 
-The shipped learned smoothers end in one GCV spline (``spline_gcv``) on the unrolled quaternion channels. For
-each case (clip x noise seed, clips as they are, no tiling) this runs the checkpoint's pipeline without that
-spline (``research.swap_config`` with ``filters: []``), so ``y`` is what the spline sees, and splits its error:
+The shipped learned smoothers end in one GCV spline on the unrolled quaternion channels (``spline_gcv``, or
+``spline_prior``: the spline, then a learned correction). For each case (clip x noise seed, clips as they
+are, no tiling) this runs the checkpoint's pipeline without that filter (``research.swap_config`` with
+``filters: []``), so ``y`` is what the spline sees, and splits the spline's error:
 
-- **as shipped**: the spline at the ``lam`` GCV picks per channel (the checkpoint's output);
+- **spline**: the spline at the ``lam`` GCV picks per channel (the checkpoint's output where it ends in
+  ``spline_gcv``; ``spline_prior`` adds its correction to this);
 - **bias**: the same linear smoother (each channel's ``lam`` kept) applied to the clean channels, i.e. the real
   motion the spline smooths away;
 - **jitter**: the clean channels plus the smoothed noise, i.e. the noise the spline lets through;
@@ -38,7 +40,7 @@ from processing.evaluation.conditions import conditions
 
 __all__ = ["budget", "main", "without_spline"]
 
-ROWS = ("as shipped", "bias", "jitter", "oracle lam (values)", "oracle lam (acceleration)")
+ROWS = ("spline", "bias", "jitter", "oracle lam (values)", "oracle lam (acceleration)")
 _GRID = np.exp(np.linspace(-6.0, 12.0, 73))
 
 
@@ -48,14 +50,18 @@ def without_spline(checkpoint: Path, folder: Path) -> tuple[str, float]:
     from research import swap_config
 
     filters = ck.load(checkpoint).model.filters
-    if [f["method"] for f in filters] != ["spline_gcv"]:
-        raise ValueError(f"{checkpoint}: its filters must be one spline_gcv, got {[f['method'] for f in filters]}")
+    if [f["method"] for f in filters] not in (["spline_gcv"], ["spline_prior"]):
+        raise ValueError(f"{checkpoint}: its filters must be one spline_gcv or spline_prior, "
+                         f"got {[f['method'] for f in filters]}")
     out = folder / "no_filter.pt"
     with contextlib.redirect_stdout(io.StringIO()):  # its "wrote ..." names a temporary file
         written = swap_config.main([str(checkpoint), str(out), "--model", '{"filters": []}'])
     if written != 0:
         raise ValueError(f"{checkpoint}: could not write it without its filters")
-    return str(out.with_suffix(".onnx")), float(filters[0].get("params", {}).get("gamma", 1.4))
+    from processing.smoothing import get
+
+    default = next(p.default for p in get(filters[0]["method"]).params if p.name == "gamma")
+    return str(out.with_suffix(".onnx")), float(filters[0].get("params", {}).get("gamma", default))
 
 
 def _versions(y: np.ndarray, clean: np.ndarray, gamma: float) -> dict[str, np.ndarray]:
@@ -75,7 +81,7 @@ def _versions(y: np.ndarray, clean: np.ndarray, gamma: float) -> dict[str, np.nd
     cols = np.arange(y.shape[1])
     best_values = np.sum(err ** 2, axis=1).argmin(axis=0)
     best_acc = np.sum(np.diff(err, 2, axis=1) ** 2, axis=1).argmin(axis=0)
-    return {"as shipped": shipped, "bias": smoother(clean), "jitter": clean + smoother(y - clean),
+    return {"spline": shipped, "bias": smoother(clean), "jitter": clean + smoother(y - clean),
             "oracle lam (values)": on_grid[best_values, :, cols].T,
             "oracle lam (acceleration)": on_grid[best_acc, :, cols].T}
 
@@ -114,7 +120,7 @@ def _table(sums: dict[str, dict]) -> str:
     lines = ["| clips | " + " | ".join(f"{r}: MPJPE / AAE %" for r in ROWS) + " |",
              "|---|" + "---:|" * len(ROWS)]
     for clip, rows in sums.items():
-        if clip == "left out" or not rows["as shipped"][2]:
+        if clip == "left out" or not rows["spline"][2]:
             continue
         cells = [f"{100 * v[0] / v[2]:.1f} / {100 * v[1] / v[3]:.1f}" for v in (rows[r] for r in ROWS)]
         lines.append(f"| {clip} | " + " | ".join(cells) + " |")

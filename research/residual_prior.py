@@ -1,24 +1,35 @@
-"""A learned residual after the GCV spline: can a prior of real motion, trained through the forward kinematics,
-take the acceleration error below what the spline leaves? (Round 19's lead for issue 25; not part of the product.)
+"""A learned residual after the GCV spline: a prior of real motion, trained through the forward kinematics,
+that takes the acceleration error below what the spline leaves. Round 19's lead for issue 25; since round 20
+the network of the product's ``spline_prior`` filter (``processing/smoothing/prior.py``), which the DeepMimic
+default ends in.
 
-    python -m research.residual_prior train --bandai DATASET-2/data --split-file research/bandai_dataset2_split.json \
-        --clips 1200 --embedded-seeds 20 --epochs 12 --out build/residual.pt
-    python -m research.residual_prior evaluate build/residual.pt --seeds 10 [--bandai-validation DIR]
+    python -m research.retarget --data DATASET-2/data --split research/bandai_dataset2_split.json \
+        --clips 2612 --out-dir build/retarget
+    python -m research.residual_prior train --retargeted build/retarget --half-rate --noise-seeds 2 \
+        --embedded-seeds 40 --epochs 8 --width 16 --threads 1 --out build/prior.pt
+    python -m research.residual_prior evaluate build/prior.pt --seeds 10 [--bandai-validation DIR]
+    python -m research.residual_prior export build/prior.pt --out processing/models/deepmimic_prior.onnx \
+        --licence "..."
+    (round 19: ``train --bandai DATASET-2/data --split-file research/bandai_dataset2_split.json --clips 1200``)
 
 ``aae_budget`` shows that the AAE the shipped smoothers leave is mostly the real acceleration their spline takes
 away, and that no per-channel choice of the spline's smoothing does better. Here a small per-channel network adds
 a correction to the spline's output ``g``: a stack of dilated 1-D convolutions (:class:`Residual`) reads, for each
 unrolled quaternion channel, the residual ``y - g`` and the spline's shape ``g - mean(g)``, both in units of the
-residual's RMS (so the noise's level does not matter), and its correction is scaled back. It is trained on
-windows of :data:`WINDOW` frames of the shipped pipeline's own input (the checkpoint without its spline, so run
-removal and hold filling are the product's) with the loss taken *in positions*: the joints' acceleration error
-plus ``--mpjpe-weight`` x their position error, through the forward kinematics of each window's skeleton. Data:
-dataset-2's training clips (Bandai Namco, CC BY-NC 4.0) and the embedded training clips (tiled to 5 s), one
-seeded final-noise copy each per seed; never a validation or test clip.
+residual's RMS (so the noise's level does not matter; :func:`processing.smoothing.prior.features`), and its
+correction is scaled back. It is trained on windows of :data:`WINDOW` frames of the shipped pipeline's own input
+(the checkpoint without its spline, so run removal and hold filling are the product's) with the loss taken *in
+positions*: the joints' acceleration error plus ``--mpjpe-weight`` x their position error, through the forward
+kinematics of each window's skeleton. Data: dataset-2's training clips (Bandai Namco, CC BY-NC 4.0) as they are
+(``--bandai``, through ``bandai_lstm``'s pipeline) or moved onto the DeepMimic humanoid (``--retargeted``, the
+output of ``research.retarget``, which reads the split's training part only; through the default's pipeline),
+``--half-rate`` copies of half of them (faster motion per frame, as the 24-30 fps DeepMimic clips have), and
+the embedded training clips (tiled to 5 s), ``--noise-seeds`` / ``--embedded-seeds`` seeded final-noise copies
+of each; never a validation or test clip.
 
 ``evaluate`` prints, for the DeepMimic validation split (raw and tiled) and, when given, dataset-2 validation
 clips, the spline's and the spline-plus-residual's % of the noise's MPJPE and AAE and their paired difference with
-its 95 % CI over clips x seeds (``research.targets``).
+its 95 % CI over clips x seeds (``research.targets``). ``export`` writes the network as ONNX for ``spline_prior``.
 """
 
 from __future__ import annotations
@@ -67,9 +78,12 @@ class Residual(torch.nn.Module):
 
 
 def _features(y: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(2, T, C) features and the (C,) scale of channels ``y`` (T, C) and their spline ``g``."""
-    scale = np.sqrt(np.mean((y - g) ** 2, axis=0)) + 1e-6
-    return np.stack([(y - g) / scale, (g - g.mean(axis=0)) / scale]), scale
+    """(2, T, C) features and the (C,) scale of channels ``y`` (T, C) and their spline ``g``: the product's
+    (:func:`processing.smoothing.prior.features`), channel-last for cutting windows."""
+    from processing.smoothing.prior import features
+
+    f, scale = features(y, g)
+    return f.transpose(1, 2, 0), scale
 
 
 def _spline_input(clean: Motion, noisy: Motion, pipeline: tuple[str, float]) -> dict[str, Any]:
@@ -92,10 +106,12 @@ def _spline_input(clean: Motion, noisy: Motion, pipeline: tuple[str, float]) -> 
 
 def corrected(net: Residual, y: np.ndarray, g: np.ndarray) -> np.ndarray:
     """The spline's channels ``g`` (T, C) plus the network's correction (moving channels only)."""
+    from processing.smoothing.prior import features
+
     moving = np.ptp(y, axis=0) > 1e-9
-    f, scale = _features(y[:, moving], g[:, moving])
+    f, scale = features(y[:, moving], g[:, moving])
     with torch.no_grad():
-        corr = net(torch.from_numpy(f.transpose(2, 0, 1).astype(np.float32))).numpy().T
+        corr = net(torch.from_numpy(f)).numpy().T
     out = g.copy()
     out[:, moving] += corr * scale
     return out
@@ -160,21 +176,46 @@ def _loss(net: Residual, d: dict[str, Any], idx: torch.Tensor, mpjpe_weight: flo
     return aae + mpjpe_weight * mpjpe, aae, mpjpe
 
 
-def _training_sets(args: argparse.Namespace, folder: Path) -> list[dict[str, Any]]:
+def _clip_sets(args: argparse.Namespace, folder: Path) -> list[tuple[list[Motion], tuple[str, float]]]:
+    """The motion clips to train on, each list with the pipeline whose input it is: dataset-2's training clips
+    (``--bandai``, the Bandai Namco skeleton's model) and clips retargeted onto the DeepMimic humanoid
+    (``--retargeted``, the default's), with ``--half-rate`` copies of every other clip of 128 frames or more."""
     from processing import load
+    from processing.splits import dataset_files
+    from research.aae_budget import without_spline
+
+    found = []
+    if args.bandai:
+        if args.split_file is None:
+            raise ValueError("--bandai needs --split-file (its 'train' list)")
+        names = json.loads(args.split_file.read_text(encoding="utf-8"))["train"]
+        chosen = np.random.default_rng(args.seed).choice(names, min(args.clips or len(names), len(names)),
+                                                         replace=False)
+        found.append(([load(str(args.bandai / f)) for f in chosen],
+                      without_spline(resources.packaged("bandai_lstm.pt"), folder / "bandai")))
+    if args.retargeted:
+        files = dataset_files(str(args.retargeted))[: args.clips]
+        found.append(([load(f) for f in files], without_spline(resources.packaged("deepmimic_lstm.pt"),
+                                                               folder / "default")))
+    if not found:
+        raise ValueError("give --bandai or --retargeted (or both): clips to train on")
+    if args.half_rate:
+        found = [(clips + [m.replace(rotations=m.rotations[::2], translation=m.translation[::2], fps=m.fps / 2)
+                           for m in clips[::2] if m.n_frames >= 2 * WINDOW], pipe) for clips, pipe in found]
+    return found
+
+
+def _training_sets(args: argparse.Namespace, folder: Path) -> list[dict[str, Any]]:
     from processing.evaluation.cases import prepare_clip
     from processing.noise import apply as apply_noise
     from processing.splits import default_split
     from research.aae_budget import without_spline
 
-    names = json.loads(args.split_file.read_text(encoding="utf-8"))["train"]
-    chosen = np.random.default_rng(args.seed).choice(names, min(args.clips, len(names)), replace=False)
-    bandai = without_spline(resources.packaged("bandai_lstm.pt"), folder / "bandai")
-    default = without_spline(resources.packaged("deepmimic_lstm.pt"), folder / "default")
-    clean = [load(str(args.bandai / f)) for f in chosen]
-    sets = [_windows(((m, apply_noise(m, "final", seed=args.seed + i)) for i, m in enumerate(clean)), bandai,
-                     WINDOW // 2)]
+    sets = [_windows(((m, apply_noise(m, "final", seed=args.seed + 7919 * k + i))
+                      for k in range(args.noise_seeds) for i, m in enumerate(clips)), pipe, WINDOW // 2)
+            for clips, pipe in _clip_sets(args, folder)]
     if args.embedded_seeds:
+        default = without_spline(resources.packaged("deepmimic_lstm.pt"), folder / "embedded")
         tiled = [prepare_clip(c, 5.0) for c in default_split().train]
         sets.append(_windows(((m, apply_noise(m, "final", seed=args.seed + 10_000 + 100 * i + k))
                               for i, m in enumerate(tiled) for k in range(args.embedded_seeds)), default, WINDOW))
@@ -270,14 +311,46 @@ def evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def export(args: argparse.Namespace) -> int:
+    """Write a trained residual as the ONNX network of the product's ``spline_prior`` filter, its training
+    command's arguments and its data's licence in the file's metadata (key ``jitterlab``)."""
+    import warnings
+
+    import onnx
+
+    from processing.training.export import OPSET
+
+    saved = torch.load(args.model, weights_only=True)
+    net = Residual(int(saved["width"]))
+    net.load_state_dict(saved["state"])
+    net.eval()
+    with warnings.catch_warnings():  # the TorchScript exporter's deprecation; tests compare the graph with torch
+        warnings.simplefilter("ignore")
+        torch.onnx.export(net, (torch.zeros(2, 2, WINDOW),), str(args.out), input_names=["features"],
+                          output_names=["correction"], opset_version=OPSET, dynamo=False,
+                          dynamic_axes={"features": {0: "channels", 2: "frames"},
+                                        "correction": {0: "channels", 1: "frames"}})
+    model = onnx.load(str(args.out))
+    meta = {"format": "jitterlab-spline-prior/1", "weights": sum(p.numel() for p in net.parameters()),
+            "training": saved.get("args", {}), "licence": args.licence}
+    onnx.helper.set_model_props(model, {"jitterlab": json.dumps(meta, sort_keys=True)})
+    onnx.save(model, str(args.out))
+    print(f"wrote {args.out}")
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m research.residual_prior", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     t = sub.add_parser("train", help="train the residual on dataset-2's and the embedded training clips")
-    t.add_argument("--bandai", type=Path, required=True, help="Bandai-Namco-Research-Motiondataset-2/data")
-    t.add_argument("--split-file", type=Path, required=True, help="its split (only 'train' is read)")
-    t.add_argument("--clips", type=int, default=1200, help="training clips drawn (seeded) from the split's train")
+    t.add_argument("--bandai", type=Path, help="Bandai-Namco-Research-Motiondataset-2/data")
+    t.add_argument("--split-file", type=Path, help="its split (only 'train' is read)")
+    t.add_argument("--retargeted", type=Path,
+                   help="a folder of clips moved onto the DeepMimic humanoid (`python -m research.retarget`)")
+    t.add_argument("--clips", type=int, help="at most this many clips of each (dataset-2: a seeded draw)")
+    t.add_argument("--half-rate", action="store_true", help="also every other clip at half its frame rate")
+    t.add_argument("--noise-seeds", type=int, default=1, help="noisy copies of each of those clips")
     t.add_argument("--embedded-seeds", type=int, default=20, help="noisy copies of each embedded training clip")
     t.add_argument("--epochs", type=int, default=12)
     t.add_argument("--batch", type=int, default=32)
@@ -291,13 +364,17 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--seeds", type=int, default=10)
     e.add_argument("--bandai-validation", type=Path, help="a folder of dataset-2 validation clips")
     e.add_argument("--threads", type=int, default=1)
+    x = sub.add_parser("export", help="write a trained residual as the spline_prior filter's ONNX network")
+    x.add_argument("model", type=Path)
+    x.add_argument("--out", type=Path, required=True)
+    x.add_argument("--licence", required=True, help="the licence of the data it learned from, recorded in the file")
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return train(args) if args.command == "train" else evaluate(args)
+        return {"train": train, "evaluate": evaluate, "export": export}[args.command](args)
     except (ValueError, FileNotFoundError) as exc:
         print(f"residual_prior: error: {exc}", file=sys.stderr)
         return 2

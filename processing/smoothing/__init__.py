@@ -5,7 +5,7 @@ package registers the classical filters (numpy and scipy only). ``"lstm"`` is re
 loads only when that method is used.
 """
 
-from processing.smoothing import classical, gcv, modern, spline  # noqa: F401  (registers the built-in methods)
+from processing.smoothing import classical, gcv, modern, prior, spline  # noqa: F401  (registers the built-in methods)
 from processing.smoothing.apply import smooth, smooth_channels
 from processing.smoothing.registry import Method, Param, get, names, register, register_lazy, resolve
 

@@ -270,6 +270,7 @@ _RANGES = {
     "savgol": {}, "gaussian": {"sigma": (0.1, 20.0)},
     "one_euro": {"min_cutoff": (0.01, 30.0), "beta": (0.0, 100.0), "d_cutoff": (0.01, 30.0)},
     "butterworth": {"cutoff": (0.1, 14.9)}, "spline_gcv": {"gamma": (1.0, 10.0)},
+    "spline_prior": {"gamma": (1.0, 10.0)},
 }
 
 

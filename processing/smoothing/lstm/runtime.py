@@ -10,7 +10,6 @@ stimuli needs only this file, numpy, scipy and onnxruntime. Its output equals th
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,13 +19,12 @@ import numpy as np
 from processing.motion import Motion
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.pipeline import cached_loader, check_skeleton, denoise_with
+from processing.smoothing.onnx_threads import THREADS_ENV, threads_from_env
 
 __all__ = ["FORMAT", "META_KEY", "THREADS_ENV", "OnnxModel", "load", "load_cached", "threads_from_env", "denoise"]
 
 FORMAT = "jitterlab-smoother-onnx/1"
 META_KEY = "jitterlab"
-# onnxruntime's intra-op threads when ``load`` is not told: one unless this variable says more (a positive integer).
-THREADS_ENV = "JITTERLAB_ONNX_THREADS"
 
 
 @dataclass(frozen=True)
@@ -52,14 +50,6 @@ class OnnxModel:
     def run(self, windows: np.ndarray) -> np.ndarray:
         """(N, L, C * F) float32 windows -> (N, L, F) network outputs."""
         return self.session.run(None, {"x": np.ascontiguousarray(windows, dtype=np.float32)})[0]
-
-
-def threads_from_env() -> int:
-    """The intra-op thread count :data:`THREADS_ENV` asks for, 1 when it is unset."""
-    raw = os.environ.get(THREADS_ENV, "1").strip()
-    if not raw.isdigit() or int(raw) < 1:
-        raise ValueError(f"{THREADS_ENV} must be a positive integer, got {raw!r}")
-    return int(raw)
 
 
 def load(path: str | Path, threads: int | None = None) -> OnnxModel:
