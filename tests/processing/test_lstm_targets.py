@@ -31,8 +31,10 @@ def test_paired_difference_is_the_difference_of_the_pooled_percentages_with_its_
 
 
 def test_baseline_column_of_a_checkpoint_against_itself_is_zero(capsys):
+    from processing.smoothing.lstm.method import DEFAULT_MODELS
+
     code = main(["--seeds", "1", "--sets", "test", "--conditions", "final",
-                 "--baseline", "deepmimic_lstm.onnx"])
+                 "--baseline", DEFAULT_MODELS["deepmimic_humanoid"]])
     assert code == 0
     row = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| test split")][0]
     assert row.endswith("| +0.00 [+0.00, +0.00] | +0.00 [+0.00, +0.00] |")

@@ -23,8 +23,9 @@ __all__ = ["AUTO", "ANY_MODEL", "DEFAULT_MODELS", "SKELETON_MODELS", "smooth_wit
 AUTO = "auto"
 # The default learned smoother of each built-in skeleton, shipped as package data (processing/models/README.md),
 # kept where it beats the any-skeleton model on that skeleton's validation clips; every other skeleton gets
-# ANY_MODEL.
-DEFAULT_MODELS = {"deepmimic_humanoid": "deepmimic_lstm.onnx", "smpl22": "smpl_lstm.onnx"}
+# ANY_MODEL. The DeepMimic humanoid's ends in the learned spline_prior (CC BY-NC 4.0 through its data);
+# deepmimic_lstm.onnx is the same pipeline with the plain GCV spline, on MIT/zlib data only.
+DEFAULT_MODELS = {"deepmimic_humanoid": "deepmimic_prior_lstm.onnx", "smpl22": "smpl_lstm.onnx"}
 ANY_MODEL = "any_lstm.onnx"
 # Any-skeleton networks trained on one file skeleton, which "auto" picks for a motion whose joint names and
 # parents are the ones the model records (a BVH file's skeleton has no name of its own): trained, they beat
