@@ -10,7 +10,8 @@ with the noise mix (``research/residual_prior.py``; ``processing/models/README.m
 which licence); its output layer starts at zero, so an untrained one is the spline.
 
 The network runs from its ONNX export through onnxruntime, every channel of the clip in one call. Channels
-that do not move (a fixed joint's) are the spline's unchanged.
+that do not move (a fixed joint's) are the spline's unchanged; each joint's quaternion is given the sign with
+``w >= 0`` on the first frame first, so ``q`` and ``-q`` give the same rotations.
 """
 
 from __future__ import annotations
@@ -84,13 +85,26 @@ def spline_prior(x: np.ndarray, fps: float, *, gamma: float, weights: str) -> np
     ndarray, shape (T, C)
     """
     session = load_network(weights)
-    g = gcv_spline(x, fps, gamma=gamma)
-    moving = np.ptp(x, axis=0) > 1e-9
+    # q and -q are one rotation, but the network is not odd: each joint's four channels are turned to the sign
+    # with w >= 0 on the first frame (what the learned smoothers' pipeline gives, and so what it was trained
+    # on) and back, so that the output does not depend on the input's sign.
+    sign = _canonical_sign(x)
+    y = x * sign
+    g = gcv_spline(y, fps, gamma=gamma)
+    moving = np.ptp(y, axis=0) > 1e-9
     out = g.copy()
     if moving.any():
-        f, scale = features(x[:, moving], g[:, moving])
+        f, scale = features(y[:, moving], g[:, moving])
         out[:, moving] += session.run(None, {"features": f})[0].T * scale
-    return out
+    return out * sign
+
+
+def _canonical_sign(x: np.ndarray) -> np.ndarray:
+    """(C,) +-1: for unrolled quaternion channels (C = 4 J, scalar last) each joint's sign that makes its first
+    frame's w non-negative; all ones for other channels (a translation, C = 3)."""
+    if x.shape[1] % 4:
+        return np.ones(x.shape[1])
+    return np.repeat(np.where(x[0, 3::4] < 0, -1.0, 1.0), 4)
 
 
 def _check(p: dict, n_frames: int, fps: float) -> None:

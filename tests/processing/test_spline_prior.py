@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import torch
 
+import processing
 from processing import resources, smooth
 from processing.evaluation.cases import make_cases
 from processing.evaluation.conditions import conditions
@@ -23,9 +24,11 @@ def _exported(net: Residual, tmp_path, name: str) -> str:
 
 
 def _channels(seed: int) -> np.ndarray:
+    """(150, 8): two joints' channels, each with w > 0 on the first frame (the sign the filter keeps)."""
     rng = np.random.default_rng(seed)
     y = np.cumsum(rng.normal(size=(150, 8)), axis=0) * 0.02 + rng.normal(scale=0.01, size=(150, 8))
-    y[:, 3] = 0.25  # a fixed joint's channel
+    y[:, [3, 7]] += 1.0 - y[0, [3, 7]]
+    y[:, 2] = 0.25  # a fixed joint's channel
     return y
 
 
@@ -39,8 +42,19 @@ def test_onnx_network_is_torchs_and_moves_only_moving_channels(tmp_path):
     # The reference: torch's Conv1d with replicated padding on the same features (research.residual_prior).
     want = corrected(net, y, gcv_spline(y, 30, gamma=2.0))
     np.testing.assert_allclose(got, want, atol=1e-6)
-    assert np.abs(got - gcv_spline(y, 30, gamma=2.0))[:, [0, 1, 2, 4, 5, 6, 7]].min(axis=0).max() > 0
-    np.testing.assert_array_equal(got[:, 3], gcv_spline(y, 30, gamma=2.0)[:, 3])
+    assert np.abs(got - gcv_spline(y, 30, gamma=2.0))[:, [0, 1, 3, 4, 5, 6, 7]].max(axis=0).min() > 0
+    np.testing.assert_array_equal(got[:, 2], gcv_spline(y, 30, gamma=2.0)[:, 2])
+
+
+def test_the_sign_of_a_quaternion_does_not_change_the_rotations():
+    # q and -q are the same rotation: flipping one joint's sign flips that joint's output and nothing else.
+    m = processing.load("deepmimic/kick")
+    flipped = m.rotations.copy()
+    flipped[:, 1:4] *= -1.0
+    a = smooth(m, "spline_prior").rotations
+    b = smooth(m.replace(rotations=flipped), "spline_prior").rotations
+    np.testing.assert_allclose(np.abs(np.sum(a * b, axis=-1)), 1.0, atol=1e-12)
+    assert np.abs(smooth(m, "spline_prior").rotations - smooth(m, "spline_gcv", gamma=2.0).rotations).max() > 1e-4
 
 
 def test_untrained_network_is_the_gcv_spline(tmp_path):
