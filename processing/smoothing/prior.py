@@ -24,7 +24,7 @@ import numpy as np
 
 from processing import resources
 from processing.smoothing.gcv import gcv_spline
-from processing.smoothing.onnx_threads import threads_from_env
+from processing.smoothing.onnx_session import open_session, threads_from_env
 from processing.smoothing.registry import Method, Param, register
 
 __all__ = ["DEFAULT_WEIGHTS", "load_network", "features", "spline_prior"]
@@ -34,16 +34,7 @@ DEFAULT_WEIGHTS = "deepmimic_prior.onnx"
 
 @lru_cache(maxsize=4)
 def _session(path: str, threads: int) -> Any:
-    import onnxruntime as ort
-
-    options = ort.SessionOptions()
-    options.intra_op_num_threads = threads
-    options.inter_op_num_threads = 1
-    options.log_severity_level = 3
-    try:
-        session = ort.InferenceSession(path, options, providers=["CPUExecutionProvider"])
-    except Exception as exc:  # onnxruntime raises its own Fail / InvalidGraph / InvalidArgument types
-        raise ValueError(f"{path}: not a readable ONNX model ({type(exc).__name__})") from None
+    session = open_session(path, threads)
     inputs = session.get_inputs()
     if len(inputs) != 1 or inputs[0].name != "features" or len(inputs[0].shape) != 3 or inputs[0].shape[1] != 2:
         raise ValueError(f"{path}: not a spline_prior network (one input 'features' of shape (C, 2, T))")

@@ -19,7 +19,7 @@ import numpy as np
 from processing.motion import Motion
 from processing.smoothing.lstm.config import ModelConfig
 from processing.smoothing.lstm.pipeline import cached_loader, check_skeleton, denoise_with
-from processing.smoothing.onnx_threads import THREADS_ENV, threads_from_env
+from processing.smoothing.onnx_session import THREADS_ENV, open_session, threads_from_env
 
 __all__ = ["FORMAT", "META_KEY", "THREADS_ENV", "OnnxModel", "load", "load_cached", "threads_from_env", "denoise"]
 
@@ -62,22 +62,11 @@ def load(path: str | Path, threads: int | None = None) -> OnnxModel:
     threads = threads_from_env() if threads is None else threads
     if not isinstance(threads, int) or isinstance(threads, bool) or threads < 1:
         raise ValueError(f"threads must be a positive integer, got {threads!r}")
-    try:
-        import onnxruntime as ort
-    except ImportError:
-        raise ImportError("running a learned smoother needs onnxruntime: pip install 'jitterlab[process]'") from None
     path = Path(path)
     where = str(path)
     if not path.is_file():
         raise FileNotFoundError(f"{where}: no such model file")
-    options = ort.SessionOptions()
-    options.intra_op_num_threads = threads
-    options.inter_op_num_threads = 1
-    options.log_severity_level = 3
-    try:
-        session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
-    except Exception as exc:  # onnxruntime raises its own Fail / InvalidGraph / InvalidArgument types
-        raise ValueError(f"{where}: not a readable ONNX model ({type(exc).__name__})") from None
+    session = open_session(path, threads)
     raw = session.get_modelmeta().custom_metadata_map.get(META_KEY)
     try:
         meta = json.loads(raw) if raw else None
