@@ -49,7 +49,7 @@ import torch
 from processing import resources
 from processing.motion import Motion
 
-__all__ = ["WINDOW", "Residual", "corrected", "quaternion_fk", "main"]
+__all__ = ["WINDOW", "Residual", "corrected", "quaternion_fk", "rate_copies", "main"]
 
 WINDOW = 64
 _KEYS = ("F", "G", "X0", "TR", "OFF", "S")
@@ -179,11 +179,16 @@ def _loss(net: Residual, d: dict[str, Any], idx: torch.Tensor, mpjpe_weight: flo
 def _clip_sets(args: argparse.Namespace, folder: Path) -> list[tuple[list[Motion], tuple[str, float]]]:
     """The motion clips to train on, each list with the pipeline whose input it is: dataset-2's training clips
     (``--bandai``, the Bandai Namco skeleton's model) and clips retargeted onto the DeepMimic humanoid
-    (``--retargeted``, the default's), with ``--half-rate`` copies of every other clip of 128 frames or more."""
+    (``--retargeted``, the default's), with ``--half-rate`` (``--rates 2``) copies of every other clip of 128
+    frames or more, and ``--rates K`` copies at 1/K of the frame rate (faster motion per frame) of those of 64 K
+    frames or more."""
     from processing import load
     from processing.splits import dataset_files
     from research.aae_budget import without_spline
 
+    rates = sorted(set(args.rates or []) | ({2} if args.half_rate else set()))
+    if any(r < 2 for r in rates):
+        raise ValueError(f"--rates must be integers of at least 2, got {args.rates}")
     found = []
     if args.bandai:
         if args.split_file is None:
@@ -199,10 +204,15 @@ def _clip_sets(args: argparse.Namespace, folder: Path) -> list[tuple[list[Motion
                                                                folder / "default")))
     if not found:
         raise ValueError("give --bandai or --retargeted (or both): clips to train on")
-    if args.half_rate:
-        found = [(clips + [m.replace(rotations=m.rotations[::2], translation=m.translation[::2], fps=m.fps / 2)
-                           for m in clips[::2] if m.n_frames >= 2 * WINDOW], pipe) for clips, pipe in found]
-    return found
+    return [(clips + rate_copies(clips, rates), pipe) for clips, pipe in found]
+
+
+def rate_copies(clips: Sequence[Motion], rates: Iterable[int]) -> list[Motion]:
+    """For each rate ``K``, every other clip of ``clips`` (the first, the third, ...) with every K-th frame at
+    1/K of its frame rate: the same motion, K times faster per frame; only clips of at least ``K * WINDOW``
+    frames, so that a copy still fills a window."""
+    return [m.replace(rotations=m.rotations[::r], translation=m.translation[::r], fps=m.fps / r)
+            for r in rates for m in clips[::2] if m.n_frames >= r * WINDOW]
 
 
 def _training_sets(args: argparse.Namespace, folder: Path) -> list[dict[str, Any]]:
@@ -350,6 +360,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="a folder of clips moved onto the DeepMimic humanoid (`python -m research.retarget`)")
     t.add_argument("--clips", type=int, help="at most this many clips of each (dataset-2: a seeded draw)")
     t.add_argument("--half-rate", action="store_true", help="also every other clip at half its frame rate")
+    t.add_argument("--rates", type=int, nargs="+", metavar="K",
+                   help="also every other clip at 1/K of its frame rate, for each K (2: as --half-rate)")
     t.add_argument("--noise-seeds", type=int, default=1, help="noisy copies of each of those clips")
     t.add_argument("--embedded-seeds", type=int, default=20, help="noisy copies of each embedded training clip")
     t.add_argument("--epochs", type=int, default=12)

@@ -1,12 +1,12 @@
-"""The residual prior's parts (research/residual_prior.py): its forward kinematics is the product's, and the
-untrained network leaves the spline as it is."""
+"""The residual prior's parts (research/residual_prior.py): its forward kinematics is the product's, the
+untrained network leaves the spline as it is, and the faster copies of its training clips are the same motion."""
 
 import numpy as np
 import torch
 
 import processing
 from processing import forward_kinematics
-from research.residual_prior import Residual, corrected, quaternion_fk
+from research.residual_prior import WINDOW, Residual, corrected, main, quaternion_fk, rate_copies
 
 
 def test_quaternion_fk_gives_the_products_positions():
@@ -29,3 +29,22 @@ def test_untrained_residual_is_the_spline_and_a_trained_one_moves_only_moving_ch
     out = corrected(net, y, g)
     assert np.all(np.abs(out - g)[:, [0, 1, 3, 4, 5]].max(axis=0) > 0)
     np.testing.assert_array_equal(out[:, 2], g[:, 2])
+
+
+def test_rate_copies_are_every_kth_frame_of_every_other_long_enough_clip():
+    walk = processing.load("deepmimic/walk")
+    long = walk.replace(rotations=np.tile(walk.rotations, (8, 1, 1))[: 3 * WINDOW],
+                        translation=np.tile(walk.translation, (8, 1))[: 3 * WINDOW])
+    short = long.replace(rotations=long.rotations[: 2 * WINDOW], translation=long.translation[: 2 * WINDOW])
+    copies = rate_copies([long, walk, short], [2, 3])
+    # Every other clip: the first and the third; the third (128 frames) is too short for a third of its rate.
+    assert [(c.n_frames, c.fps) for c in copies] == [(96, walk.fps / 2), (64, walk.fps / 2), (64, walk.fps / 3)]
+    np.testing.assert_array_equal(copies[2].rotations, long.rotations[::3])
+    np.testing.assert_array_equal(copies[2].translation, long.translation[::3])
+    np.testing.assert_array_equal(copies[1].rotations, short.rotations[::2])
+
+
+def test_a_rate_below_two_is_refused_before_anything_is_read(tmp_path, capsys):
+    assert main(["train", "--retargeted", str(tmp_path / "absent"), "--rates", "1", "--out",
+                 str(tmp_path / "p.pt")]) == 2
+    assert "--rates must be integers of at least 2, got [1]" in capsys.readouterr().err
