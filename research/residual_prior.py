@@ -7,7 +7,7 @@ default ends in.
         --clips 2612 --out-dir build/retarget
     python -m research.residual_prior train --retargeted build/retarget --half-rate --noise-seeds 2 \
         --embedded-seeds 40 --epochs 8 --width 16 --threads 1 --out build/prior.pt
-    python -m research.residual_prior evaluate build/prior.pt --seeds 10 [--bandai-validation DIR]
+    python -m research.residual_prior evaluate build/prior.pt [MORE.pt ...] --seeds 10 [--bandai-validation DIR]
     python -m research.residual_prior export build/prior.pt --out processing/models/deepmimic_prior.onnx \
         --licence "..."
     (round 19: ``train --bandai DATASET-2/data --split-file research/bandai_dataset2_split.json --clips 1200``)
@@ -28,8 +28,9 @@ the embedded training clips (tiled to 5 s), ``--noise-seeds`` / ``--embedded-see
 of each; never a validation or test clip.
 
 ``evaluate`` prints, for the DeepMimic validation split (raw and tiled) and, when given, dataset-2 validation
-clips, the spline's and the spline-plus-residual's % of the noise's MPJPE and AAE and their paired difference with
-its 95 % CI over clips x seeds (``research.targets``). ``export`` writes the network as ONNX for ``spline_prior``.
+clips, the spline's and the spline-plus-residual's % of the noise's MPJPE and AAE (given several networks, their
+mean correction: :class:`Ensemble`) and their paired difference with its 95 % CI over clips x seeds
+(``research.targets``). ``export`` writes the network as ONNX for ``spline_prior``.
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ import torch
 from processing import resources
 from processing.motion import Motion
 
-__all__ = ["WINDOW", "Residual", "corrected", "quaternion_fk", "rate_copies", "main"]
+__all__ = ["WINDOW", "Residual", "Ensemble", "load_residual", "corrected", "quaternion_fk", "rate_copies", "main"]
 
 WINDOW = 64
 _KEYS = ("F", "G", "X0", "TR", "OFF", "S")
@@ -104,7 +105,28 @@ def _spline_input(clean: Motion, noisy: Motion, pipeline: tuple[str, float]) -> 
     return {"seen": seen, "y": y, "F": f, "G": g, "X0": x0.reshape(n, -1), "S": scale}
 
 
-def corrected(net: Residual, y: np.ndarray, g: np.ndarray) -> np.ndarray:
+class Ensemble(torch.nn.Module):
+    """The mean of several trained residuals' corrections (``evaluate A.pt B.pt ...``): networks trained from
+    other seeds differ by more than the variants tried in round 21 do, and their mean is better than each."""
+
+    def __init__(self, nets: Sequence[Residual]) -> None:
+        super().__init__()
+        self.nets = torch.nn.ModuleList(nets)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.stack([net(x) for net in self.nets]).mean(0)
+
+
+def load_residual(path: Path) -> tuple[Residual, dict[str, Any]]:
+    """A trained residual from its checkpoint (``train --out``), in eval mode, and the checkpoint."""
+    saved = torch.load(path, weights_only=True)
+    net = Residual(int(saved["width"]))
+    net.load_state_dict(saved["state"])
+    net.eval()
+    return net, saved
+
+
+def corrected(net: torch.nn.Module, y: np.ndarray, g: np.ndarray) -> np.ndarray:
     """The spline's channels ``g`` (T, C) plus the network's correction (moving channels only)."""
     from processing.smoothing.prior import features
 
@@ -273,7 +295,7 @@ def train(args: argparse.Namespace) -> int:
     return 0
 
 
-def _case_rows(net: Residual, clips: Sequence[str], seeds: Sequence[int], pipeline: tuple[str, float],
+def _case_rows(net: torch.nn.Module, clips: Sequence[str], seeds: Sequence[int], pipeline: tuple[str, float],
                tile: float) -> tuple[np.ndarray, np.ndarray]:
     """(cases, 4) rows as ``research.targets.case_table`` gives them, for the spline and the spline + residual."""
     from processing import rotations as rot
@@ -297,10 +319,8 @@ def evaluate(args: argparse.Namespace) -> int:
     from research.aae_budget import without_spline
     from research.targets import _pct, paired_difference
 
-    saved = torch.load(args.model, weights_only=True)
-    net = Residual(int(saved["width"]))
-    net.load_state_dict(saved["state"])
-    net.eval()
+    nets = [load_residual(path)[0] for path in args.model]
+    net = nets[0] if len(nets) == 1 else Ensemble(nets)
     torch.set_num_threads(args.threads)
     print("| clips | tiling | spline MPJPE / AAE % | + residual MPJPE / AAE % | difference MPJPE [CI] | "
           "difference AAE [CI] |\n|---|---|---:|---:|---:|---:|")
@@ -330,10 +350,7 @@ def export(args: argparse.Namespace) -> int:
 
     from processing.training.export import OPSET
 
-    saved = torch.load(args.model, weights_only=True)
-    net = Residual(int(saved["width"]))
-    net.load_state_dict(saved["state"])
-    net.eval()
+    net, saved = load_residual(args.model)
     with warnings.catch_warnings():  # the TorchScript exporter's deprecation; tests compare the graph with torch
         warnings.simplefilter("ignore")
         torch.onnx.export(net, (torch.zeros(2, 2, WINDOW),), str(args.out), input_names=["features"],
@@ -372,7 +389,7 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--threads", type=int, default=2)
     t.add_argument("--out", type=Path, required=True)
     e = sub.add_parser("evaluate", help="the spline against spline + residual on validation clips")
-    e.add_argument("model", type=Path)
+    e.add_argument("model", type=Path, nargs="+", help="a trained residual, or several: their mean correction")
     e.add_argument("--seeds", type=int, default=10)
     e.add_argument("--bandai-validation", type=Path, help="a folder of dataset-2 validation clips")
     e.add_argument("--threads", type=int, default=1)

@@ -6,7 +6,7 @@ import torch
 
 import processing
 from processing import forward_kinematics
-from research.residual_prior import WINDOW, Residual, corrected, main, quaternion_fk, rate_copies
+from research.residual_prior import WINDOW, Ensemble, Residual, corrected, main, quaternion_fk, rate_copies
 
 
 def test_quaternion_fk_gives_the_products_positions():
@@ -48,3 +48,14 @@ def test_a_rate_below_two_is_refused_before_anything_is_read(tmp_path, capsys):
     assert main(["train", "--retargeted", str(tmp_path / "absent"), "--rates", "1", "--out",
                  str(tmp_path / "p.pt")]) == 2
     assert "--rates must be integers of at least 2, got [1]" in capsys.readouterr().err
+
+
+def test_an_ensemble_corrects_by_its_networks_mean():
+    rng = np.random.default_rng(1)
+    y = rng.normal(size=(70, 3))
+    g = y + rng.normal(scale=0.1, size=y.shape)
+    torch.manual_seed(0)
+    trained, untrained = Residual(8), Residual(8)
+    torch.nn.init.normal_(trained.out.weight, std=0.1)
+    alone = corrected(trained, y, g) - g
+    np.testing.assert_allclose(corrected(Ensemble([trained, untrained]), y, g) - g, alone / 2, atol=1e-6)
