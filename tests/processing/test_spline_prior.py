@@ -40,10 +40,10 @@ def test_onnx_network_is_torchs_and_moves_only_moving_channels(tmp_path):
     y = _channels(1)
     got = smooth_channels(y, "spline_prior", fps=30, weights=path, gamma=2.0)
     # The reference: torch's Conv1d with replicated padding on the same features (research.residual_prior).
-    want = corrected(net, y, gcv_spline(y, 30, gamma=2.0))
-    np.testing.assert_allclose(got, want, atol=1e-6)
-    assert np.abs(got - gcv_spline(y, 30, gamma=2.0))[:, [0, 1, 3, 4, 5, 6, 7]].max(axis=0).min() > 0
-    np.testing.assert_array_equal(got[:, 2], gcv_spline(y, 30, gamma=2.0)[:, 2])
+    spline = gcv_spline(y, 30, gamma=2.0)
+    np.testing.assert_allclose(got, corrected(net, y, spline), atol=1e-6)
+    assert np.abs(got - spline)[:, [0, 1, 3, 4, 5, 6, 7]].max(axis=0).min() > 0
+    np.testing.assert_array_equal(got[:, 2], spline[:, 2])
 
 
 def test_the_sign_of_a_quaternion_does_not_change_the_rotations():
@@ -54,7 +54,7 @@ def test_the_sign_of_a_quaternion_does_not_change_the_rotations():
     a = smooth(m, "spline_prior").rotations
     b = smooth(m.replace(rotations=flipped), "spline_prior").rotations
     np.testing.assert_allclose(np.abs(np.sum(a * b, axis=-1)), 1.0, atol=1e-12)
-    assert np.abs(smooth(m, "spline_prior").rotations - smooth(m, "spline_gcv", gamma=2.0).rotations).max() > 1e-4
+    assert np.abs(a - smooth(m, "spline_gcv", gamma=2.0).rotations).max() > 1e-4
 
 
 def test_untrained_network_is_the_gcv_spline(tmp_path):
