@@ -8,15 +8,19 @@ it times Adam steps on random windows of the real input width, and ``denoise`` o
 embedded walk tiled), with 1 and 2 torch threads. The ratio shows what a second thread buys on this machine.
 
 Then, in the same run, for each thread count, whole smoothers on the same clip, as the stimulus builder calls
-them (``JITTERLAB_ONNX_THREADS`` set to it): the committed default (``processing.smooth(clip, "lstm")``: the
-scale network through onnxruntime, run removal, the GCV spline), the any-skeleton model
-(``any_lstm.onnx``) on the same clip and on a 22-joint BVH clip as long (``"lstm"`` on a skeleton with no
-default of its own), the default's network through torch, and Butterworth alone, in frames per second.
+them (``JITTERLAB_ONNX_THREADS`` set to it): the committed default (``processing.smooth(clip, "lstm")``: held
+poses filled, the run model, the GCV spline and the learned prior; its scale network has a zero correction and
+is skipped since round 22), the same with that network run through onnxruntime (as before), the any-skeleton
+model (``any_lstm.onnx``, also a zero correction) on the same clip and on a 22-joint BVH clip as long
+(``"lstm"`` on a skeleton with no default of its own), the default through its torch checkpoint, and
+Butterworth alone, in frames per second. The first table's networks are given a small random head, so that
+they run.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import torch
@@ -42,6 +46,11 @@ def bench(name: str, config, seconds: float, threads: int, clip: processing.Moti
     torch.set_num_threads(threads)
     n_joints = clip.n_joints
     net = build_model(config, n_joints)
+    # A fresh scale network's head is zero, and inference skips such a network (its output is its first
+    # estimate: scalenet.correction_is_zero); a small random head makes it run, as a trained one does.
+    with torch.no_grad():
+        for p in net.head.parameters() if hasattr(net, "head") else ():
+            p.copy_(1e-3 * torch.randn(p.shape))
     opt = torch.optim.Adam(net.parameters(), lr=1e-3)
     batch = 64 if config.window == "causal" else 32
     scale = config.target == "scale"  # the default: one log-factor per joint, not rotation features
@@ -96,6 +105,7 @@ def smoothers(clip: processing.Motion, seconds: float, threads: int = 1) -> None
 
     from processing.smoothing.lstm import runtime
     from processing.smoothing.lstm.method import resolve_model
+    from processing.smoothing.lstm.pipeline import held_filled
     from processing.training.checkpoint import load
 
     os.environ[runtime.THREADS_ENV] = str(threads)
@@ -115,8 +125,14 @@ def smoothers(clip: processing.Motion, seconds: float, threads: int = 1) -> None
     # a 22-joint BVH skeleton of no default model; looped only to make a clip as long as the other
     other = processing.load(str(bvh)).replace(loop=True).tile(clip.duration)
     other = processing.noise.apply(other, "final", seed=0)
+    # The default's network has a zero correction and is skipped (runtime.OnnxModel.zero_correction); the same
+    # file with that flag removed runs its graph, as every release before round 22 did.
+    default = runtime.load(resolve_model("auto", clip.skeleton))
+    graph = dataclasses.replace(default, meta={k: v for k, v in default.meta.items() if k != "zero_correction"})
     rates = {
         "default smoother, onnxruntime (the `lstm` method)": _timed(lambda: processing.smooth(clip, "lstm"), seconds),
+        "the same, its zero-correction network run (round 21)": _timed(
+            lambda: runtime.denoise(graph, held_filled(clip, graph.model)), seconds),
         "any-skeleton smoother, onnxruntime, same clip": _timed(
             lambda: processing.smooth(clip, "lstm", checkpoint="any_lstm.onnx"), seconds),
         "any-skeleton smoother, onnxruntime, 22-joint BVH clip": _timed(

@@ -134,8 +134,12 @@ def gcv_spline(x: np.ndarray, fps: float, *, gamma: float) -> np.ndarray:
     total = np.zeros(n)
     ramp = np.minimum(np.arange(1, CHUNK_FRAMES + 1), np.arange(CHUNK_FRAMES, 0, -1)).astype(np.float64)
     weight = np.minimum(ramp, OVERLAP_FRAMES / 2)  # flat inside, falling to the piece's ends
-    for start in _pieces(n):  # a few pieces a long clip: each one fit of all channels
-        out[start:start + CHUNK_FRAMES] += weight[:, None] * gcv_lam(x[start:start + CHUNK_FRAMES], gamma)[0]
+    starts = _pieces(n)
+    # The pieces share one length, so one basis: all their channels are scored side by side in one call (the
+    # refinement's cost is mostly per call, not per channel).
+    fits = gcv_lam(np.concatenate([x[s:s + CHUNK_FRAMES] for s in starts], axis=1), gamma)[0]
+    for start, fit in zip(starts, np.split(fits, len(starts), axis=1), strict=True):
+        out[start:start + CHUNK_FRAMES] += weight[:, None] * fit
         total[start:start + CHUNK_FRAMES] += weight
     return out / total[:, None]
 

@@ -160,13 +160,14 @@ def test_aligned_rotvec_recovers_after_a_flipped_frame_and_keeps_a_scale_past_pi
 
 
 def test_two_onnxruntime_threads_give_the_same_bits_and_a_bad_count_is_named(monkeypatch):
-    # The shipped any-skeleton model on a 22-joint BVH clip: JITTERLAB_ONNX_THREADS=2 changes the speed only.
+    # The trained any-skeleton network on a 22-joint BVH clip: JITTERLAB_ONNX_THREADS=2 changes the speed only.
+    # (Not any_lstm: its correction is zero, so its graph is not run; test_zero_correction.py.)
     from processing.resources import packaged
 
     walk = Path(__file__).resolve().parents[1] / "data" / "bvh" / "walk.bvh"
     # Looped to 20 s: 22 joint sequences of 600 frames and more in one call, work that onnxruntime splits.
     clip = processing.noise.apply(processing.load(str(walk)).replace(loop=True).tile(20.0), "final", seed=3)
-    path = packaged("any_lstm.onnx")
+    path = packaged("bandai_lstm.onnx")
     one, two = (runtime.denoise(runtime.load(path, threads=n), clip) for n in (1, 2))
     assert np.array_equal(one, two)
     monkeypatch.setenv(runtime.THREADS_ENV, "2")

@@ -67,6 +67,18 @@ def test_a_long_clip_in_pieces_matches_scipy_on_the_whole_clip() -> None:
     assert np.sqrt(np.mean((out - clean) ** 2)) < 1.1 * np.sqrt(np.mean((whole - clean) ** 2))
 
 
+def test_each_channel_is_fitted_as_if_alone() -> None:
+    # What lets a long clip's pieces be fitted in one call (gcv_spline): channels side by side do not interact,
+    # neither in the spline nor in the refinement of each one's lam.
+    x = _channels(CHUNK_FRAMES, seed=2)
+    together, lam = gcv_lam(x, gamma=2.0)
+    for part in (slice(0, 1), slice(1, 4), slice(4, 6)):
+        alone, lam_alone = gcv_lam(x[:, part], gamma=2.0)
+        # Equal but for the last bits of a matrix product whose blocking depends on the number of columns.
+        np.testing.assert_allclose(lam[part], lam_alone, rtol=1e-9)
+        np.testing.assert_allclose(together[:, part], alone, rtol=0, atol=1e-10)
+
+
 def test_gamma_below_one_and_too_short_clips_are_refused() -> None:
     with pytest.raises(ValueError, match="gamma"):
         resolve("spline_gcv", {"gamma": 0.9}, n_frames=50, fps=30)

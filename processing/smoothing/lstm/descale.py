@@ -33,6 +33,7 @@ from processing.smoothing.holds import repeated
 from processing.smoothing.lstm.destep import DestepParams, outlier_mask, replace_outliers, run_levels
 
 __all__ = ["INPUTS", "LEVEL_CHANNEL", "LEVEL_GAIN", "TARGET_RANGE", "ROOT_FADE_FRAMES", "ScaleInput", "scale_input",
+           "first_estimate",
            "resumed", "bound_logscale", "fade_root", "apply_logscale", "canonical_local", "FACTOR_RANGE"]
 
 # Numbers per joint and frame; the channel holding the hand-made log-factor (times LEVEL_GAIN), which the
@@ -113,6 +114,28 @@ def scale_input(motion: Motion, params: dict[str, float] | None = None,
     feats = np.stack([STEP_GAIN * radial, STEP_GAIN * tangential, log_len, LOG_STEP_GAIN * log_step,
                       LEVEL_GAIN * levels], axis=-1)  # (T, J, INPUTS); LEVEL_CHANNEL last
     return ScaleInput(np.ascontiguousarray(feats.reshape(len(r), -1), dtype=np.float32), r, heading, levels)
+
+
+def first_estimate(windows: np.ndarray, per_joint: bool) -> np.ndarray:
+    """A scale network's output when its correction is zero: the first estimate its windows carry.
+
+    What the network computes when its head is zero (``zero_correction`` in an exported file's metadata,
+    :func:`processing.training.scalenet.correction_is_zero`), in the same float32 arithmetic (one division by
+    :data:`LEVEL_GAIN`, and ``+ 0`` so that a negative zero comes out as the graph's), so without running it.
+
+    Parameters
+    ----------
+    windows : ndarray, shape (N, L, J * INPUTS), or (N, L, F) with ``per_joint`` (one joint's features, the
+        any-skeleton network's), float32
+    per_joint : bool
+
+    Returns
+    -------
+    ndarray, shape (N, L, J), or (N, L) with ``per_joint``, float32
+    """
+    windows = np.asarray(windows, dtype=np.float32)
+    level = windows[..., LEVEL_CHANNEL] if per_joint else windows[..., LEVEL_CHANNEL::INPUTS]
+    return level / np.float32(LEVEL_GAIN) + np.float32(0.0)
 
 
 def resumed(q: np.ndarray) -> np.ndarray:
