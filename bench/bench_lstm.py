@@ -46,8 +46,8 @@ def bench(name: str, config, seconds: float, threads: int, clip: processing.Moti
     torch.set_num_threads(threads)
     n_joints = clip.n_joints
     net = build_model(config, n_joints)
-    # A fresh scale network's head is zero, and inference skips such a network (its output is its first
-    # estimate: scalenet.correction_is_zero); a small random head makes it run, as a trained one does.
+    # A fresh scale or per-joint network's head is zero, and inference skips such a network (its output is its
+    # first estimate: model.correction_is_zero); a small random head makes it run, as a trained one does.
     with torch.no_grad():
         for p in net.head.parameters() if hasattr(net, "head") else ():
             p.copy_(1e-3 * torch.randn(p.shape))

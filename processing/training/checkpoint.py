@@ -103,7 +103,7 @@ def save(path: str | Path, result: Any, post_filter: dict[str, Any] | None = Non
 
 def _export(net: Net, model: ModelConfig, n_joints: int, path: Path, meta: dict[str, Any]) -> Path:
     from processing.training.export import export_onnx
-    from processing.training.scalenet import correction_is_zero
+    from processing.training.model import correction_is_zero
 
     # Inference skips a graph whose output is its first estimate (runtime.OnnxModel.zero_correction).
     meta = {**meta, "zero_correction": correction_is_zero(net)}

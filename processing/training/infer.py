@@ -8,10 +8,9 @@ import torch
 from processing.motion import Motion
 from processing.skeletons import Skeleton
 from processing.smoothing.lstm.config import ModelConfig
-from processing.smoothing.lstm.descale import first_estimate
-from processing.smoothing.lstm.pipeline import BATCH_WINDOWS, denoise_with, kept_mask
-from processing.training.model import Net
-from processing.training.scalenet import GeometryScaleNet, ScaleNet, correction_is_zero
+from processing.smoothing.lstm.pipeline import BATCH_WINDOWS, denoise_with, kept_mask, zero_correction_output
+from processing.training.model import Net, correction_is_zero
+from processing.training.scalenet import GeometryScaleNet, ScaleNet
 
 __all__ = ["denoise", "predict", "kept_joints", "BATCH_WINDOWS"]
 
@@ -42,5 +41,5 @@ def denoise(net: Net, config: ModelConfig, motion: Motion) -> np.ndarray:
             return net(torch.from_numpy(windows)).numpy()
 
     if correction_is_zero(net):  # as the exported file is run (runtime.OnnxModel.run)
-        return denoise_with(lambda windows: first_estimate(windows, config.any_skeleton), config, motion)
+        return denoise_with(lambda windows: zero_correction_output(windows, config), config, motion)
     return denoise_with(run, config, motion)

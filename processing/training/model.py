@@ -24,7 +24,7 @@ from processing.smoothing.lstm.config import ModelConfig
 from processing.training.perjoint import PerJointConvNet, PerJointNet
 from processing.training.scalenet import GeometryScaleNet, ScaleNet
 
-__all__ = ["SmootherNet", "Net", "build_model"]
+__all__ = ["SmootherNet", "Net", "build_model", "correction_is_zero"]
 
 
 class SmootherNet(nn.Module):
@@ -91,3 +91,14 @@ def build_model(config: ModelConfig, n_joints: int) -> Net:
     return SmootherNet(n_joints * config.feature_width, config.hidden_size, config.num_layers,
                        config.bidirectional, config.residual, config.dropout, config.input_copies,
                        config.blend, n_joints, config.detail_only)
+
+
+def correction_is_zero(net: nn.Module) -> bool:
+    """Whether ``net`` outputs its first estimate whatever its input: a scale network (the log-factor in its
+    input) or a per-joint pose network (the filtered pose in its input) whose head's weights and bias are all
+    zero (``tanh(0) = 0``; ``exp(0) = 1``), the untrained network, which a training keeps when no epoch beats
+    it. Recorded as ``zero_correction`` in the exported file, where inference skips the graph
+    (:func:`processing.smoothing.lstm.pipeline.zero_correction_output`)."""
+    if not isinstance(net, ScaleNet | GeometryScaleNet | PerJointNet | PerJointConvNet):
+        return False
+    return not any(bool(p.any()) for p in net.head.parameters())

@@ -16,7 +16,7 @@ from torch import nn
 from processing.smoothing.lstm.descale import INPUTS, LEVEL_CHANNEL, LEVEL_GAIN
 from processing.training.perjoint import EMBEDDING, dilated_stack, run_blocks
 
-__all__ = ["ScaleNet", "GeometryScaleNet", "correction_is_zero"]
+__all__ = ["ScaleNet", "GeometryScaleNet"]
 
 
 class ScaleNet(nn.Module):
@@ -68,13 +68,3 @@ class GeometryScaleNet(nn.Module):
             correction = torch.where(correction.abs() > self.min_correction, correction, torch.zeros_like(correction))
         return x[..., LEVEL_CHANNEL] / LEVEL_GAIN + correction
 
-
-def correction_is_zero(net: nn.Module) -> bool:
-    """Whether ``net`` is a scale network whose head's weights and bias are all zero, so that its output is its
-    first estimate whatever its input (``tanh(0) = 0``): the untrained network, which a training keeps when no
-    epoch beats it. Recorded as ``zero_correction`` in the exported file, where inference skips the graph
-    (:func:`processing.smoothing.lstm.descale.first_estimate`)."""
-    if not isinstance(net, ScaleNet | GeometryScaleNet):
-        return False
-    head = net.head
-    return not bool(head.weight.any()) and (head.bias is None or not bool(head.bias.any()))

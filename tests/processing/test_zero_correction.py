@@ -1,7 +1,7 @@
-"""A scale network whose correction is zero is not run: its output, its first estimate, is computed instead.
+"""A network whose correction is zero is not run: its output, its first estimate, is computed instead.
 
-Four of the shipped files (the DeepMimic default and its prior, the previous DeepMimic default, the any-skeleton
-model) kept the untrained network, whose head is zero (models/README.md). The export records that as
+Five of the shipped files (the DeepMimic default and its prior, the previous DeepMimic default, the any-skeleton
+model, the SMPL default) kept the untrained network, whose head is zero (models/README.md). The export records that as
 ``zero_correction`` and inference computes the output from the windows. The reference is onnxruntime running
 the file's own graph: the two must agree bit for bit, so that skipping the graph changes no output.
 """
@@ -21,9 +21,9 @@ from processing.smoothing.lstm import runtime
 from processing.smoothing.lstm.pipeline import denoise_with, held_filled
 from processing.training import checkpoint
 from processing.training.infer import denoise
-from processing.training.model import build_model
-from processing.training.presets import any_model, scale_model
-from processing.training.scalenet import correction_is_zero
+from processing.training.model import build_model, correction_is_zero
+from processing.training.presets import any_model, default_model, scale_model, thesis_model
+from processing.training.smpl_data import load_smpl
 
 BVH = Path(__file__).resolve().parents[1] / "data" / "bvh" / "walk.bvh"
 SHIPPED = ("deepmimic_prior_lstm", "deepmimic_lstm", "smpl_lstm", "any_lstm", "bandai_lstm")
@@ -40,15 +40,17 @@ def test_the_recorded_flag_is_what_the_shipped_weights_are(name):
     net = checkpoint.load(packaged(f"{name}.pt")).net
     assert model.zero_correction is correction_is_zero(net)
     # Which files these are is a fact of their training (models/README.md): only bandai_lstm learned a
-    # correction; smpl_lstm is a pose network, which the shortcut does not cover.
-    assert model.zero_correction is (name not in ("smpl_lstm", "bandai_lstm"))
+    # correction.
+    assert model.zero_correction is (name != "bandai_lstm")
 
 
 @pytest.mark.parametrize(("name", "clip"), [("deepmimic_prior_lstm", "deepmimic/spinkick"),
                                             ("deepmimic_lstm", "deepmimic/kick"),
-                                            ("any_lstm", "bvh")])
+                                            ("any_lstm", "bvh"), ("smpl_lstm", "smpl:deepmimic/kick")])
 def test_skipping_the_graph_gives_its_output_bit_for_bit(name, clip):
-    motion = processing.load(str(BVH)) if clip == "bvh" else processing.load(clip)
+    # Scale networks (the first three) and a per-joint pose network (smpl_lstm).
+    motion = (processing.load(str(BVH)) if clip == "bvh" else load_smpl(clip) if clip.startswith("smpl:")
+              else processing.load(clip))
     noisy = processing.noise.apply(motion, "final", seed=4)
     model = runtime.load(packaged(f"{name}.onnx"))
     assert model.zero_correction
@@ -68,13 +70,14 @@ def test_skipping_the_graph_gives_its_output_bit_for_bit(name, clip):
 
 def test_a_network_with_any_weight_in_its_head_is_run():
     torch.manual_seed(0)
-    for config, joints in ((scale_model(), 15), (any_model(), 22)):
+    for config, joints in ((scale_model(), 15), (any_model(), 22), (default_model(), 15)):
         net = build_model(config, joints)
         assert correction_is_zero(net)
         with torch.no_grad():
             net.head.bias[0] = 1e-6
         assert not correction_is_zero(net)
     assert not correction_is_zero(torch.nn.Linear(2, 2))
+    assert not correction_is_zero(build_model(thesis_model(), 15))  # the thesis's LSTM: no correction head
 
 
 def test_a_trained_any_skeleton_network_runs_its_graph_and_the_torch_path_the_shortcut(monkeypatch):

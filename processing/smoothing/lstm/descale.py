@@ -120,7 +120,7 @@ def first_estimate(windows: np.ndarray, per_joint: bool) -> np.ndarray:
     """A scale network's output when its correction is zero: the first estimate its windows carry.
 
     What the network computes when its head is zero (``zero_correction`` in an exported file's metadata,
-    :func:`processing.training.scalenet.correction_is_zero`), in the same float32 arithmetic (one division by
+    :func:`processing.training.model.correction_is_zero`), in the same float32 arithmetic (one division by
     :data:`LEVEL_GAIN`, and ``+ 0`` so that a negative zero comes out as the graph's), so without running it.
 
     Parameters

@@ -24,8 +24,8 @@ from processing.smoothing.lstm.features import decode_quats
 from processing.smoothing.lstm.inputs import heading_of, network_input, turned_root
 from processing.smoothing.lstm.windows import cut, cut_context, stitch, stitch_context
 
-__all__ = ["BATCH_WINDOWS", "BATCH_FRAMES", "kept_mask", "held_filled", "denoise_with", "trained_for",
-           "check_skeleton", "cached_loader"]
+__all__ = ["BATCH_WINDOWS", "BATCH_FRAMES", "kept_mask", "held_filled", "denoise_with", "zero_correction_output",
+           "trained_for", "check_skeleton", "cached_loader"]
 
 T = TypeVar("T")
 
@@ -51,6 +51,21 @@ def held_filled(motion: Motion, config: ModelConfig) -> Motion:
     """``motion`` with its held poses filled (rotations and translation) when ``config.fill_holds``: what every
     caller of :func:`denoise_with` gives it, at inference, in training and in validation alike."""
     return fill_holds(motion) if config.fill_holds else motion
+
+
+def zero_correction_output(windows: np.ndarray, config: ModelConfig) -> np.ndarray:
+    """What a network whose correction is zero outputs on ``windows`` (N, L, C * F), without running it.
+
+    A scale network's first estimate (:func:`processing.smoothing.lstm.descale.first_estimate`); a per-joint
+    pose network's last input block, the filtered pose (``filtered * exp(0) + 0``). The same float32 numbers
+    as the graph, ``+ 0`` included (a negative zero comes out positive, as there).
+    """
+    if config.target == "scale":
+        from processing.smoothing.lstm.descale import first_estimate
+
+        return first_estimate(windows, config.any_skeleton)
+    windows = np.asarray(windows, dtype=np.float32)
+    return windows[..., -(windows.shape[-1] // config.input_copies):] + np.float32(0.0)
 
 
 def denoise_with(run: Callable[[np.ndarray], np.ndarray], config: ModelConfig, motion: Motion,

@@ -18,8 +18,7 @@ import numpy as np
 
 from processing.motion import Motion
 from processing.smoothing.lstm.config import ModelConfig
-from processing.smoothing.lstm.descale import first_estimate
-from processing.smoothing.lstm.pipeline import cached_loader, check_skeleton, denoise_with
+from processing.smoothing.lstm.pipeline import cached_loader, check_skeleton, denoise_with, zero_correction_output
 from processing.smoothing.onnx_session import THREADS_ENV, open_session, threads_from_env
 
 __all__ = ["FORMAT", "META_KEY", "THREADS_ENV", "OnnxModel", "load", "load_cached", "threads_from_env", "denoise"]
@@ -50,15 +49,15 @@ class OnnxModel:
 
     @property
     def zero_correction(self) -> bool:
-        """Whether the file is a scale network whose correction is zero (recorded at export: its head's weights
-        are all zero, the untrained network the DeepMimic, SMPL and any-skeleton defaults kept), so that its
-        output is its first estimate and :meth:`run` computes that instead of the graph."""
-        return self.model.target == "scale" and self.meta.get("zero_correction") is True
+        """Whether the file is a network whose correction is zero (recorded at export: its head's weights are
+        all zero, the untrained network that the DeepMimic, SMPL and any-skeleton defaults kept), so that its
+        output is its first estimate and :meth:`run` computes that instead of running the graph."""
+        return self.meta.get("zero_correction") is True
 
     def run(self, windows: np.ndarray) -> np.ndarray:
         """(N, L, C * F) float32 windows -> (N, L, F) network outputs."""
         if self.zero_correction:  # the same numbers as the graph (tests/processing/test_zero_correction.py)
-            return first_estimate(windows, self.model.any_skeleton)
+            return zero_correction_output(windows, self.model)
         return self.session.run(None, {"x": np.ascontiguousarray(windows, dtype=np.float32)})[0]
 
 
