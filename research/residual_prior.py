@@ -49,33 +49,12 @@ import torch
 
 from processing import resources
 from processing.motion import Motion
+from research.residual_net import Ensemble, Residual, corrected, load_residual, quaternion_fk
 
 __all__ = ["WINDOW", "Residual", "Ensemble", "load_residual", "corrected", "quaternion_fk", "rate_copies", "main"]
 
 WINDOW = 64
 _KEYS = ("F", "G", "X0", "TR", "OFF", "S")
-
-
-class Residual(torch.nn.Module):
-    """Per-channel correction: (N, 2, T) features to (N, T), residual blocks of dilated convolutions.
-
-    Receptive field 1 + 4 (1 + 2 + 4 + 8 + 1) = 65 frames; the output layer starts at zero, so the untrained
-    network is the spline.
-    """
-
-    def __init__(self, width: int = 32, dilations: Sequence[int] = (1, 2, 4, 8, 1)) -> None:
-        super().__init__()
-        self.inp = torch.nn.Conv1d(2, width, 1)
-        self.blocks = torch.nn.ModuleList([torch.nn.Conv1d(width, width, 5, padding=2 * d, dilation=d,
-                                                           padding_mode="replicate") for d in dilations])
-        self.out = torch.nn.Conv1d(width, 1, 1, bias=False)
-        torch.nn.init.zeros_(self.out.weight)
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        h = self.inp(x)
-        for block in self.blocks:
-            h = h + torch.nn.functional.gelu(block(h))
-        return self.out(h)[:, 0]
 
 
 def _features(y: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -105,68 +84,6 @@ def _spline_input(clean: Motion, noisy: Motion, pipeline: tuple[str, float]) -> 
     return {"seen": seen, "y": y, "F": f, "G": g, "X0": x0.reshape(n, -1), "S": scale}
 
 
-class Ensemble(torch.nn.Module):
-    """The mean of several trained residuals' corrections (``evaluate A.pt B.pt ...``): networks trained from
-    other seeds differ by more than the variants tried in round 21 do, and their mean is better than each."""
-
-    def __init__(self, nets: Sequence[Residual]) -> None:
-        super().__init__()
-        self.nets = torch.nn.ModuleList(nets)
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return torch.stack([net(x) for net in self.nets]).mean(0)
-
-
-def load_residual(path: Path) -> tuple[Residual, dict[str, Any]]:
-    """A trained residual from its checkpoint (``train --out``), in eval mode, and the checkpoint."""
-    saved = torch.load(path, weights_only=True)
-    net = Residual(int(saved["width"]))
-    net.load_state_dict(saved["state"])
-    net.eval()
-    return net, saved
-
-
-def corrected(net: torch.nn.Module, y: np.ndarray, g: np.ndarray) -> np.ndarray:
-    """The spline's channels ``g`` (T, C) plus the network's correction (moving channels only)."""
-    from processing.smoothing.prior import features
-
-    moving = np.ptp(y, axis=0) > 1e-9
-    f, scale = features(y[:, moving], g[:, moving])
-    with torch.no_grad():
-        corr = net(torch.from_numpy(f)).numpy().T
-    out = g.copy()
-    out[:, moving] += corr * scale
-    return out
-
-
-def quaternion_fk(q: torch.Tensor, translation: torch.Tensor, offsets: torch.Tensor,
-                  parents: Sequence[int]) -> torch.Tensor:
-    """Positions (B, L, J, 3) from local unit quaternions (B, L, J, 4) scalar-last, root translation (B, L, 3)
-    and each window's offsets (B, J, 3); parents precede children. Not the training losses' forward kinematics
-    (:func:`processing.training.kinematics.forward_kinematics`): that one takes matrices and one skeleton's
-    offsets, where a batch here mixes windows of clips whose bones may differ in length."""
-    def mul(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-        ax, ay, az, aw = a.unbind(-1)
-        bx, by, bz, bw = b.unbind(-1)
-        return torch.stack([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-                            aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz], -1)
-
-    def turn(a: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
-        t = 2.0 * torch.linalg.cross(a[..., :3], v, dim=-1)
-        return v + a[..., 3:] * t + torch.linalg.cross(a[..., :3], t, dim=-1)
-
-    glob: list[torch.Tensor] = []
-    pos: list[torch.Tensor] = []
-    for j, p in enumerate(parents):
-        if p < 0:
-            glob.append(q[:, :, j])
-            pos.append(translation)
-        else:
-            glob.append(mul(glob[p], q[:, :, j]))
-            pos.append(pos[p] + turn(glob[p], offsets[:, None, j].expand_as(translation)))
-    return torch.stack(pos, dim=2)
-
-
 def _windows(pairs: Iterable[tuple[Motion, Motion]], pipeline: tuple[str, float], stride: int) -> dict[str, Any]:
     """Windows of every (clean, noisy) pair, as tensors, and the skeleton's parents."""
     out: dict[str, list] = {k: [] for k in _KEYS}
@@ -184,14 +101,26 @@ def _windows(pairs: Iterable[tuple[Motion, Motion]], pipeline: tuple[str, float]
     return {**{k: torch.from_numpy(np.array(v, dtype=np.float32)) for k, v in out.items()}, "parents": parents}
 
 
-def _loss(net: Residual, d: dict[str, Any], idx: torch.Tensor, mpjpe_weight: float) -> tuple[torch.Tensor, ...]:
+def _loss(net: Residual, d: dict[str, Any], idx: torch.Tensor, mpjpe_weight: float,
+          teacher: torch.nn.Module | None = None) -> tuple[torch.Tensor, ...]:
+    """The loss on windows ``idx`` against the clean pose, or with ``teacher`` against the teacher's output
+    (distillation: a single network trained to give what a mean of networks gives)."""
     n, c = len(idx), d["F"].shape[-1]
     feats = d["F"][idx].permute(0, 3, 1, 2).reshape(-1, 2, WINDOW)
-    corr = net(feats).reshape(n, c, WINDOW).permute(0, 2, 1) * d["S"][idx][:, None, :]
-    q = (d["G"][idx] + corr).reshape(n, WINDOW, c // 4, 4)
-    q = q / q.norm(dim=-1, keepdim=True)
+
+    def pose(model: torch.nn.Module) -> torch.Tensor:
+        corr = model(feats).reshape(n, c, WINDOW).permute(0, 2, 1) * d["S"][idx][:, None, :]
+        q = (d["G"][idx] + corr).reshape(n, WINDOW, c // 4, 4)
+        return q / q.norm(dim=-1, keepdim=True)
+
+    q = pose(net)
+    if teacher is None:
+        target = d["X0"][idx].reshape(q.shape)
+    else:
+        with torch.no_grad():
+            target = pose(teacher)
     args = (d["TR"][idx], d["OFF"][idx], d["parents"])
-    e = quaternion_fk(q, *args) - quaternion_fk(d["X0"][idx].reshape(q.shape), *args)
+    e = quaternion_fk(q, *args) - quaternion_fk(target, *args)
     acc = e[:, 2:] - 2.0 * e[:, 1:-1] + e[:, :-2]
     aae = torch.sqrt((acc ** 2).sum(-1) + 1e-12).mean()
     mpjpe = torch.sqrt((e ** 2).sum(-1) + 1e-12).mean()
@@ -259,7 +188,8 @@ def train(args: argparse.Namespace) -> int:
     torch.set_num_threads(args.threads)
     with tempfile.TemporaryDirectory(prefix="jitterlab-residual-") as tmp:
         sets = _training_sets(args, Path(tmp))
-    net = Residual(args.width)
+    net = load_residual(args.init)[0].train() if args.init else Residual(args.width)
+    teacher = Ensemble([load_residual(p)[0] for p in args.teachers]) if args.teachers else None
     gen = torch.Generator().manual_seed(args.seed)
     parts = [torch.randperm(len(d["F"]), generator=gen) for d in sets]
     held = [p[: max(1, len(p) // 20)] for p in parts]  # windows held out of the updates, to watch the loss
@@ -274,10 +204,10 @@ def train(args: argparse.Namespace) -> int:
     for epoch in range(args.epochs):
         order = fit[0][torch.randperm(len(fit[0]), generator=gen)]
         for i in range(0, len(order), args.batch):
-            loss = _loss(net, sets[0], order[i:i + args.batch], args.mpjpe_weight)[0]
+            loss = _loss(net, sets[0], order[i:i + args.batch], args.mpjpe_weight, teacher)[0]
             for d, f, w in zip(sets[1:], fit[1:], weight[1:], strict=True):
                 pick = f[torch.randint(len(f), (args.batch // 2,), generator=gen)]
-                loss = loss + w * _loss(net, d, pick, args.mpjpe_weight)[0]
+                loss = loss + w * _loss(net, d, pick, args.mpjpe_weight, teacher)[0]
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -289,8 +219,8 @@ def train(args: argparse.Namespace) -> int:
         print(f"epoch {epoch}, held-out windows, of the spline's: " + " | ".join(shares),
               f"({time.perf_counter() - t0:.0f} s)", flush=True)
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    torch.save({"width": args.width, "state": net.state_dict(), "args": {k: str(v) for k, v in vars(args).items()}},
-               args.out)
+    torch.save({"width": net.out.in_channels, "state": net.state_dict(),
+                "args": {k: str(v) for k, v in vars(args).items()}}, args.out)
     print(f"wrote {args.out} ({sum(p.numel() for p in net.parameters())} weights)")
     return 0
 
@@ -385,6 +315,9 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--batch", type=int, default=32)
     t.add_argument("--width", type=int, default=32)
     t.add_argument("--mpjpe-weight", type=float, default=0.1)
+    t.add_argument("--init", type=Path, help="start from this trained residual (its width) instead of zero")
+    t.add_argument("--teachers", type=Path, nargs="+", metavar="PRIOR.pt",
+                   help="learn the mean correction of these trained residuals instead of the clean pose")
     t.add_argument("--seed", type=int, default=1000)
     t.add_argument("--threads", type=int, default=2)
     t.add_argument("--out", type=Path, required=True)

@@ -59,3 +59,28 @@ def test_an_ensemble_corrects_by_its_networks_mean():
     torch.nn.init.normal_(trained.out.weight, std=0.1)
     alone = corrected(trained, y, g) - g
     np.testing.assert_allclose(corrected(Ensemble([trained, untrained]), y, g) - g, alone / 2, atol=1e-6)
+
+
+def test_distillation_aims_at_the_teachers_pose_not_the_clean_one(tmp_path):
+    # `train --teachers`: the loss compares the student's pose with its teachers' (their mean correction), so a
+    # network taught by itself has nothing to learn, and one taught by the untrained network (the spline) is
+    # pulled back to the spline, a different target from the clean pose.
+    from processing.evaluation.cases import prepare_clip
+    from processing.resources import packaged
+    from research.aae_budget import without_spline
+    from research.residual_prior import _loss, _windows
+
+    clean = prepare_clip("deepmimic/walk", 5.0)
+    d = _windows([(clean, processing.noise.apply(clean, "final", seed=0))],
+                 without_spline(packaged("deepmimic_lstm.pt"), tmp_path), WINDOW)
+    idx = torch.arange(len(d["F"]))
+    torch.manual_seed(0)
+    student, spline = Residual(8), Residual(8)
+    torch.nn.init.normal_(student.out.weight, std=0.2)
+    with torch.no_grad():
+        itself, to_spline, to_clean = (_loss(student, d, idx, 0.1, teacher)[0] for teacher in (student, spline, None))
+        spline_to_clean = _loss(spline, d, idx, 0.1)[0]
+    assert itself < 1e-5  # the loss's own floor: sqrt(1e-12) per joint and frame
+    assert to_spline > 100 * itself
+    assert abs(float(to_clean - to_spline)) > 0.1 * float(to_spline)
+    assert float(spline_to_clean) > 0 and _loss(spline, d, idx, 0.1, spline)[0] < 1e-5
