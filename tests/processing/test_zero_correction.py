@@ -1,7 +1,7 @@
 """A network whose correction is zero is not run: its output, its first estimate, is computed instead.
 
-Five of the shipped files (the DeepMimic default and its prior, the previous DeepMimic default, the any-skeleton
-model, the SMPL default) kept the untrained network, whose head is zero (models/README.md). The export records that as
+Four of the shipped files (the DeepMimic default, the previous DeepMimic default, the any-skeleton model, the
+SMPL default) kept the untrained network, whose head is zero (models/README.md). The export records that as
 ``zero_correction`` and inference computes the output from the windows. The reference is onnxruntime running
 the file's own graph: the two must agree bit for bit, so that skipping the graph changes no output.
 """
