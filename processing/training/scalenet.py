@@ -67,4 +67,3 @@ class GeometryScaleNet(nn.Module):
         if not self.training and self.min_correction > 0:
             correction = torch.where(correction.abs() > self.min_correction, correction, torch.zeros_like(correction))
         return x[..., LEVEL_CHANNEL] / LEVEL_GAIN + correction
-

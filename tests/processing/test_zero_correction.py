@@ -95,6 +95,15 @@ def test_a_trained_any_skeleton_network_runs_its_graph_and_the_torch_path_the_sh
     onnx_model = runtime.load(packaged("any_lstm.onnx"))
     assert np.array_equal(denoise(ckpt.net, ckpt.model, held_filled(noisy, ckpt.model)),
                           runtime.denoise(onnx_model, held_filled(noisy, onnx_model.model)))
-    # A file without the flag (exported before it) runs its graph, as it did.
+    # The flagged file never calls its graph; the same file without the flag (as exported before it) does, as
+    # it did, and gives the same bits.
     old = dataclasses.replace(onnx_model, meta={k: v for k, v in onnx_model.meta.items() if k != "zero_correction"})
     assert not old.zero_correction
+    graph_calls: list[int] = []
+    real_graph = onnx_model.session.run  # one session, shared by both models
+    monkeypatch.setattr(onnx_model.session, "run", lambda *a, **k: graph_calls.append(1) or real_graph(*a, **k),
+                        raising=False)
+    filled = held_filled(noisy, onnx_model.model)
+    skipped = runtime.denoise(onnx_model, filled)
+    assert not graph_calls
+    assert np.array_equal(runtime.denoise(old, filled), skipped) and graph_calls
